@@ -1,0 +1,1 @@
+//! Semantic checks of a parsed spec against its objective's schema (issue 2).

@@ -1,0 +1,1 @@
+//! Initial designs: maximin Latin hypercubes, uniform random points (issue 3).

@@ -1,0 +1,1 @@
+//! Diagnostics: codes, spans, help lines, rendering (issue 2).

@@ -1,0 +1,1 @@
+//! The SPOT loop over a plan: design, evaluate, fit, infill, repeat (issue 3).

@@ -1,0 +1,36 @@
+//! spotlang: a declarative experiment-spec language and interpreter for SPOT-style tuning.
+//!
+//! The pipeline, one module per arrow, dependencies pointing one way only:
+//!
+//! ```text
+//!  spec.toml ─┐
+//!             ├─ syntax ─► check ─► plan ─► engine ─► journal ─► analysis ─► report
+//!  spec.spot ─┘  (AST,     (diag-    (plain   (SPOT     (JSONL)   (validation, (CSV, JSON,
+//!                 spans)    nostics)  data)    loop)               statistics)  SVG, HTML)
+//! ```
+//!
+//! Nothing downstream of [`plan`] sees source text; nothing upstream of [`engine`] evaluates
+//! anything. The numerical parts the engine drives live in [`design`], [`surrogate`] and
+//! [`optim`]; objectives (test functions, the DDPG pendulum agent, external programs) in
+//! [`objective`]; parallel evaluation in [`exec`].
+
+pub mod analysis;
+pub mod check;
+pub mod cli;
+pub mod design;
+pub mod diagnostic;
+pub mod engine;
+pub mod exec;
+pub mod expr;
+pub mod journal;
+pub mod objective;
+pub mod optim;
+pub mod plan;
+pub mod report;
+pub mod surrogate;
+pub mod syntax;
+pub mod transform;
+pub mod value;
+
+pub use objective::pendulum::Pendulum;
+pub use plan::Plan;

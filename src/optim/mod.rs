@@ -1,0 +1,1 @@
+//! Optimizers on the surrogate and in the likelihood fit: Differential Evolution (issue 3).

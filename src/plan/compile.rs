@@ -1,0 +1,1 @@
+//! From a checked spec to a [`super::Plan`] (issue 2).

@@ -1,0 +1,383 @@
+//! The compiled experiment: plain data, fully resolved, with every default filled in.
+//!
+//! A [`Plan`] is what `spotlang plan` prints, what the snapshot tests pin, and the only thing
+//! the engine reads. It holds no source text, no spans and no path of the spec file, so the
+//! TOML and `.spot` forms of one experiment compile to byte-identical JSON.
+//!
+//! Construction is the front end's job (`crate::plan::compile`); this module defines the data
+//! and the one piece of behaviour every later stage needs: decoding a tuning-scale point into
+//! the natural-scale parameters an objective receives.
+
+pub mod compile;
+
+use crate::expr::Expr;
+use crate::transform::Transform;
+use crate::value::{Params, Value};
+use indexmap::IndexMap;
+use serde::{Deserialize, Serialize};
+
+/// Version of the plan format; bump it when a field changes meaning.
+pub const PLAN_VERSION: u32 = 1;
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Plan {
+    pub version: u32,
+    pub experiment: Experiment,
+    /// Tuned variables in declaration order; `dimensions[i].index == i`.
+    pub dimensions: Vec<Dimension>,
+    /// Fixed variables (natural scale), in declaration order.
+    pub fixed: IndexMap<String, Value>,
+    /// Relative variables, evaluated in this (dependency-sorted) order after tuned and fixed.
+    pub relative: Vec<RelVar>,
+    pub control: Control,
+    pub budget: Budget,
+    pub validation: Option<Validation>,
+    /// Deliberate deviations from the reference SPOT behaviour that this plan relies on, one
+    /// sentence each, so a reader of a run folder knows what differs from R's SPOT.
+    pub deviations: Vec<String>,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Experiment {
+    pub name: String,
+    pub objective: String,
+    /// Present when `objective = "command"`.
+    pub command: Option<CommandSpec>,
+}
+
+/// How to run an external objective program (`objective = "command"`).
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct CommandSpec {
+    /// Program and arguments. Relative paths are resolved against the spec file's folder at
+    /// run time (the plan itself stays path-free).
+    pub argv: Vec<String>,
+    pub mode: CommandMode,
+    /// Seconds per evaluation before the program is killed; `None` waits forever.
+    pub timeout: Option<f64>,
+    pub env: IndexMap<String, String>,
+    pub cwd: Option<String>,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum CommandMode {
+    /// One long-lived process answers many requests.
+    Worker,
+    /// One process per evaluation.
+    PerEval,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum VarType {
+    Numeric,
+    Integer,
+    Factor,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Dimension {
+    pub index: usize,
+    pub name: String,
+    #[serde(rename = "type")]
+    pub var_type: VarType,
+    pub transform: Transform,
+    /// Tuning-scale bounds. For factors: 1 and the number of levels (SPOT's 1-based codes).
+    pub lower: f64,
+    pub upper: f64,
+    /// Natural-scale image of the bounds, low to high (for factors: the first and last level
+    /// are not numbers, so these repeat the codes).
+    pub natural_lower: f64,
+    pub natural_upper: f64,
+    /// Factor levels in code order (code 1 is `levels[0]`); empty for other types.
+    pub levels: Vec<Value>,
+    pub default: Option<DefaultValue>,
+}
+
+/// A default, in both scales: `tuning` is what the design and the surrogate see.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DefaultValue {
+    pub tuning: f64,
+    pub natural: Value,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct RelVar {
+    pub name: String,
+    pub expr: Expr,
+    /// Whether to round the result to an integer value.
+    pub integer: bool,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Control {
+    /// Total number of objective evaluations, every replicate counted (SPOT `funEvals`).
+    pub fun_evals: usize,
+    pub noise: bool,
+    /// Evaluations of every *new* infill point when `noise` is on.
+    pub replicates: usize,
+    pub seed_spot: u64,
+    /// Base seed of objective evaluations: the r-th evaluation of a configuration gets
+    /// `seed_fun + r - 1`.
+    pub seed_fun: u64,
+    /// Wall-clock limit of the sequential phase, minutes (SPOT `time$maxTime`).
+    pub max_time: Option<f64>,
+    pub plots: bool,
+    /// Parallel evaluations; `None` means the command line decides (default 1).
+    pub jobs: Option<usize>,
+    /// Infill points proposed per iteration (1 is SPOT's behaviour).
+    pub batch: usize,
+    pub design: DesignControl,
+    pub model: ModelControl,
+    pub optimizer: OptimizerControl,
+    pub imputation: Imputation,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct DesignControl {
+    #[serde(rename = "type")]
+    pub kind: DesignKind,
+    /// Number of distinct configurations drawn (the defaults, if included, come on top).
+    pub size: usize,
+    pub replicates: usize,
+    /// Random LHDs tried for the maximin choice.
+    pub retries: usize,
+    /// Evaluate the spec's default configuration as a start point (SPOT's user `x`).
+    pub include_defaults: bool,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum DesignKind {
+    Lhd,
+    Uniform,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct ModelControl {
+    #[serde(rename = "type")]
+    pub kind: ModelKind,
+    pub target: Target,
+    pub use_lambda: bool,
+    pub reinterpolate: bool,
+    /// Search bounds of log10 θ (SPOT: thetaLower 1e-4, thetaUpper 1e2).
+    pub log10_theta: (f64, f64),
+    /// Search bounds of log10 λ (SPOT: lambdaLower −6, lambdaUpper 0).
+    pub log10_lambda: (f64, f64),
+    /// Likelihood evaluations per hyperparameter for the MLE (SPOT budgetAlgTheta, 200).
+    pub budget_per_parameter: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ModelKind {
+    Kriging,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Target {
+    /// Predicted mean.
+    Y,
+    /// Predicted standard deviation (maximized: pure exploration).
+    S,
+    /// Expected improvement, minimized as −log10(EI + tiny).
+    Ei,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct OptimizerControl {
+    #[serde(rename = "type")]
+    pub kind: OptimizerKind,
+    /// Surrogate evaluations per search.
+    pub fun_evals: usize,
+    /// DE population size (SPOT: 10 × dim).
+    pub population: usize,
+    /// DE weighting factor F.
+    pub f: f64,
+    /// DE crossover probability CR.
+    pub cr: f64,
+    /// Independent searches per infill; the best wins (SPOT multiStart).
+    pub restarts: usize,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum OptimizerKind {
+    /// Differential Evolution, DEoptim's local-to-best strategy (SPOT `optimDE`).
+    De,
+    /// Best of one maximin LHD of `fun_evals` points (SPOT's default `optimLHD`).
+    Lhd,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Imputation {
+    pub method: ImputeMethod,
+    /// Multiples of the standard deviation added as penalty (SPOT penaltyImputation, 3).
+    pub penalty: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum ImputeMethod {
+    /// max(y_ok) + penalty · sd(y_ok) (SPOT handleNAsMax)
+    Max,
+    /// mean(y_ok) + penalty · sd(y_ok) (SPOT handleNAsMean)
+    Mean,
+}
+
+/// The budget broken down, so `plan` shows where every evaluation goes before anything runs.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Budget {
+    pub fun_evals: usize,
+    /// Distinct configurations of the initial design (defaults included when asked for).
+    pub initial_configs: usize,
+    pub initial_replicates: usize,
+    /// initial_configs × initial_replicates.
+    pub initial_evaluations: usize,
+    /// fun_evals − initial_evaluations.
+    pub sequential_evaluations: usize,
+    /// Iterations the sequential budget allows when every proposal is a new point
+    /// (⌈sequential / (replicates · batch)⌉); re-proposed points make more.
+    pub max_iterations: usize,
+    /// Evaluations of the validation phase (tuned + default, replicates each).
+    pub validation_evaluations: usize,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Validation {
+    pub replicates: usize,
+    /// Fixed-variable overrides for the validation runs (e.g. `max_episodes = 100`).
+    pub fixed: IndexMap<String, Value>,
+    /// First seed of the validation runs. Replicate i of both configurations uses
+    /// `seed_start + i` (common random numbers); tuning seeds are all below it.
+    pub seed_start: u64,
+    pub severity: Severity,
+}
+
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct Severity {
+    pub alpha: f64,
+    pub beta: f64,
+    /// Relevant difference Δ in units of the objective; `None` derives nothing from power.
+    pub delta: Option<f64>,
+}
+
+/// Why a point could not be turned into parameters.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum DecodeError {
+    #[error("expected {expected} coordinates, got {got}")]
+    WrongLength { expected: usize, got: usize },
+    #[error("relative variable `{name}`: {source}")]
+    Relative {
+        name: String,
+        source: crate::expr::EvalError,
+    },
+}
+
+impl Plan {
+    /// Number of tuned variables (SPOT's `dim`, k).
+    pub fn dim(&self) -> usize {
+        self.dimensions.len()
+    }
+
+    /// Tuning-scale lower and upper bounds, in dimension order.
+    pub fn bounds(&self) -> (Vec<f64>, Vec<f64>) {
+        self.dimensions.iter().map(|d| (d.lower, d.upper)).unzip()
+    }
+
+    /// The default configuration in the tuning scale, if every dimension has a default.
+    pub fn default_x(&self) -> Option<Vec<f64>> {
+        self.dimensions
+            .iter()
+            .map(|d| d.default.as_ref().map(|v| v.tuning))
+            .collect()
+    }
+
+    /// Everything an objective receives for the tuning-scale point `x`: tuned variables decoded
+    /// to the natural scale, then the fixed variables (with `overrides` replacing some, as the
+    /// validation does), then the relative variables evaluated over all of those.
+    pub fn params(
+        &self,
+        x: &[f64],
+        overrides: Option<&IndexMap<String, Value>>,
+    ) -> Result<Params, DecodeError> {
+        if x.len() != self.dim() {
+            return Err(DecodeError::WrongLength {
+                expected: self.dim(),
+                got: x.len(),
+            });
+        }
+        let mut out = Params::new();
+        for (d, &v) in self.dimensions.iter().zip(x) {
+            out.insert(d.name.clone(), d.decode(v));
+        }
+        for (name, v) in &self.fixed {
+            let v = overrides.and_then(|o| o.get(name)).unwrap_or(v);
+            out.insert(name.clone(), v.clone());
+        }
+        for r in &self.relative {
+            let value = r
+                .expr
+                .eval(&|n| out.get(n).and_then(Value::as_f64))
+                .map_err(|source| DecodeError::Relative {
+                    name: r.name.clone(),
+                    source,
+                })?;
+            let value = if r.integer {
+                Value::Int(value.round_ties_even() as i64)
+            } else {
+                Value::Num(value)
+            };
+            out.insert(r.name.clone(), value);
+        }
+        Ok(out)
+    }
+
+    /// Rounds the integer and factor coordinates of a tuning-scale point in place, as SPOT's
+    /// `repairNonNumeric` does (R's round: half to even), and clamps them into the bounds.
+    pub fn repair(&self, x: &mut [f64]) {
+        for (d, v) in self.dimensions.iter().zip(x.iter_mut()) {
+            if d.var_type != VarType::Numeric {
+                *v = v.round_ties_even().clamp(d.lower, d.upper);
+            }
+        }
+    }
+}
+
+impl Dimension {
+    /// Decodes one tuning-scale coordinate into its natural-scale value.
+    ///
+    /// Integers and factor codes are rounded in the tuning scale first (the space where the type
+    /// is declared), then transformed; factor codes index the levels 1-based and are clamped
+    /// into range, so no coordinate can produce a missing level.
+    pub fn decode(&self, x: f64) -> Value {
+        match self.var_type {
+            VarType::Numeric => {
+                let v = self.transform.apply(x);
+                if self.transform.yields_integer() {
+                    Value::Int(v as i64)
+                } else {
+                    Value::Num(v)
+                }
+            }
+            VarType::Integer => {
+                let r = x.round_ties_even();
+                let v = self.transform.apply(r);
+                if self.transform == Transform::Id || self.transform.yields_integer() {
+                    Value::Int(v as i64)
+                } else {
+                    Value::Num(v)
+                }
+            }
+            VarType::Factor => {
+                let n = self.levels.len().max(1);
+                let code = (x.round_ties_even() as i64).clamp(1, n as i64) as usize;
+                self.levels
+                    .get(code - 1)
+                    .cloned()
+                    .unwrap_or(Value::Int(code as i64))
+            }
+        }
+    }
+}

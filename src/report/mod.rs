@@ -1,0 +1,1 @@
+//! Tables, SVG plots and the HTML report of a run folder (issue 5).

@@ -1,0 +1,1 @@
+//! Surrogate models: Kriging with nugget, prediction, expected improvement (issue 3).

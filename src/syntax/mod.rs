@@ -1,0 +1,1 @@
+//! Parsing: the TOML and `.spot` front ends, one AST (issue 2).
