@@ -2,20 +2,10 @@
 //!
 //! Placeholder: the protocol lands with issue 6.
 
-use super::{BuildError, Context, Objective, Schema};
+use super::{BuildError, Context, Objective};
 use crate::plan::Plan;
 
 pub const NAME: &str = "command";
-
-pub fn schema() -> Schema {
-    Schema {
-        name: NAME.into(),
-        description: "an external program speaking the spotlang JSON-lines protocol".into(),
-        params: Vec::new(),
-        vector: None,
-        open: true,
-    }
-}
 
 pub fn build(_plan: &Plan, _ctx: &Context) -> Result<Box<dyn Objective>, BuildError> {
     Err(BuildError::Unavailable {

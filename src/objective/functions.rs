@@ -2,7 +2,7 @@
 //!
 //! Placeholder: the implementations land with the engine (issue 3).
 
-use super::{Objective, Schema};
+use super::Objective;
 
 pub const NAMES: &[&str] = &[
     "sphere",
@@ -14,10 +14,6 @@ pub const NAMES: &[&str] = &[
     "hartmann6",
     "hartmann6_noisy",
 ];
-
-pub fn schema(_name: &str) -> Option<Schema> {
-    None
-}
 
 pub fn build(_name: &str) -> Option<Box<dyn Objective>> {
     None

@@ -9,6 +9,7 @@
 pub mod command;
 pub mod functions;
 pub mod pendulum;
+pub mod schemas;
 
 use crate::plan::Plan;
 use crate::value::{Params, Value};
@@ -205,15 +206,10 @@ pub fn names() -> Vec<&'static str> {
     v
 }
 
-/// The schema of a built-in objective.
+/// The schema of a built-in objective (all of them live in [`schemas`], so the checker's view
+/// of what an objective accepts is reviewable in one file).
 pub fn schema(name: &str) -> Option<Schema> {
-    if name == pendulum::NAME {
-        Some(pendulum::schema())
-    } else if name == command::NAME {
-        Some(command::schema())
-    } else {
-        functions::schema(name)
-    }
+    schemas::schema(name)
 }
 
 /// Builds the objective a plan names.

@@ -2,7 +2,7 @@
 //!
 //! Placeholder: the environment and agent land with issue 4.
 
-use super::{EvalError, Evaluation, Objective, Schema};
+use super::{EvalError, Evaluation, Objective};
 use crate::value::Params;
 
 pub const NAME: &str = "ddpg_pendulum";
@@ -12,16 +12,6 @@ pub const NAME: &str = "ddpg_pendulum";
 pub struct Pendulum {
     theta: f64,
     theta_dot: f64,
-}
-
-pub fn schema() -> Schema {
-    Schema {
-        name: NAME.into(),
-        description: "DDPG (Keras tutorial) on the inverted pendulum".into(),
-        params: Vec::new(),
-        vector: None,
-        open: false,
-    }
 }
 
 pub struct DdpgPendulum;
