@@ -1,0 +1,274 @@
+//! Dense layers over a flat parameter vector, batched forward and backward passes in f32.
+//!
+//! A network's weights live in one `Vec<f32>` (each layer a kernel `inputs × outputs`,
+//! row-major as Keras stores it, then its bias), so Adam and the soft target update are single
+//! loops over a slice and a target network is a `copy_from_slice`.
+
+use super::gemm::{View, gemm};
+
+/// Activation of a Dense layer, as Keras defines it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Activation {
+    Linear,
+    Relu,
+    /// `x · sigmoid(x)` (Keras' `swish`, β = 1).
+    Swish,
+    Sigmoid,
+    Tanh,
+}
+
+#[inline]
+fn sigmoid(x: f32) -> f32 {
+    1.0 / (1.0 + (-x).exp())
+}
+
+impl Activation {
+    /// The activations a user may choose for the hidden layers.
+    pub const HIDDEN: [(&'static str, Activation); 3] = [
+        ("relu", Activation::Relu),
+        ("swish", Activation::Swish),
+        ("sigmoid", Activation::Sigmoid),
+    ];
+
+    pub fn hidden(name: &str) -> Option<Activation> {
+        Self::HIDDEN
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|&(_, a)| a)
+    }
+
+    /// Whether the backward pass needs more than the output: swish keeps sigmoid(z).
+    fn needs_aux(self) -> bool {
+        self == Activation::Swish
+    }
+
+    /// f(z), and the auxiliary value the derivative needs (sigmoid(z) for swish, else 0).
+    #[inline]
+    pub fn apply(self, z: f32) -> (f32, f32) {
+        match self {
+            Activation::Linear => (z, 0.0),
+            Activation::Relu => (z.max(0.0), 0.0),
+            Activation::Swish => {
+                let s = sigmoid(z);
+                (z * s, s)
+            }
+            Activation::Sigmoid => (sigmoid(z), 0.0),
+            Activation::Tanh => (z.tanh(), 0.0),
+        }
+    }
+
+    /// f'(z) from the output `a` and the auxiliary value.
+    #[inline]
+    pub fn derivative(self, a: f32, aux: f32) -> f32 {
+        match self {
+            Activation::Linear => 1.0,
+            // Keras' relu gradient at 0 is 0
+            Activation::Relu => {
+                if a > 0.0 {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            // d/dz z·s(z) = s + z·s·(1 − s) = s + a·(1 − s)
+            Activation::Swish => aux + a * (1.0 - aux),
+            Activation::Sigmoid => a * (1.0 - a),
+            Activation::Tanh => 1.0 - a * a,
+        }
+    }
+}
+
+/// One Dense layer: where its kernel and bias sit in the network's parameter vector.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Dense {
+    pub inputs: usize,
+    pub outputs: usize,
+    /// Offset of the kernel (`inputs × outputs`, row-major) in the parameter vector.
+    pub offset: usize,
+    pub act: Activation,
+}
+
+/// What a forward pass keeps for the backward pass: the outputs and, for swish, sigmoid(z).
+#[derive(Debug, Clone, Default)]
+pub struct Cache {
+    pub out: Vec<f32>,
+    pub aux: Vec<f32>,
+}
+
+impl Dense {
+    pub fn new(inputs: usize, outputs: usize, offset: usize, act: Activation) -> Dense {
+        Dense {
+            inputs,
+            outputs,
+            offset,
+            act,
+        }
+    }
+
+    pub fn len(&self) -> usize {
+        self.inputs * self.outputs + self.outputs
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Offset just past this layer's parameters.
+    pub fn end(&self) -> usize {
+        self.offset + self.len()
+    }
+
+    pub fn kernel<'a>(&self, params: &'a [f32]) -> &'a [f32] {
+        &params[self.offset..self.offset + self.inputs * self.outputs]
+    }
+
+    pub fn bias<'a>(&self, params: &'a [f32]) -> &'a [f32] {
+        &params[self.offset + self.inputs * self.outputs..self.end()]
+    }
+
+    /// A cache sized for `rows` samples.
+    pub fn cache(&self, rows: usize) -> Cache {
+        Cache {
+            out: vec![0.0; rows * self.outputs],
+            aux: if self.act.needs_aux() {
+                vec![0.0; rows * self.outputs]
+            } else {
+                Vec::new()
+            },
+        }
+    }
+
+    /// `out = f(x·W + b)` for `rows` samples (x row-major, `inputs` wide).
+    pub fn forward(&self, params: &[f32], x: &[f32], rows: usize, cache: &mut Cache) {
+        let (o, act) = (self.outputs, self.act);
+        let out = &mut cache.out[..rows * o];
+        gemm(
+            rows,
+            self.inputs,
+            o,
+            View::rows(x, self.inputs),
+            View::rows(self.kernel(params), o),
+            out,
+            o,
+            false,
+        );
+        let bias = self.bias(params);
+        if act.needs_aux() {
+            let aux = &mut cache.aux[..rows * o];
+            for (row, aux_row) in out.chunks_exact_mut(o).zip(aux.chunks_exact_mut(o)) {
+                for ((v, s), b) in row.iter_mut().zip(aux_row.iter_mut()).zip(bias) {
+                    (*v, *s) = act.apply(*v + b);
+                }
+            }
+        } else {
+            for row in out.chunks_exact_mut(o) {
+                for (v, b) in row.iter_mut().zip(bias) {
+                    *v = act.apply(*v + b).0;
+                }
+            }
+        }
+    }
+
+    /// Turns the gradient w.r.t. the outputs into the gradient w.r.t. the pre-activations, in
+    /// place.
+    pub fn output_to_preactivation(&self, cache: &Cache, rows: usize, d: &mut [f32]) {
+        let n = rows * self.outputs;
+        let act = self.act;
+        match act {
+            Activation::Linear => {}
+            Activation::Swish => {
+                for ((g, a), s) in d[..n].iter_mut().zip(&cache.out[..n]).zip(&cache.aux[..n]) {
+                    *g *= act.derivative(*a, *s);
+                }
+            }
+            _ => {
+                for (g, a) in d[..n].iter_mut().zip(&cache.out[..n]) {
+                    *g *= act.derivative(*a, 0.0);
+                }
+            }
+        }
+    }
+
+    /// Kernel and bias gradients from the pre-activation gradient `dz` and the input `x`,
+    /// written (not added) into this layer's slots of the gradient vector.
+    pub fn param_grads(&self, x: &[f32], dz: &[f32], rows: usize, grads: &mut [f32]) {
+        let (i, o) = (self.inputs, self.outputs);
+        let (kernel, bias) = grads[self.offset..self.end()].split_at_mut(i * o);
+        // dW = xᵀ · dz
+        gemm(
+            i,
+            rows,
+            o,
+            View::transposed(x, i),
+            View::rows(dz, o),
+            kernel,
+            o,
+            false,
+        );
+        bias.fill(0.0);
+        for row in dz[..rows * o].chunks_exact(o) {
+            for (b, g) in bias.iter_mut().zip(row) {
+                *b += g;
+            }
+        }
+    }
+
+    /// Input gradient `dx = dz · Wᵀ` restricted to the input columns `cols` (e.g. the action
+    /// half of the critic's concatenation); `dx` is row-major, `cols.len()` wide.
+    pub fn input_grads(
+        &self,
+        params: &[f32],
+        dz: &[f32],
+        rows: usize,
+        cols: std::ops::Range<usize>,
+        dx: &mut [f32],
+    ) {
+        let o = self.outputs;
+        let width = cols.len();
+        let kernel = self.kernel(params);
+        // rows `cols` of W, seen transposed: element (j, c) = W[(cols.start + c)·o + j]
+        let w_t = View {
+            data: &kernel[cols.start * o..cols.end * o],
+            rs: 1,
+            cs: o,
+        };
+        gemm(rows, o, width, View::rows(dz, o), w_t, dx, width, false);
+    }
+}
+
+/// Glorot-uniform limit √(6 / (fan_in + fan_out)), Keras' default kernel initializer.
+pub fn glorot_limit(inputs: usize, outputs: usize) -> f32 {
+    (6.0 / (inputs + outputs) as f64).sqrt() as f32
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn glorot_limits_match_the_reference_note() {
+        for (i, o, want) in [
+            (3, 256, 0.1522),
+            (256, 256, 0.10825),
+            (256, 1, 0.15279),
+            (3, 16, 0.56195),
+            (16, 32, 0.35355),
+            (1, 32, 0.4264),
+            (64, 256, 0.13693),
+        ] {
+            assert!((glorot_limit(i, o) - want).abs() < 6e-5, "{i}->{o}");
+        }
+    }
+
+    #[test]
+    fn activations_match_their_definitions() {
+        assert_eq!(Activation::Relu.apply(-1.5).0, 0.0);
+        assert_eq!(Activation::Relu.apply(2.5).0, 2.5);
+        let (a, s) = Activation::Swish.apply(1.0);
+        assert!((s - 0.731_058_6).abs() < 1e-6 && (a - 0.731_058_6).abs() < 1e-6);
+        assert!((Activation::Sigmoid.apply(-2.0).0 - 0.119_202_92).abs() < 1e-7);
+        assert!((Activation::Tanh.apply(0.5).0 - 0.462_117_16).abs() < 1e-7);
+        assert_eq!(Activation::hidden("swish"), Some(Activation::Swish));
+        assert_eq!(Activation::hidden("tanh"), None);
+    }
+}
