@@ -185,3 +185,51 @@ fn defaults_learn_as_the_references_do() {
     assert!(t.abs() < 2.9, "mean {mean:.2} sd {sd:.2}: t = {t:.2}");
     assert!(sd > 5.0 && sd < 100.0, "seed spread {sd:.2}");
 }
+
+fn spotlang(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_spotlang"))
+        .args(args)
+        .output()
+        .expect("the spotlang binary runs")
+}
+
+#[test]
+fn eval_prints_the_value_alone_and_returns_on_stderr() {
+    let out = spotlang(&[
+        "eval",
+        "ddpg_pendulum",
+        "num_hidden=8",
+        "max_episodes=2",
+        "activation=sigmoid",
+        "--seed",
+        "5",
+        "--verbose",
+    ]);
+    assert!(out.status.success(), "{out:?}");
+    let stdout = String::from_utf8(out.stdout).expect("utf-8");
+    let printed: f64 = stdout.trim().parse().expect("stdout is the value alone");
+    let p = params(&[
+        ("num_hidden", Value::Int(8)),
+        ("max_episodes", Value::Int(2)),
+        ("activation", Value::Str("sigmoid".into())),
+    ]);
+    let direct = DdpgPendulum.evaluate(&p, 5).expect("valid");
+    assert_eq!(printed.to_bits(), direct.y.to_bits());
+    let stderr = String::from_utf8(out.stderr).expect("utf-8");
+    let episodes = stderr.lines().filter(|l| l.starts_with("episode")).count();
+    assert_eq!(episodes, 2, "{stderr}");
+}
+
+#[test]
+fn eval_rejects_bad_input_with_usage_exit_code() {
+    for args in [
+        &["eval", "ddpg_pendulum", "gamma=2"][..],
+        &["eval", "ddpg_pendulum", "num_hidden"],
+        &["eval", "no_such_objective"],
+    ] {
+        let out = spotlang(args);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {out:?}");
+        assert!(out.stdout.is_empty());
+        assert!(!out.stderr.is_empty());
+    }
+}

@@ -224,6 +224,21 @@ pub fn build(plan: &Plan, ctx: &Context) -> Result<Box<dyn Objective>, BuildErro
     }
 }
 
+/// Builds a built-in objective by name alone, for `spotlang eval`. `command` needs a spec (its
+/// program and protocol) and is refused here.
+pub fn build_by_name(name: &str, _ctx: &Context) -> Result<Box<dyn Objective>, BuildError> {
+    if name == pendulum::NAME {
+        Ok(Box::new(pendulum::DdpgPendulum))
+    } else if name == command::NAME {
+        Err(BuildError::Unavailable {
+            name: name.into(),
+            reason: "it needs a spec naming its program; evaluate it with `spotlang run`".into(),
+        })
+    } else {
+        functions::build(name).ok_or_else(|| BuildError::Unknown(name.to_string()))
+    }
+}
+
 /// Reads a numeric parameter, falling back to the schema's default; for objectives' own use.
 pub fn get_f64(params: &Params, name: &str, default: Option<f64>) -> Result<f64, EvalError> {
     match params.get(name) {
