@@ -10,50 +10,142 @@
 use spotlang::objective::Objective;
 use spotlang::objective::pendulum::DdpgPendulum;
 use spotlang::objective::pendulum::agent::{BATCH, Config, Ddpg, flops_per_step};
-use spotlang::objective::pendulum::gemm::{View, gemm};
+use spotlang::objective::pendulum::gemm::{View, gemm, kernel, padded};
 use spotlang::objective::pendulum::layers::Activation;
 use spotlang::value::{Params, Value};
 use std::hint::black_box;
 use std::time::Instant;
+
+/// CPU time of this thread in seconds (Linux `schedstat`), so that the figures say what a
+/// core spent on the work, not how long the shared machine made it wait; `None` elsewhere.
+fn cpu_seconds() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns / 1e9)
+}
+
+/// A stopwatch for both clocks.
+struct Clock {
+    wall: Instant,
+    cpu: Option<f64>,
+}
+
+impl Clock {
+    fn start() -> Clock {
+        Clock {
+            wall: Instant::now(),
+            cpu: cpu_seconds(),
+        }
+    }
+
+    /// (wall, cpu) seconds since start; cpu falls back to wall.
+    fn read(&self) -> (f64, f64) {
+        let wall = self.wall.elapsed().as_secs_f64();
+        let cpu = match (self.cpu, cpu_seconds()) {
+            (Some(a), Some(b)) => b - a,
+            _ => wall,
+        };
+        (wall, cpu)
+    }
+}
 
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
 }
 
-fn bench_gemm() {
-    println!("## gemm (matrixmultiply sgemm), GFLOP/s: best / median of 7 × 200 calls");
-    let h = 256;
-    let x = vec![0.5f32; BATCH * h];
-    let w = vec![0.25f32; h * h];
-    let mut out = vec![0.0f32; h * h];
-    let shapes: [(&str, usize, usize, usize, bool); 3] = [
-        ("forward  x·W     64×256·256×256", BATCH, h, h, false),
-        ("weights  xᵀ·dz   256×64·64×256", h, BATCH, h, true),
-        ("inputs   dz·Wᵀ   64×256·256×256", BATCH, h, h, false),
-    ];
-    for (name, m, k, n, xt) in shapes {
-        let mut rates = Vec::new();
-        for _ in 0..7 {
-            let t = Instant::now();
-            for _ in 0..200 {
-                let a = if xt {
-                    View::transposed(&x, h)
-                } else {
-                    View::rows(&x, k)
-                };
-                let b = if name.starts_with("inputs") {
-                    View::transposed(&w, n)
-                } else {
-                    View::rows(&w, n)
-                };
-                gemm(m, k, n, a, b, &mut out, n, false);
-                black_box(&out);
-            }
-            rates.push(200.0 * 2.0 * (m * k * n) as f64 / t.elapsed().as_secs_f64() / 1e9);
+/// GFLOP/s of `f` (2·m·k·n FLOP per call) by CPU time: best and median of 7 rounds of 200.
+fn rate(flop: f64, mut f: impl FnMut()) -> (f64, f64) {
+    let mut rates = Vec::new();
+    for _ in 0..7 {
+        let t = Clock::start();
+        for _ in 0..200 {
+            f();
         }
-        let best = rates.iter().cloned().fold(0.0, f64::max);
-        println!("{name}: {best:6.1} / {:6.1}", median(&mut rates));
+        rates.push(200.0 * flop / t.read().1 / 1e9);
+    }
+    let best = rates.iter().cloned().fold(0.0, f64::max);
+    (best, median(&mut rates))
+}
+
+fn bench_gemm() {
+    println!(
+        "## gemm on the H = 256 layer shapes, GFLOP/s (CPU time) best / median of 7 × 200 calls"
+    );
+    println!(
+        "(kernel: {:?}; matrixmultiply's sgemm for comparison, which allocates per call)",
+        kernel()
+    );
+    let (h, b) = (256, BATCH);
+    let w: Vec<f32> = (0..h * h).map(|i| (i as f32 * 0.1).sin()).collect();
+    let xt: Vec<f32> = (0..h * b).map(|i| (i as f32 * 0.3).cos()).collect();
+    // dz batch-major, with the padded row stride the layers use
+    let ld = padded(h);
+    let dz: Vec<f32> = (0..ld * b).map(|i| (i as f32 * 0.7).sin()).collect();
+    let mut out = vec![0.0f32; h * h];
+    let flop = 2.0 * (h * h * b) as f64;
+    // (name, m, k, n, A, B, row stride of B); element (i, l) of A is A.data[i·rs + l·cs]
+    type Case<'a> = (&'a str, usize, usize, usize, View<'a>, &'a [f32], usize);
+    let cases: [Case; 3] = [
+        (
+            "forward  zᵀ = Wᵀ·xᵀ  (256×256·256×64)",
+            h,
+            h,
+            b,
+            View::transposed(&w, h),
+            &xt,
+            b,
+        ),
+        (
+            "weights  dW = x·dz   (256×64·64×256)",
+            h,
+            b,
+            h,
+            View::rows(&xt, b),
+            &dz,
+            ld,
+        ),
+        (
+            "inputs   dxᵀ = W·dzᵀ (256×256·256×64)",
+            h,
+            h,
+            b,
+            View::rows(&w, h),
+            &xt,
+            b,
+        ),
+    ];
+    for (name, m, k, n, a, bm, ldb) in cases {
+        let ours = rate(flop, || {
+            gemm(m, k, n, a, bm, ldb, &mut out, n, false);
+            black_box(&out);
+        });
+        let mm = rate(flop, || {
+            // SAFETY: the same in-bounds shapes as the call above.
+            unsafe {
+                matrixmultiply::sgemm(
+                    m,
+                    k,
+                    n,
+                    1.0,
+                    a.data.as_ptr(),
+                    a.rs as isize,
+                    a.cs as isize,
+                    bm.as_ptr(),
+                    ldb as isize,
+                    1,
+                    0.0,
+                    out.as_mut_ptr(),
+                    n as isize,
+                    1,
+                );
+            }
+            black_box(&out);
+        });
+        println!(
+            "{name}: ours {:6.1} / {:6.1}   matrixmultiply {:6.1} / {:6.1}",
+            ours.0, ours.1, mm.0, mm.1
+        );
     }
 }
 
@@ -61,12 +153,16 @@ fn bench_steps() {
     println!(
         "## training steps (one env step = policy forward + critic and actor update at batch 64)"
     );
-    println!("H    act    s/episode(best)  s/episode(median)  steps/s(best)  GFLOP/s(best)");
+    println!(
+        "s/episode by CPU time (best, median) and by wall clock (best); steps/s and GFLOP/s from the best CPU time"
+    );
+    println!("H    act     cpu best  cpu median  wall best  steps/s  GFLOP/s");
     for (h, act, episodes) in [
         (8, Activation::Relu, 10),
         (64, Activation::Relu, 6),
         (64, Activation::Swish, 4),
         (256, Activation::Relu, 4),
+        (256, Activation::Swish, 2),
     ] {
         let cfg = Config {
             num_hidden: h,
@@ -75,17 +171,20 @@ fn bench_steps() {
         };
         let mut agent = Ddpg::new(cfg, 1);
         black_box(agent.episode()); // warm-up
-        let mut secs = Vec::new();
+        let (mut cpu, mut wall) = (Vec::new(), Vec::new());
         for _ in 0..episodes {
-            let t = Instant::now();
+            let t = Clock::start();
             black_box(agent.episode());
-            secs.push(t.elapsed().as_secs_f64());
+            let (w, c) = t.read();
+            wall.push(w);
+            cpu.push(c);
         }
-        let best = secs.iter().cloned().fold(f64::INFINITY, f64::min);
-        let med = median(&mut secs);
+        let best = cpu.iter().cloned().fold(f64::INFINITY, f64::min);
+        let wall_best = wall.iter().cloned().fold(f64::INFINITY, f64::min);
+        let med = median(&mut cpu);
         let steps = 200.0 / best;
         println!(
-            "{h:<4} {:<6} {best:15.4}  {med:17.4}  {steps:13.0}  {:13.1}",
+            "{h:<4} {:<7} {best:8.4}  {med:10.4}  {wall_best:9.4}  {steps:7.0}  {:7.1}",
             format!("{act:?}").to_lowercase(),
             flops_per_step(h) * steps / 1e9
         );

@@ -8,7 +8,8 @@ use super::nets::OBS;
 /// One stored transition: s (3), a, r, s′ (3).
 const ROW: usize = 2 * OBS + 2;
 
-/// A minibatch, laid out as the networks read it (row-major, f32).
+/// A minibatch, laid out as the networks read it: feature-major (observation component c of
+/// sample r at `c * rows + r`), f32.
 #[derive(Debug, Clone)]
 pub struct Batch {
     pub obs: Vec<f32>,
@@ -79,10 +80,13 @@ impl Replay {
         for r in 0..batch.rows() {
             let i = rng.random_range(0..n);
             let row = &self.data[i * ROW..(i + 1) * ROW];
-            batch.obs[r * OBS..(r + 1) * OBS].copy_from_slice(&row[..OBS]);
+            let rows = batch.rows();
+            for c in 0..OBS {
+                batch.obs[c * rows + r] = row[c];
+                batch.next_obs[c * rows + r] = row[OBS + 2 + c];
+            }
             batch.action[r] = row[OBS];
             batch.reward[r] = row[OBS + 1];
-            batch.next_obs[r * OBS..(r + 1) * OBS].copy_from_slice(&row[OBS + 2..]);
         }
     }
 }
@@ -103,7 +107,15 @@ mod tests {
         // one transition: 64 copies of it
         assert!(batch.action.iter().all(|&a| a == 0.5));
         assert!(batch.reward.iter().all(|&r| r == -1.0));
-        assert_eq!(&batch.next_obs[3..6], &[0.0, 1.0, 0.0]);
+        // feature-major: component c of sample r at c·64 + r
+        assert_eq!(
+            [
+                batch.next_obs[5],
+                batch.next_obs[64 + 5],
+                batch.next_obs[128 + 5]
+            ],
+            [0.0, 1.0, 0.0]
+        );
         for k in 1..5 {
             buf.record(&[k as f32; 3], f64::from(k), 0.0, &[0.0; 3]);
         }
@@ -115,7 +127,8 @@ mod tests {
         seen.dedup();
         assert_eq!(seen, vec![2.0, 3.0, 4.0]);
         for r in 0..64 {
-            assert_eq!(batch.obs[r * 3], batch.action[r]);
+            assert_eq!(batch.obs[r], batch.action[r]);
+            assert_eq!(batch.obs[128 + r], batch.action[r]);
         }
     }
 }

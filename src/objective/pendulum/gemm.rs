@@ -1,9 +1,17 @@
-//! The one matrix product the agent needs, `C ← A·B (+ C)`, on strided f32 slices.
+//! The one matrix product the agent needs, `C ← A·B (+ C)`, allocation-free.
 //!
-//! Backed by the `matrixmultiply` crate: it packs both operands, so transposes cost nothing
-//! beyond a stride, and it picks its AVX-512 / AVX2+FMA micro-kernel by runtime feature
-//! detection, so the binary still runs on machines without them. Chosen by measurement
-//! (`cargo bench --bench ddpg -- gemm`); see the bench for the figures.
+//! Every product in the networks is arranged so that B's rows and C's rows are contiguous
+//! while A may have any strides (A is only read one element at a time and broadcast). With
+//! activations stored feature-major (a row per unit, the batch of 64 along the row), the
+//! forward pass, the input gradients and the weight gradients all fit that form (see
+//! `layers.rs`), and a row of B or C is exactly the 64-sample batch: four AVX-512 vectors.
+//!
+//! The AVX-512 kernel is chosen at run time by CPU feature detection, so the binary still runs
+//! (on the portable loop) on machines without it. It replaced `matrixmultiply`'s sgemm, which
+//! was as fast on these shapes but allocates its packing buffers on every call (see
+//! `cargo bench --bench ddpg -- gemm`).
+
+use std::sync::OnceLock;
 
 /// A read-only strided matrix view: element (i, j) is `data[i * rs + j * cs]`.
 #[derive(Clone, Copy)]
@@ -37,48 +45,272 @@ impl<'a> View<'a> {
     }
 }
 
-/// `C[m×n] ← A[m×k]·B[k×n]`, or `C ← C + A·B` with `accumulate`; C is row-major with row
-/// stride `c_rs` (≥ n), so a product can write into a column block of a wider matrix.
+/// Which kernel runs.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kernel {
+    Avx512,
+    Portable,
+}
+
+/// The fastest kernel this CPU supports (detected once).
+pub fn kernel() -> Kernel {
+    static K: OnceLock<Kernel> = OnceLock::new();
+    *K.get_or_init(|| {
+        #[cfg(target_arch = "x86_64")]
+        if std::arch::is_x86_feature_detected!("avx512f") {
+            return Kernel::Avx512;
+        }
+        Kernel::Portable
+    })
+}
+
+/// `C[m×n] ← A[m×k]·B[k×n]`, or `C ← C + A·B` with `accumulate`. B and C are row-major with
+/// row strides `ldb ≥ n` and `ldc ≥ n`.
 #[allow(clippy::too_many_arguments)]
 pub fn gemm(
     m: usize,
     k: usize,
     n: usize,
     a: View<'_>,
-    b: View<'_>,
+    b: &[f32],
+    ldb: usize,
     c: &mut [f32],
-    c_rs: usize,
+    ldc: usize,
     accumulate: bool,
 ) {
-    assert!(a.fits(m, k) && b.fits(k, n), "gemm operand out of bounds");
-    assert!(
-        m == 0 || n == 0 || (c_rs >= n && (m - 1) * c_rs + n <= c.len()),
-        "gemm output out of bounds"
-    );
+    gemm_with(kernel(), m, k, n, a, b, ldb, c, ldc, accumulate);
+}
+
+/// [`gemm`] on a chosen kernel (for tests and benchmarks).
+#[allow(clippy::too_many_arguments)]
+pub fn gemm_with(
+    kern: Kernel,
+    m: usize,
+    k: usize,
+    n: usize,
+    a: View<'_>,
+    b: &[f32],
+    ldb: usize,
+    c: &mut [f32],
+    ldc: usize,
+    accumulate: bool,
+) {
     if m == 0 || n == 0 {
         return;
     }
-    let beta = if accumulate { 1.0 } else { 0.0 };
-    // SAFETY: the asserts above keep every index the product touches inside the three slices
-    // (the largest reached index is (rows−1)·rs + (cols−1)·cs); `c` is borrowed mutably, so it
-    // cannot alias `a` or `b`.
-    unsafe {
-        matrixmultiply::sgemm(
-            m,
-            k,
-            n,
-            1.0,
-            a.data.as_ptr(),
-            a.rs as isize,
-            a.cs as isize,
-            b.data.as_ptr(),
-            b.rs as isize,
-            b.cs as isize,
-            beta,
-            c.as_mut_ptr(),
-            c_rs as isize,
-            1,
-        );
+    assert!(a.fits(m, k), "gemm: A out of bounds");
+    assert!(
+        k == 0 || (ldb >= n && (k - 1) * ldb + n <= b.len()),
+        "gemm: B out of bounds"
+    );
+    assert!(
+        ldc >= n && (m - 1) * ldc + n <= c.len(),
+        "gemm: C out of bounds"
+    );
+    match kern {
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512 if kernel() == Kernel::Avx512 => {
+            // SAFETY: AVX-512F is present (checked just above); the asserts keep every index
+            // the kernel touches inside the slices (A up to (m−1)·rs + (k−1)·cs, B up to
+            // (k−1)·ldb + n − 1, C up to (m−1)·ldc + n − 1; tails use masked loads/stores).
+            unsafe { avx512::gemm(m, k, n, a, b, ldb, c, ldc, accumulate) }
+        }
+        _ => portable(m, k, n, a, b, ldb, c, ldc, accumulate),
+    }
+}
+
+#[allow(clippy::too_many_arguments)]
+fn portable(
+    m: usize,
+    k: usize,
+    n: usize,
+    a: View<'_>,
+    b: &[f32],
+    ldb: usize,
+    c: &mut [f32],
+    ldc: usize,
+    accumulate: bool,
+) {
+    for i in 0..m {
+        let crow = &mut c[i * ldc..i * ldc + n];
+        if !accumulate {
+            crow.fill(0.0);
+        }
+        for l in 0..k {
+            let x = a.data[i * a.rs + l * a.cs];
+            let brow = &b[l * ldb..l * ldb + n];
+            for (cv, bv) in crow.iter_mut().zip(brow) {
+                *cv += x * bv;
+            }
+        }
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx512 {
+    use super::View;
+    use std::arch::x86_64::*;
+
+    /// Rows of C per register tile; with four 16-lane vectors per row that is 16 accumulators.
+    const MR: usize = 4;
+    /// Depth of one pass over B, so that a 64-wide block of B (32 KiB) stays in L1.
+    const KC: usize = 128;
+
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx512f")]
+    pub(super) unsafe fn gemm(
+        m: usize,
+        k: usize,
+        n: usize,
+        a: View<'_>,
+        b: &[f32],
+        ldb: usize,
+        c: &mut [f32],
+        ldc: usize,
+        accumulate: bool,
+    ) {
+        let (ap, bp, cp) = (a.data.as_ptr(), b.as_ptr(), c.as_mut_ptr());
+        if k == 0 && !accumulate {
+            for i in 0..m {
+                c[i * ldc..i * ldc + n].fill(0.0);
+            }
+            return;
+        }
+        let mut k0 = 0;
+        while k0 < k.max(1) {
+            let kc = KC.min(k - k0);
+            let acc = accumulate || k0 > 0;
+            let mut j0 = 0;
+            while j0 < n {
+                let w = (n - j0).min(64);
+                let nv = w.div_ceil(16);
+                let tail = w - 16 * (nv - 1);
+                let mask: __mmask16 = if tail == 16 {
+                    0xffff
+                } else {
+                    (1u16 << tail) - 1
+                };
+                let mut i0 = 0;
+                while i0 < m {
+                    let mr = (m - i0).min(MR);
+                    // SAFETY (for the pointer offsets): the caller's bounds checks cover every
+                    // (i0 + r, k0 + l, j0 + lane) with r < mr, l < kc, lane < w.
+                    unsafe {
+                        let a0 = ap.add(i0 * a.rs + k0 * a.cs);
+                        let b0 = bp.add(k0 * ldb + j0);
+                        let c0 = cp.add(i0 * ldc + j0);
+                        let args = (kc, a0, a.rs, a.cs, b0, ldb, c0, ldc, mask, acc);
+                        match (mr, nv) {
+                            (4, 4) => tile::<4, 4>(args),
+                            (4, 3) => tile::<4, 3>(args),
+                            (4, 2) => tile::<4, 2>(args),
+                            (4, 1) => tile::<4, 1>(args),
+                            (3, 4) => tile::<3, 4>(args),
+                            (3, 3) => tile::<3, 3>(args),
+                            (3, 2) => tile::<3, 2>(args),
+                            (3, 1) => tile::<3, 1>(args),
+                            (2, 4) => tile::<2, 4>(args),
+                            (2, 3) => tile::<2, 3>(args),
+                            (2, 2) => tile::<2, 2>(args),
+                            (2, 1) => tile::<2, 1>(args),
+                            (1, 4) => tile::<1, 4>(args),
+                            (1, 3) => tile::<1, 3>(args),
+                            (1, 2) => tile::<1, 2>(args),
+                            _ => tile::<1, 1>(args),
+                        }
+                    }
+                    i0 += mr;
+                }
+                j0 += w;
+            }
+            k0 += KC;
+            if k == 0 {
+                break;
+            }
+        }
+    }
+
+    type TileArgs = (
+        usize,
+        *const f32,
+        usize,
+        usize,
+        *const f32,
+        usize,
+        *mut f32,
+        usize,
+        __mmask16,
+        bool,
+    );
+
+    /// One `R × 16·V` tile of C over `kc` steps; the last vector of each row is masked.
+    #[inline]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn tile<const R: usize, const V: usize>(args: TileArgs) {
+        let (kc, a, rsa, csa, b, ldb, c, ldc, mask, accumulate) = args;
+        let mut acc = [[_mm512_setzero_ps(); V]; R];
+        // SAFETY: in-bounds by the caller's contract; the last vector is loaded and stored
+        // under `mask`, so lanes past the matrix are never touched.
+        unsafe {
+            for l in 0..kc {
+                let brow = b.add(l * ldb);
+                let mut bv = [_mm512_setzero_ps(); V];
+                for (v, x) in bv.iter_mut().enumerate() {
+                    *x = if v + 1 == V {
+                        _mm512_maskz_loadu_ps(mask, brow.add(16 * v))
+                    } else {
+                        _mm512_loadu_ps(brow.add(16 * v))
+                    };
+                }
+                for (r, row) in acc.iter_mut().enumerate() {
+                    let av = _mm512_set1_ps(*a.add(r * rsa + l * csa));
+                    for (x, y) in row.iter_mut().zip(&bv) {
+                        *x = _mm512_fmadd_ps(av, *y, *x);
+                    }
+                }
+            }
+            for (r, row) in acc.iter().enumerate() {
+                let crow = c.add(r * ldc);
+                for (v, x) in row.iter().enumerate() {
+                    let p = crow.add(16 * v);
+                    let m = if v + 1 == V { mask } else { 0xffff };
+                    let out = if accumulate {
+                        _mm512_add_ps(*x, _mm512_maskz_loadu_ps(m, p))
+                    } else {
+                        *x
+                    };
+                    _mm512_mask_storeu_ps(p, m, out);
+                }
+            }
+        }
+    }
+}
+
+/// `dst[c·ld + r] = src[r·cols + c]`: the transpose of a `rows × cols` row-major `src`, with
+/// row stride `ld ≥ rows`.
+pub fn transpose(src: &[f32], rows: usize, cols: usize, dst: &mut [f32], ld: usize) {
+    assert!(ld >= rows && src.len() >= rows * cols);
+    assert!(cols == 0 || dst.len() >= (cols - 1) * ld + rows);
+    const BLOCK: usize = 16;
+    for r0 in (0..rows).step_by(BLOCK) {
+        for c0 in (0..cols).step_by(BLOCK) {
+            for r in r0..(r0 + BLOCK).min(rows) {
+                for c in c0..(c0 + BLOCK).min(cols) {
+                    dst[c * ld + r] = src[r * cols + c];
+                }
+            }
+        }
+    }
+}
+
+/// A row stride for a matrix `width` floats wide that is not a multiple of 1 KiB, so that
+/// walking down a column of it does not map every row onto the same few L1 cache sets (with
+/// H = 256 a plain stride made the weight-gradient product a third slower).
+pub fn padded(width: usize) -> usize {
+    if width >= 64 && width.is_power_of_two() {
+        width + 16
+    } else {
+        width
     }
 }
 
@@ -86,12 +318,12 @@ pub fn gemm(
 mod tests {
     use super::*;
 
-    fn naive(m: usize, k: usize, n: usize, a: View, b: View) -> Vec<f32> {
+    fn naive(m: usize, k: usize, n: usize, a: View, b: &[f32], ldb: usize) -> Vec<f64> {
         let mut c = vec![0.0; m * n];
         for i in 0..m {
             for j in 0..n {
                 c[i * n + j] = (0..k)
-                    .map(|l| a.data[i * a.rs + l * a.cs] * b.data[l * b.rs + j * b.cs])
+                    .map(|l| f64::from(a.data[i * a.rs + l * a.cs]) * f64::from(b[l * ldb + j]))
                     .sum();
             }
         }
@@ -99,28 +331,55 @@ mod tests {
     }
 
     #[test]
-    fn matches_naive_product_with_transposes_and_accumulation() {
-        let (m, k, n) = (5, 7, 3);
-        let a: Vec<f32> = (0..m * k).map(|i| (i as f32 * 0.37).sin()).collect();
-        let bt: Vec<f32> = (0..n * k).map(|i| (i as f32 * 0.91).cos()).collect();
-        // B given as the transpose of a row-major n×k matrix
-        let want = naive(m, k, n, View::rows(&a, k), View::transposed(&bt, k));
-        let mut c = vec![1.0; m * 4];
-        gemm(
-            m,
-            k,
-            n,
-            View::rows(&a, k),
-            View::transposed(&bt, k),
-            &mut c,
-            4,
-            true,
-        );
-        for i in 0..m {
-            for j in 0..n {
-                assert!((c[i * 4 + j] - 1.0 - want[i * n + j]).abs() < 1e-5);
+    fn kernels_match_a_naive_product_on_awkward_shapes() {
+        let kernels = [kernel(), Kernel::Portable];
+        for (m, k, n) in [
+            (1, 3, 1),
+            (5, 7, 3),
+            (4, 300, 64),
+            (9, 129, 70),
+            (64, 256, 17),
+            (2, 0, 5),
+        ] {
+            let at: Vec<f32> = (0..m * k).map(|i| (i as f32 * 0.37).sin()).collect();
+            let ldb = n + 3;
+            let b: Vec<f32> = (0..k * ldb).map(|i| (i as f32 * 0.91).cos()).collect();
+            // A given as the transpose of a row-major k×m matrix
+            let a = View::transposed(&at, m);
+            let want = naive(m, k, n, a, &b, ldb);
+            for kern in kernels {
+                let ldc = n + 1;
+                let mut c = vec![1.0f32; m * ldc];
+                gemm_with(kern, m, k, n, a, &b, ldb, &mut c, ldc, true);
+                for i in 0..m {
+                    for j in 0..n {
+                        let got = f64::from(c[i * ldc + j]) - 1.0;
+                        assert!(
+                            (got - want[i * n + j]).abs() < 1e-4,
+                            "{kern:?} {m}×{k}×{n} at ({i},{j})"
+                        );
+                    }
+                    assert_eq!(c[i * ldc + n], 1.0, "padding column untouched");
+                }
+                let mut c = vec![f32::NAN; m * ldc];
+                gemm_with(kern, m, k, n, a, &b, ldb, &mut c, ldc, false);
+                assert!((0..m).all(|i| {
+                    (0..n).all(|j| (f64::from(c[i * ldc + j]) - want[i * n + j]).abs() < 1e-4)
+                }));
             }
-            assert_eq!(c[i * 4 + 3], 1.0, "column outside the block untouched");
         }
+    }
+
+    #[test]
+    fn transpose_swaps_indices() {
+        let src: Vec<f32> = (0..6 * 35).map(|i| i as f32).collect();
+        let mut dst = vec![-1.0; 35 * 9];
+        transpose(&src, 6, 35, &mut dst, 9);
+        for r in 0..6 {
+            for c in 0..35 {
+                assert_eq!(dst[c * 9 + r], src[r * 35 + c]);
+            }
+        }
+        assert_eq!(dst[7], -1.0, "padding untouched");
     }
 }

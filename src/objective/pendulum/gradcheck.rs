@@ -68,7 +68,8 @@ fn dense_layer_gradients_for_every_activation() {
         let mut dz = coef.clone();
         layer.output_to_preactivation(&c, rows, &mut dz);
         let mut grads = vec![f32::NAN; layer.end()];
-        layer.param_grads(&x, &dz, rows, &mut grads);
+        let mut scratch = vec![0.0; layer.scratch_len(rows)];
+        layer.param_grads(&x, &dz, rows, &mut grads, &mut scratch);
         let mut dx = vec![0.0; rows * inputs];
         layer.input_grads(&p, &dz, rows, 0..inputs, &mut dx);
         let mut dx_part = vec![0.0; rows * 2];
@@ -83,20 +84,19 @@ fn dense_layer_gradients_for_every_activation() {
             let n = diff(&mut x, i, |x| loss(&p, x));
             close(dx[i], n, &format!("{act:?} input {i}"));
         }
-        for r in 0..rows {
-            assert_eq!(
-                &dx_part[r * 2..r * 2 + 2],
-                &dx[r * inputs + 1..r * inputs + 3]
-            );
-        }
+        // feature-major: input units 1 and 2 are rows 1..3 of dx
+        assert_eq!(&dx_part[..], &dx[rows..3 * rows]);
     }
 }
 
+/// Observations (feature-major) and actions for `rows` samples.
 fn batch(rng: &mut impl Rng, rows: usize) -> (Vec<f32>, Vec<f32>) {
-    let mut obs = Vec::with_capacity(rows * 3);
-    for _ in 0..rows {
+    let mut obs = vec![0.0; rows * 3];
+    for r in 0..rows {
         let th: f32 = rng.random_range(-3.0..3.0);
-        obs.extend([th.cos(), th.sin(), rng.random_range(-8.0..8.0)]);
+        obs[r] = th.cos();
+        obs[rows + r] = th.sin();
+        obs[2 * rows + r] = rng.random_range(-8.0..8.0);
     }
     (obs, uniform(rng, rows, 2.0))
 }

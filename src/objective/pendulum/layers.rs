@@ -2,9 +2,11 @@
 //!
 //! A network's weights live in one `Vec<f32>` (each layer a kernel `inputs × outputs`,
 //! row-major as Keras stores it, then its bias), so Adam and the soft target update are single
-//! loops over a slice and a target network is a `copy_from_slice`.
+//! loops over a slice and a target network is a `copy_from_slice`. Batched activations and
+//! their gradients are feature-major — one row per unit, the samples along it — which makes
+//! every product of the forward and backward passes one the kernel in `gemm.rs` runs fast.
 
-use super::gemm::{View, gemm};
+use super::gemm::{View, gemm, padded, transpose};
 
 /// Activation of a Dense layer, as Keras defines it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -126,6 +128,11 @@ impl Dense {
         &params[self.offset + self.inputs * self.outputs..self.end()]
     }
 
+    /// Scratch space [`Dense::param_grads`] needs for `rows` samples.
+    pub fn scratch_len(&self, rows: usize) -> usize {
+        rows * padded(self.outputs)
+    }
+
     /// A cache sized for `rows` samples.
     pub fn cache(&self, rows: usize) -> Cache {
         Cache {
@@ -138,31 +145,44 @@ impl Dense {
         }
     }
 
-    /// `out = f(x·W + b)` for `rows` samples (x row-major, `inputs` wide).
+    /// `out = f(x·W + b)` for `rows` samples. Inputs and outputs are feature-major (a row per
+    /// unit, `rows` wide): then `outᵀ = Wᵀ·xᵀ` reads W by single elements and the batch rows
+    /// whole, the form [`gemm`] is fast at. For one sample both layouts coincide and the
+    /// product runs as `x·W` instead (a row of W per input).
     pub fn forward(&self, params: &[f32], x: &[f32], rows: usize, cache: &mut Cache) {
-        let (o, act) = (self.outputs, self.act);
+        let (i, o, act) = (self.inputs, self.outputs, self.act);
         let out = &mut cache.out[..rows * o];
-        gemm(
-            rows,
-            self.inputs,
-            o,
-            View::rows(x, self.inputs),
-            View::rows(self.kernel(params), o),
-            out,
-            o,
-            false,
-        );
+        let kernel = self.kernel(params);
+        if rows == 1 {
+            gemm(1, i, o, View::rows(x, i), kernel, o, out, o, false);
+        } else {
+            gemm(
+                o,
+                i,
+                rows,
+                View::transposed(kernel, o),
+                x,
+                rows,
+                out,
+                rows,
+                false,
+            );
+        }
         let bias = self.bias(params);
         if act.needs_aux() {
             let aux = &mut cache.aux[..rows * o];
-            for (row, aux_row) in out.chunks_exact_mut(o).zip(aux.chunks_exact_mut(o)) {
-                for ((v, s), b) in row.iter_mut().zip(aux_row.iter_mut()).zip(bias) {
+            for ((row, aux_row), b) in out
+                .chunks_exact_mut(rows)
+                .zip(aux.chunks_exact_mut(rows))
+                .zip(bias)
+            {
+                for (v, s) in row.iter_mut().zip(aux_row.iter_mut()) {
                     (*v, *s) = act.apply(*v + b);
                 }
             }
         } else {
-            for row in out.chunks_exact_mut(o) {
-                for (v, b) in row.iter_mut().zip(bias) {
+            for (row, b) in out.chunks_exact_mut(rows).zip(bias) {
+                for v in row.iter_mut() {
                     *v = act.apply(*v + b).0;
                 }
             }
@@ -170,7 +190,7 @@ impl Dense {
     }
 
     /// Turns the gradient w.r.t. the outputs into the gradient w.r.t. the pre-activations, in
-    /// place.
+    /// place (any layout, as long as it is the cache's).
     pub fn output_to_preactivation(&self, cache: &Cache, rows: usize, d: &mut [f32]) {
         let n = rows * self.outputs;
         let act = self.act;
@@ -189,32 +209,40 @@ impl Dense {
         }
     }
 
-    /// Kernel and bias gradients from the pre-activation gradient `dz` and the input `x`,
-    /// written (not added) into this layer's slots of the gradient vector.
-    pub fn param_grads(&self, x: &[f32], dz: &[f32], rows: usize, grads: &mut [f32]) {
+    /// Kernel and bias gradients from the pre-activation gradient `dz` and the input `x` (both
+    /// feature-major), written (not added) into this layer's slots of the gradient vector.
+    /// `scratch` (≥ [`Dense::scratch_len`]) holds dz batch-major: `dW = xᵀ·dz` needs dz's
+    /// batch rows.
+    pub fn param_grads(
+        &self,
+        x: &[f32],
+        dz: &[f32],
+        rows: usize,
+        grads: &mut [f32],
+        scratch: &mut [f32],
+    ) {
         let (i, o) = (self.inputs, self.outputs);
         let (kernel, bias) = grads[self.offset..self.end()].split_at_mut(i * o);
-        // dW = xᵀ · dz
+        let ld = padded(o);
+        transpose(&dz[..o * rows], o, rows, scratch, ld);
         gemm(
             i,
             rows,
             o,
-            View::transposed(x, i),
-            View::rows(dz, o),
+            View::rows(x, rows),
+            scratch,
+            ld,
             kernel,
             o,
             false,
         );
-        bias.fill(0.0);
-        for row in dz[..rows * o].chunks_exact(o) {
-            for (b, g) in bias.iter_mut().zip(row) {
-                *b += g;
-            }
+        for (b, row) in bias.iter_mut().zip(dz.chunks_exact(rows)) {
+            *b = row.iter().sum();
         }
     }
 
-    /// Input gradient `dx = dz · Wᵀ` restricted to the input columns `cols` (e.g. the action
-    /// half of the critic's concatenation); `dx` is row-major, `cols.len()` wide.
+    /// Input gradient `dxᵀ = W·dzᵀ` (feature-major) for the input units `cols` only (e.g. the
+    /// action half of the critic's concatenation); `dx` has `cols.len()` rows of `rows`.
     pub fn input_grads(
         &self,
         params: &[f32],
@@ -226,13 +254,8 @@ impl Dense {
         let o = self.outputs;
         let width = cols.len();
         let kernel = self.kernel(params);
-        // rows `cols` of W, seen transposed: element (j, c) = W[(cols.start + c)·o + j]
-        let w_t = View {
-            data: &kernel[cols.start * o..cols.end * o],
-            rs: 1,
-            cs: o,
-        };
-        gemm(rows, o, width, View::rows(dz, o), w_t, dx, width, false);
+        let w = View::rows(&kernel[cols.start * o..cols.end * o], o);
+        gemm(width, o, rows, w, dz, rows, dx, rows, false);
     }
 }
 

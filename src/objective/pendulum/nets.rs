@@ -76,7 +76,7 @@ impl Actor {
         }
     }
 
-    /// μ(s) for `rows` observations (row-major, 3 wide).
+    /// μ(s) for `rows` observations (feature-major: 3 rows of `rows`).
     pub fn forward(&self, p: &[f32], obs: &[f32], rows: usize, c: &mut ActorCache) {
         self.l1.forward(p, obs, rows, &mut c.h1);
         self.l2.forward(p, &c.h1.out, rows, &mut c.h2);
@@ -103,14 +103,17 @@ impl Actor {
             *g *= ACTION_BOUND;
         }
         self.out.output_to_preactivation(&c.out, rows, d_out);
-        self.out.param_grads(&c.h2.out, d_out, rows, grads);
+        self.out
+            .param_grads(&c.h2.out, d_out, rows, grads, &mut ws.scratch);
         let h = self.l2.outputs;
         self.out.input_grads(p, d_out, rows, 0..h, &mut ws.d2);
         self.l2.output_to_preactivation(&c.h2, rows, &mut ws.d2);
-        self.l2.param_grads(&c.h1.out, &ws.d2, rows, grads);
+        self.l2
+            .param_grads(&c.h1.out, &ws.d2, rows, grads, &mut ws.scratch);
         self.l2.input_grads(p, &ws.d2, rows, 0..h, &mut ws.d1);
         self.l1.output_to_preactivation(&c.h1, rows, &mut ws.d1);
-        self.l1.param_grads(obs, &ws.d1, rows, grads);
+        self.l1
+            .param_grads(obs, &ws.d1, rows, grads, &mut ws.scratch);
     }
 
     pub fn grads_workspace(&self, rows: usize) -> ActorGrads {
@@ -118,6 +121,7 @@ impl Actor {
         ActorGrads {
             d1: vec![0.0; rows * h],
             d2: vec![0.0; rows * h],
+            scratch: vec![0.0; self.l2.scratch_len(rows)],
         }
     }
 }
@@ -127,6 +131,8 @@ impl Actor {
 pub struct ActorGrads {
     d1: Vec<f32>,
     d2: Vec<f32>,
+    /// Batch-major copy of a pre-activation gradient, for the weight gradients.
+    scratch: Vec<f32>,
 }
 
 /// State branch obs(3) → Dense(16) → Dense(32); action branch action(1) → Dense(32);
@@ -170,10 +176,11 @@ impl CriticCache {
 pub struct CriticGrads {
     dh2: Vec<f32>,
     dh1: Vec<f32>,
+    /// Gradient w.r.t. the concatenation (state rows first), or its action rows alone.
     dconcat: Vec<f32>,
-    ds2: Vec<f32>,
     ds1: Vec<f32>,
-    da1: Vec<f32>,
+    /// Batch-major copy of a pre-activation gradient, for the weight gradients.
+    scratch: Vec<f32>,
 }
 
 impl Critic {
@@ -232,25 +239,20 @@ impl Critic {
             dh2: vec![0.0; rows * h],
             dh1: vec![0.0; rows * h],
             dconcat: vec![0.0; rows * CONCAT],
-            ds2: vec![0.0; rows * STATE_FEATURES],
             ds1: vec![0.0; rows * 16],
-            da1: vec![0.0; rows * ACTION_FEATURES],
+            scratch: vec![0.0; self.h2.scratch_len(rows).max(rows * CONCAT)],
         }
     }
 
-    /// Q(s, a) for `rows` samples (obs row-major 3 wide, actions 1 wide).
+    /// Q(s, a) for `rows` samples (feature-major: obs 3 rows, actions 1 row of `rows`).
     pub fn forward(&self, p: &[f32], obs: &[f32], act: &[f32], rows: usize, c: &mut CriticCache) {
         self.s1.forward(p, obs, rows, &mut c.s1);
         self.s2.forward(p, &c.s1.out, rows, &mut c.s2);
         self.a1.forward(p, act, rows, &mut c.a1);
-        for ((row, s), a) in c.concat[..rows * CONCAT]
-            .chunks_exact_mut(CONCAT)
-            .zip(c.s2.out.chunks_exact(STATE_FEATURES))
-            .zip(c.a1.out.chunks_exact(ACTION_FEATURES))
-        {
-            row[..STATE_FEATURES].copy_from_slice(s);
-            row[STATE_FEATURES..].copy_from_slice(a);
-        }
+        // feature-major, the concatenation stacks the two branches' rows
+        let (state, action) = c.concat[..rows * CONCAT].split_at_mut(rows * STATE_FEATURES);
+        state.copy_from_slice(&c.s2.out[..rows * STATE_FEATURES]);
+        action.copy_from_slice(&c.a1.out[..rows * ACTION_FEATURES]);
         self.h1.forward(p, &c.concat, rows, &mut c.h1);
         self.h2.forward(p, &c.h1.out, rows, &mut c.h2);
         self.q.forward(p, &c.h2.out, rows, &mut c.q);
@@ -272,17 +274,19 @@ impl Critic {
         let h = self.h1.outputs;
         let dq = &mut dq[..rows];
         if let Some(g) = grads.as_deref_mut() {
-            self.q.param_grads(&c.h2.out, dq, rows, g);
+            self.q.param_grads(&c.h2.out, dq, rows, g, &mut ws.scratch);
         }
         self.q.input_grads(p, dq, rows, 0..h, &mut ws.dh2);
         self.h2.output_to_preactivation(&c.h2, rows, &mut ws.dh2);
         if let Some(g) = grads.as_deref_mut() {
-            self.h2.param_grads(&c.h1.out, &ws.dh2, rows, g);
+            self.h2
+                .param_grads(&c.h1.out, &ws.dh2, rows, g, &mut ws.scratch);
         }
         self.h2.input_grads(p, &ws.dh2, rows, 0..h, &mut ws.dh1);
         self.h1.output_to_preactivation(&c.h1, rows, &mut ws.dh1);
         if let Some(g) = grads {
-            self.h1.param_grads(&c.concat, &ws.dh1, rows, g);
+            self.h1
+                .param_grads(&c.concat, &ws.dh1, rows, g, &mut ws.scratch);
         }
         let width = cols.len();
         self.h1
@@ -303,21 +307,16 @@ impl Critic {
         grads: &mut [f32],
     ) {
         self.backward_head(p, rows, c, dq, ws, 0..CONCAT, Some(&mut *grads));
-        for ((ds, da), row) in ws.ds2[..rows * STATE_FEATURES]
-            .chunks_exact_mut(STATE_FEATURES)
-            .zip(ws.da1.chunks_exact_mut(ACTION_FEATURES))
-            .zip(ws.dconcat.chunks_exact(CONCAT))
-        {
-            ds.copy_from_slice(&row[..STATE_FEATURES]);
-            da.copy_from_slice(&row[STATE_FEATURES..]);
-        }
-        self.s2.output_to_preactivation(&c.s2, rows, &mut ws.ds2);
-        self.s2.param_grads(&c.s1.out, &ws.ds2, rows, grads);
-        self.s2.input_grads(p, &ws.ds2, rows, 0..16, &mut ws.ds1);
+        let (ds2, da1) = ws.dconcat[..rows * CONCAT].split_at_mut(rows * STATE_FEATURES);
+        self.s2.output_to_preactivation(&c.s2, rows, ds2);
+        self.s2
+            .param_grads(&c.s1.out, ds2, rows, grads, &mut ws.scratch);
+        self.s2.input_grads(p, ds2, rows, 0..16, &mut ws.ds1);
         self.s1.output_to_preactivation(&c.s1, rows, &mut ws.ds1);
-        self.s1.param_grads(obs, &ws.ds1, rows, grads);
-        self.a1.output_to_preactivation(&c.a1, rows, &mut ws.da1);
-        self.a1.param_grads(act, &ws.da1, rows, grads);
+        self.s1
+            .param_grads(obs, &ws.ds1, rows, grads, &mut ws.scratch);
+        self.a1.output_to_preactivation(&c.a1, rows, da1);
+        self.a1.param_grads(act, da1, rows, grads, &mut ws.scratch);
     }
 
     /// dQ/da · dq for each sample (no parameter gradients): the actor's step goes through the
