@@ -233,3 +233,62 @@ fn eval_rejects_bad_input_with_usage_exit_code() {
         assert!(!out.stderr.is_empty());
     }
 }
+
+/// Counts this thread's heap allocations, to check that a training step allocates nothing.
+/// (Per thread, so tests running beside it do not disturb the count.)
+mod counting_alloc {
+    use std::alloc::{GlobalAlloc, Layout, System};
+    use std::cell::Cell;
+
+    thread_local! {
+        static COUNT: Cell<usize> = const { Cell::new(0) };
+    }
+
+    pub struct Counting;
+
+    // SAFETY: defers to the system allocator; the counter is a const-initialized thread-local
+    // `Cell`, which needs no allocation itself.
+    unsafe impl GlobalAlloc for Counting {
+        unsafe fn alloc(&self, layout: Layout) -> *mut u8 {
+            COUNT.with(|c| c.set(c.get() + 1));
+            // SAFETY: same contract as the caller's.
+            unsafe { System.alloc(layout) }
+        }
+
+        unsafe fn dealloc(&self, ptr: *mut u8, layout: Layout) {
+            // SAFETY: same contract as the caller's.
+            unsafe { System.dealloc(ptr, layout) }
+        }
+
+        unsafe fn realloc(&self, ptr: *mut u8, layout: Layout, new_size: usize) -> *mut u8 {
+            COUNT.with(|c| c.set(c.get() + 1));
+            // SAFETY: same contract as the caller's.
+            unsafe { System.realloc(ptr, layout, new_size) }
+        }
+    }
+
+    #[global_allocator]
+    static GLOBAL: Counting = Counting;
+
+    pub fn allocations() -> usize {
+        COUNT.with(|c| c.get())
+    }
+}
+
+#[test]
+fn training_steps_allocate_nothing() {
+    for act in ["relu", "swish"] {
+        let cfg = config(&params(&[
+            ("num_hidden", Value::Int(32)),
+            ("activation", Value::Str(act.into())),
+        ]))
+        .expect("valid");
+        let mut agent = Ddpg::new(cfg, 2);
+        agent.episode(); // first use: kernel detection, lazy statics
+        let before = counting_alloc::allocations();
+        let ret = agent.episode();
+        let after = counting_alloc::allocations();
+        assert!(ret.is_finite());
+        assert_eq!(after - before, 0, "{act}: a 200-step episode allocated");
+    }
+}

@@ -19,10 +19,7 @@ pub enum Activation {
     Tanh,
 }
 
-#[inline]
-fn sigmoid(x: f32) -> f32 {
-    1.0 / (1.0 + (-x).exp())
-}
+use super::exp::sigmoid;
 
 impl Activation {
     /// The activations a user may choose for the hidden layers.
@@ -45,7 +42,7 @@ impl Activation {
     }
 
     /// f(z), and the auxiliary value the derivative needs (sigmoid(z) for swish, else 0).
-    #[inline]
+    #[inline(always)]
     pub fn apply(self, z: f32) -> (f32, f32) {
         match self {
             Activation::Linear => (z, 0.0),
@@ -60,7 +57,7 @@ impl Activation {
     }
 
     /// f'(z) from the output `a` and the auxiliary value.
-    #[inline]
+    #[inline(always)]
     pub fn derivative(self, a: f32, aux: f32) -> f32 {
         match self {
             Activation::Linear => 1.0,
@@ -168,45 +165,24 @@ impl Dense {
                 false,
             );
         }
-        let bias = self.bias(params);
-        if act.needs_aux() {
-            let aux = &mut cache.aux[..rows * o];
-            for ((row, aux_row), b) in out
-                .chunks_exact_mut(rows)
-                .zip(aux.chunks_exact_mut(rows))
-                .zip(bias)
-            {
-                for (v, s) in row.iter_mut().zip(aux_row.iter_mut()) {
-                    (*v, *s) = act.apply(*v + b);
-                }
-            }
+        let aux = if act.needs_aux() {
+            &mut cache.aux[..rows * o]
         } else {
-            for (row, b) in out.chunks_exact_mut(rows).zip(bias) {
-                for v in row.iter_mut() {
-                    *v = act.apply(*v + b).0;
-                }
-            }
-        }
+            &mut []
+        };
+        elementwise::bias_activation(act, out, aux, self.bias(params), rows);
     }
 
     /// Turns the gradient w.r.t. the outputs into the gradient w.r.t. the pre-activations, in
     /// place (any layout, as long as it is the cache's).
     pub fn output_to_preactivation(&self, cache: &Cache, rows: usize, d: &mut [f32]) {
         let n = rows * self.outputs;
-        let act = self.act;
-        match act {
-            Activation::Linear => {}
-            Activation::Swish => {
-                for ((g, a), s) in d[..n].iter_mut().zip(&cache.out[..n]).zip(&cache.aux[..n]) {
-                    *g *= act.derivative(*a, *s);
-                }
-            }
-            _ => {
-                for (g, a) in d[..n].iter_mut().zip(&cache.out[..n]) {
-                    *g *= act.derivative(*a, 0.0);
-                }
-            }
-        }
+        let aux = if self.act.needs_aux() {
+            &cache.aux[..n]
+        } else {
+            &[]
+        };
+        elementwise::derivative(self.act, &mut d[..n], &cache.out[..n], aux);
     }
 
     /// Kernel and bias gradients from the pre-activation gradient `dz` and the input `x` (both
@@ -259,6 +235,133 @@ impl Dense {
     }
 }
 
+/// The element-wise loops of a layer, compiled twice: for AVX-512 (picked at run time, as the
+/// matrix kernel is) and for the baseline target. The bodies are the same code, so both give
+/// the same numbers; only the vector width differs.
+mod elementwise {
+    use super::super::gemm::{Kernel, kernel};
+    use super::Activation;
+
+    /// `out[j][r] = f(out[j][r] + bias[j])` on feature-major rows; `aux` gets sigmoid(z) for
+    /// swish.
+    pub fn bias_activation(
+        act: Activation,
+        out: &mut [f32],
+        aux: &mut [f32],
+        bias: &[f32],
+        rows: usize,
+    ) {
+        #[cfg(target_arch = "x86_64")]
+        if kernel() == Kernel::Avx512 {
+            // SAFETY: AVX-512F is present (runtime detection in `kernel`).
+            unsafe { bias_activation_avx512(act, out, aux, bias, rows) };
+            return;
+        }
+        bias_activation_body(act, out, aux, bias, rows);
+    }
+
+    /// `d ← d · f′` from the outputs (and sigmoid(z) for swish).
+    pub fn derivative(act: Activation, d: &mut [f32], out: &[f32], aux: &[f32]) {
+        #[cfg(target_arch = "x86_64")]
+        if kernel() == Kernel::Avx512 {
+            // SAFETY: AVX-512F is present (runtime detection in `kernel`).
+            unsafe { derivative_avx512(act, d, out, aux) };
+            return;
+        }
+        derivative_body(act, d, out, aux);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn bias_activation_avx512(
+        act: Activation,
+        out: &mut [f32],
+        aux: &mut [f32],
+        bias: &[f32],
+        rows: usize,
+    ) {
+        bias_activation_body(act, out, aux, bias, rows);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx512f")]
+    unsafe fn derivative_avx512(act: Activation, d: &mut [f32], out: &[f32], aux: &[f32]) {
+        derivative_body(act, d, out, aux);
+    }
+
+    #[inline(always)]
+    fn bias_activation_body(
+        act: Activation,
+        out: &mut [f32],
+        aux: &mut [f32],
+        bias: &[f32],
+        rows: usize,
+    ) {
+        debug_assert_eq!(out.len(), rows * bias.len());
+        match act {
+            Activation::Swish => {
+                for ((row, s_row), b) in out
+                    .chunks_exact_mut(rows)
+                    .zip(aux.chunks_exact_mut(rows))
+                    .zip(bias)
+                {
+                    for (v, s) in row.iter_mut().zip(s_row.iter_mut()) {
+                        (*v, *s) = Activation::Swish.apply(*v + b);
+                    }
+                }
+            }
+            Activation::Relu => {
+                for (row, b) in out.chunks_exact_mut(rows).zip(bias) {
+                    for v in row.iter_mut() {
+                        *v = Activation::Relu.apply(*v + b).0;
+                    }
+                }
+            }
+            Activation::Sigmoid => {
+                for (row, b) in out.chunks_exact_mut(rows).zip(bias) {
+                    for v in row.iter_mut() {
+                        *v = Activation::Sigmoid.apply(*v + b).0;
+                    }
+                }
+            }
+            other => {
+                for (row, b) in out.chunks_exact_mut(rows).zip(bias) {
+                    for v in row.iter_mut() {
+                        *v = other.apply(*v + b).0;
+                    }
+                }
+            }
+        }
+    }
+
+    #[inline(always)]
+    fn derivative_body(act: Activation, d: &mut [f32], out: &[f32], aux: &[f32]) {
+        match act {
+            Activation::Linear => {}
+            Activation::Swish => {
+                for ((g, a), s) in d.iter_mut().zip(out).zip(aux) {
+                    *g *= Activation::Swish.derivative(*a, *s);
+                }
+            }
+            Activation::Relu => {
+                for (g, a) in d.iter_mut().zip(out) {
+                    *g *= Activation::Relu.derivative(*a, 0.0);
+                }
+            }
+            Activation::Sigmoid => {
+                for (g, a) in d.iter_mut().zip(out) {
+                    *g *= Activation::Sigmoid.derivative(*a, 0.0);
+                }
+            }
+            Activation::Tanh => {
+                for (g, a) in d.iter_mut().zip(out) {
+                    *g *= Activation::Tanh.derivative(*a, 0.0);
+                }
+            }
+        }
+    }
+}
+
 /// Glorot-uniform limit √(6 / (fan_in + fan_out)), Keras' default kernel initializer.
 pub fn glorot_limit(inputs: usize, outputs: usize) -> f32 {
     (6.0 / (inputs + outputs) as f64).sqrt() as f32
@@ -280,6 +383,36 @@ mod tests {
             (64, 256, 0.13693),
         ] {
             assert!((glorot_limit(i, o) - want).abs() < 6e-5, "{i}->{o}");
+        }
+    }
+
+    #[test]
+    fn batched_forward_matches_the_scalar_definition() {
+        for act in [
+            Activation::Linear,
+            Activation::Relu,
+            Activation::Swish,
+            Activation::Sigmoid,
+            Activation::Tanh,
+        ] {
+            let (rows, layer) = (70, Dense::new(2, 5, 0, act));
+            let p: Vec<f32> = (0..layer.len())
+                .map(|i| (i as f32 * 0.77).sin() * 2.0)
+                .collect();
+            let x: Vec<f32> = (0..2 * rows)
+                .map(|i| (i as f32 * 0.31).cos() * 3.0)
+                .collect();
+            let mut c = layer.cache(rows);
+            layer.forward(&p, &x, rows, &mut c);
+            let (w, b) = (layer.kernel(&p), layer.bias(&p));
+            for j in 0..5 {
+                for r in 0..rows {
+                    let z = x[r] * w[j] + x[rows + r] * w[5 + j] + b[j];
+                    let want = act.apply(z).0;
+                    let got = c.out[j * rows + r];
+                    assert!((got - want).abs() < 1e-5, "{act:?} unit {j} sample {r}");
+                }
+            }
         }
     }
 

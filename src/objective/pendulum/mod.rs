@@ -8,6 +8,7 @@ pub mod adam;
 pub mod agent;
 pub mod buffer;
 pub mod env;
+pub mod exp;
 pub mod gemm;
 pub mod layers;
 pub mod nets;
