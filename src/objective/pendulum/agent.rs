@@ -222,8 +222,8 @@ impl Ddpg {
 
     /// One 200-step episode from a fresh reset; returns the undiscounted sum of rewards.
     pub fn episode(&mut self) -> f64 {
-        let mut env = Pendulum::reset(&mut self.streams.resets);
-        let mut obs = obs32(env.observation());
+        let mut env = Pendulum::from_state(0.0, 0.0);
+        let mut obs = obs32(env.reset(&mut self.streams.resets));
         let mut ret = 0.0;
         for _ in 0..EPISODE_STEPS {
             let mu = self.policy(&obs);
@@ -269,4 +269,70 @@ pub fn flops_per_step(h: usize) -> f64 {
     let policy = 2.0 * (h * h + 4.0 * h);
     let params = (h * h + 6.0 * h + 1.0) + (h * h + 67.0 * h + 673.0);
     batched + policy + 15.0 * params
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn small() -> Config {
+        Config {
+            num_hidden: 16,
+            ..Config::default()
+        }
+    }
+
+    #[test]
+    fn targets_start_as_copies_and_follow_by_soft_updates() {
+        let mut agent = Ddpg::new(small(), 4);
+        assert_eq!(agent.actor_t, agent.actor_w);
+        assert_eq!(agent.critic_t, agent.critic_w);
+        agent
+            .buffer
+            .record(&[1.0, 0.0, 0.5], 0.3, -2.0, &[0.9, 0.1, 0.7]);
+        let (actor_t0, critic_t0) = (agent.actor_t.clone(), agent.critic_t.clone());
+        let (actor0, critic0) = (agent.actor_w.clone(), agent.critic_w.clone());
+        agent.learn();
+        assert_ne!(agent.actor_w, actor0, "the actor took a step");
+        assert_ne!(agent.critic_w, critic0, "the critic took a step");
+        let tau = agent.tau;
+        for (t, (w, t0)) in agent
+            .actor_t
+            .iter()
+            .zip(agent.actor_w.iter().zip(&actor_t0))
+        {
+            assert_eq!(*t, tau * w + (1.0 - tau) * t0);
+        }
+        for (t, (w, t0)) in agent
+            .critic_t
+            .iter()
+            .zip(agent.critic_w.iter().zip(&critic_t0))
+        {
+            assert_eq!(*t, tau * w + (1.0 - tau) * t0);
+        }
+    }
+
+    #[test]
+    fn critic_fits_a_single_transition() {
+        let mut agent = Ddpg::new(small(), 5);
+        let (s, a, r, s2) = ([1.0, 0.0, 0.5], 0.3f32, -2.0f64, [0.9f32, 0.1, 0.7]);
+        agent.buffer.record(&s, f64::from(a), r, &s2);
+        let gap = |agent: &mut Ddpg| {
+            let mut c = agent.critic.cache(1);
+            agent
+                .actor
+                .forward(&agent.actor_t, &s2, 1, &mut agent.policy);
+            let a2 = [agent.policy.action[0]];
+            agent.critic.forward(&agent.critic_t, &s2, &a2, 1, &mut c);
+            let y = r as f32 + agent.gamma * c.q()[0];
+            agent.critic.forward(&agent.critic_w, &s, &[a], 1, &mut c);
+            (y - c.q()[0]).abs()
+        };
+        let before = gap(&mut agent);
+        for _ in 0..300 {
+            agent.learn();
+        }
+        let after = gap(&mut agent);
+        assert!(after < 0.1 * before, "|y − Q| {before} → {after}");
+    }
 }

@@ -39,11 +39,12 @@ impl Pendulum {
         Pendulum { theta, theta_dot }
     }
 
-    /// Gymnasium's reset: θ ~ U(−π, π), θ̇ ~ U(−1, 1), θ drawn first.
-    pub fn reset<R: Rng + ?Sized>(rng: &mut R) -> Pendulum {
-        let theta = rng.random_range(-PI..PI);
-        let theta_dot = rng.random_range(-1.0..1.0);
-        Pendulum { theta, theta_dot }
+    /// Gymnasium's reset: a fresh state θ ~ U(−π, π), θ̇ ~ U(−1, 1) (θ drawn first); returns its
+    /// observation.
+    pub fn reset<R: Rng + ?Sized>(&mut self, rng: &mut R) -> [f64; 3] {
+        self.theta = rng.random_range(-PI..PI);
+        self.theta_dot = rng.random_range(-1.0..1.0);
+        self.observation()
     }
 
     /// The state (θ, θ̇).
@@ -92,8 +93,11 @@ mod tests {
     fn reset_draws_in_gymnasium_ranges() {
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut max_abs = (0.0f64, 0.0f64);
+        let mut p = Pendulum::from_state(0.0, 0.0);
         for _ in 0..2000 {
-            let (th, thd) = Pendulum::reset(&mut rng).state();
+            let obs = p.reset(&mut rng);
+            let (th, thd) = p.state();
+            assert_eq!(obs, p.observation());
             assert!((-PI..PI).contains(&th) && (-1.0..1.0).contains(&thd));
             max_abs = (max_abs.0.max(th.abs()), max_abs.1.max(thd.abs()));
         }
