@@ -6,8 +6,8 @@
 //! forward pass, the input gradients and the weight gradients all fit that form (see
 //! `layers.rs`), and a row of B or C is exactly the 64-sample batch: four AVX-512 vectors.
 //!
-//! The AVX-512 kernel is chosen at run time by CPU feature detection, so the binary still runs
-//! (on the portable loop) on machines without it. It replaced `matrixmultiply`'s sgemm, which
+//! The kernel is chosen at run time by CPU feature detection (AVX-512, else AVX2 + FMA, else
+//! the baseline target), so one binary runs everywhere and fast where it can. It replaced `matrixmultiply`'s sgemm, which
 //! was as fast on these shapes but allocates its packing buffers on every call (see
 //! `cargo bench --bench ddpg -- gemm`).
 
@@ -48,19 +48,51 @@ impl<'a> View<'a> {
 /// Which kernel runs.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Kernel {
+    /// Hand-written AVX-512 register tiles (4 rows × 64 columns).
     Avx512,
+    /// The portable register tiles compiled for AVX2 with fused multiply-adds.
+    Avx2Fma,
+    /// The portable register tiles for the baseline target.
     Portable,
 }
 
-/// The fastest kernel this CPU supports (detected once).
+/// This environment variable picks a kernel (`avx512`, `avx2`, `portable`) instead of the
+/// fastest one the CPU has, e.g. to test or time the paths other machines take; a kernel the
+/// CPU lacks is never picked.
+pub const KERNEL_ENV: &str = "SPOTLANG_KERNEL";
+
+fn supported(k: Kernel) -> bool {
+    match k {
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2Fma => {
+            std::arch::is_x86_feature_detected!("avx2")
+                && std::arch::is_x86_feature_detected!("fma")
+        }
+        Kernel::Portable => true,
+        #[allow(unreachable_patterns)]
+        _ => false,
+    }
+}
+
+/// The kernel in use: the fastest this CPU supports, or the one [`KERNEL_ENV`] asks for
+/// (decided once per process).
 pub fn kernel() -> Kernel {
     static K: OnceLock<Kernel> = OnceLock::new();
     *K.get_or_init(|| {
-        #[cfg(target_arch = "x86_64")]
-        if std::arch::is_x86_feature_detected!("avx512f") {
-            return Kernel::Avx512;
-        }
-        Kernel::Portable
+        let asked = match std::env::var(KERNEL_ENV).as_deref() {
+            Ok("avx512") => Some(Kernel::Avx512),
+            Ok("avx2") => Some(Kernel::Avx2Fma),
+            Ok("portable") => Some(Kernel::Portable),
+            _ => None,
+        };
+        let order = [Kernel::Avx512, Kernel::Avx2Fma, Kernel::Portable];
+        asked
+            .into_iter()
+            .chain(order)
+            .find(|&k| supported(k))
+            .unwrap_or(Kernel::Portable)
     })
 }
 
@@ -107,20 +139,33 @@ pub fn gemm_with(
         ldc >= n && (m - 1) * ldc + n <= c.len(),
         "gemm: C out of bounds"
     );
+    // A kernel the CPU lacks falls back to the portable one.
+    let kern = if supported(kern) {
+        kern
+    } else {
+        Kernel::Portable
+    };
     match kern {
         #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512 if kernel() == Kernel::Avx512 => {
+        Kernel::Avx512 => {
             // SAFETY: AVX-512F is present (checked just above); the asserts keep every index
             // the kernel touches inside the slices (A up to (m−1)·rs + (k−1)·cs, B up to
             // (k−1)·ldb + n − 1, C up to (m−1)·ldc + n − 1; tails use masked loads/stores).
             unsafe { avx512::gemm(m, k, n, a, b, ldb, c, ldc, accumulate) }
         }
-        _ => portable(m, k, n, a, b, ldb, c, ldc, accumulate),
+        #[cfg(target_arch = "x86_64")]
+        Kernel::Avx2Fma => {
+            // SAFETY: AVX2 and FMA are present (checked just above); the body is safe code.
+            unsafe { tiled_avx2(m, k, n, a, b, ldb, c, ldc, accumulate) }
+        }
+        _ => tiled::gemm::<false>(m, k, n, a, b, ldb, c, ldc, accumulate),
     }
 }
 
+#[cfg(target_arch = "x86_64")]
 #[allow(clippy::too_many_arguments)]
-fn portable(
+#[target_feature(enable = "avx2,fma")]
+unsafe fn tiled_avx2(
     m: usize,
     k: usize,
     n: usize,
@@ -131,16 +176,94 @@ fn portable(
     ldc: usize,
     accumulate: bool,
 ) {
-    for i in 0..m {
-        let crow = &mut c[i * ldc..i * ldc + n];
-        if !accumulate {
-            crow.fill(0.0);
+    tiled::gemm::<true>(m, k, n, a, b, ldb, c, ldc, accumulate);
+}
+
+/// Register tiles in plain Rust (fixed-size arrays the compiler keeps in vector registers),
+/// for any target; `FMA` uses fused multiply-adds, which only pays where the CPU has them.
+mod tiled {
+    use super::View;
+
+    const MR: usize = 4;
+    const NR: usize = 16;
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    pub(super) fn gemm<const FMA: bool>(
+        m: usize,
+        k: usize,
+        n: usize,
+        a: View<'_>,
+        b: &[f32],
+        ldb: usize,
+        c: &mut [f32],
+        ldc: usize,
+        accumulate: bool,
+    ) {
+        let full = n / NR * NR;
+        let mut i0 = 0;
+        while i0 < m {
+            let mr = MR.min(m - i0);
+            for j0 in (0..full).step_by(NR) {
+                if mr == MR {
+                    tile::<FMA, MR>(k, a, i0, j0, b, ldb, c, ldc, accumulate);
+                } else {
+                    for i in i0..i0 + mr {
+                        tile::<FMA, 1>(k, a, i, j0, b, ldb, c, ldc, accumulate);
+                    }
+                }
+            }
+            for i in i0..i0 + mr {
+                let crow = &mut c[i * ldc + full..i * ldc + n];
+                if !accumulate {
+                    crow.fill(0.0);
+                }
+                for l in 0..k {
+                    let x = a.data[i * a.rs + l * a.cs];
+                    let brow = &b[l * ldb + full..l * ldb + n];
+                    for (cv, bv) in crow.iter_mut().zip(brow) {
+                        *cv = madd::<FMA>(x, *bv, *cv);
+                    }
+                }
+            }
+            i0 += mr;
         }
+    }
+
+    #[inline(always)]
+    fn madd<const FMA: bool>(x: f32, y: f32, acc: f32) -> f32 {
+        if FMA { x.mul_add(y, acc) } else { acc + x * y }
+    }
+
+    #[allow(clippy::too_many_arguments)]
+    #[inline(always)]
+    fn tile<const FMA: bool, const R: usize>(
+        k: usize,
+        a: View<'_>,
+        i0: usize,
+        j0: usize,
+        b: &[f32],
+        ldb: usize,
+        c: &mut [f32],
+        ldc: usize,
+        accumulate: bool,
+    ) {
+        let mut acc = [[0.0f32; NR]; R];
         for l in 0..k {
-            let x = a.data[i * a.rs + l * a.cs];
-            let brow = &b[l * ldb..l * ldb + n];
-            for (cv, bv) in crow.iter_mut().zip(brow) {
-                *cv += x * bv;
+            let brow: &[f32; NR] = b[l * ldb + j0..l * ldb + j0 + NR]
+                .try_into()
+                .expect("a slice of NR elements");
+            for (r, row) in acc.iter_mut().enumerate() {
+                let x = a.data[(i0 + r) * a.rs + l * a.cs];
+                for (v, bv) in row.iter_mut().zip(brow) {
+                    *v = madd::<FMA>(x, *bv, *v);
+                }
+            }
+        }
+        for (r, row) in acc.iter().enumerate() {
+            let crow = &mut c[(i0 + r) * ldc + j0..(i0 + r) * ldc + j0 + NR];
+            for (cv, v) in crow.iter_mut().zip(row) {
+                *cv = if accumulate { *cv + v } else { *v };
             }
         }
     }
@@ -332,7 +455,7 @@ mod tests {
 
     #[test]
     fn kernels_match_a_naive_product_on_awkward_shapes() {
-        let kernels = [kernel(), Kernel::Portable];
+        let kernels = [Kernel::Avx512, Kernel::Avx2Fma, Kernel::Portable];
         for (m, k, n) in [
             (1, 3, 1),
             (5, 7, 3),

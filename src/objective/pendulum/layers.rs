@@ -235,8 +235,8 @@ impl Dense {
     }
 }
 
-/// The element-wise loops of a layer, compiled twice: for AVX-512 (picked at run time, as the
-/// matrix kernel is) and for the baseline target. The bodies are the same code, so both give
+/// The element-wise loops of a layer, compiled three times: for AVX-512, for AVX2 + FMA
+/// (picked at run time with the matrix kernel) and for the baseline target. The bodies are the same code, so both give
 /// the same numbers; only the vector width differs.
 mod elementwise {
     use super::super::gemm::{Kernel, kernel};
@@ -251,24 +251,28 @@ mod elementwise {
         bias: &[f32],
         rows: usize,
     ) {
-        #[cfg(target_arch = "x86_64")]
-        if kernel() == Kernel::Avx512 {
-            // SAFETY: AVX-512F is present (runtime detection in `kernel`).
-            unsafe { bias_activation_avx512(act, out, aux, bias, rows) };
-            return;
+        match kernel() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `kernel` picks AVX-512 only where the CPU has it.
+            Kernel::Avx512 => unsafe { bias_activation_avx512(act, out, aux, bias, rows) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `kernel` picks AVX2 + FMA only where the CPU has them.
+            Kernel::Avx2Fma => unsafe { bias_activation_avx2(act, out, aux, bias, rows) },
+            _ => bias_activation_body(act, out, aux, bias, rows),
         }
-        bias_activation_body(act, out, aux, bias, rows);
     }
 
     /// `d ← d · f′` from the outputs (and sigmoid(z) for swish).
     pub fn derivative(act: Activation, d: &mut [f32], out: &[f32], aux: &[f32]) {
-        #[cfg(target_arch = "x86_64")]
-        if kernel() == Kernel::Avx512 {
-            // SAFETY: AVX-512F is present (runtime detection in `kernel`).
-            unsafe { derivative_avx512(act, d, out, aux) };
-            return;
+        match kernel() {
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `kernel` picks AVX-512 only where the CPU has it.
+            Kernel::Avx512 => unsafe { derivative_avx512(act, d, out, aux) },
+            #[cfg(target_arch = "x86_64")]
+            // SAFETY: `kernel` picks AVX2 + FMA only where the CPU has them.
+            Kernel::Avx2Fma => unsafe { derivative_avx2(act, d, out, aux) },
+            _ => derivative_body(act, d, out, aux),
         }
-        derivative_body(act, d, out, aux);
     }
 
     #[cfg(target_arch = "x86_64")]
@@ -286,6 +290,24 @@ mod elementwise {
     #[cfg(target_arch = "x86_64")]
     #[target_feature(enable = "avx512f")]
     unsafe fn derivative_avx512(act: Activation, d: &mut [f32], out: &[f32], aux: &[f32]) {
+        derivative_body(act, d, out, aux);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn bias_activation_avx2(
+        act: Activation,
+        out: &mut [f32],
+        aux: &mut [f32],
+        bias: &[f32],
+        rows: usize,
+    ) {
+        bias_activation_body(act, out, aux, bias, rows);
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn derivative_avx2(act: Activation, d: &mut [f32], out: &[f32], aux: &[f32]) {
         derivative_body(act, d, out, aux);
     }
 
