@@ -29,6 +29,7 @@ fn environment_matches_gymnasium() {
     let fx: Fixture = serde_json::from_str(text).expect("the committed fixture parses");
     assert!(fx.trajectories.len() >= 15);
     let (mut steps, mut clipped, mut beyond_torque) = (0, 0, 0);
+    let mut worst = 0.0f64;
     for (k, t) in fx.trajectories.iter().enumerate() {
         let mut env = Pendulum::from_state(t.theta0, t.theta_dot0);
         for (i, &u) in t.actions.iter().enumerate() {
@@ -48,11 +49,18 @@ fn environment_matches_gymnasium() {
             for (o, g) in obs.iter().zip(&t.observations[i]) {
                 assert!((o - g).abs() < 1e-6, "trajectory {k} step {i}: obs {obs:?}");
             }
+            worst = worst
+                .max((th - th_g).abs())
+                .max((thd - thd_g).abs())
+                .max((r - t.rewards[i]).abs());
             steps += 1;
             clipped += usize::from(thd_g.abs() == 8.0);
             beyond_torque += usize::from(u.abs() > 2.0);
         }
     }
+    eprintln!(
+        "{steps} steps, {clipped} at the velocity clip, {beyond_torque} torques beyond ±2; largest deviation {worst:e}"
+    );
     // the fixture exercises what it claims to
     assert!(steps > 1000 && clipped > 50 && beyond_torque > 100);
 }
