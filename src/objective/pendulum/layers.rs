@@ -6,6 +6,7 @@
 //! their gradients are feature-major — one row per unit, the samples along it — which makes
 //! every product of the forward and backward passes one the kernel in `gemm.rs` runs fast.
 
+use super::exp::sigmoid;
 use super::gemm::{View, gemm, padded, transpose};
 
 /// Activation of a Dense layer, as Keras defines it.
@@ -18,8 +19,6 @@ pub enum Activation {
     Sigmoid,
     Tanh,
 }
-
-use super::exp::sigmoid;
 
 impl Activation {
     /// The activations a user may choose for the hidden layers.
