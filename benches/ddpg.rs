@@ -10,6 +10,7 @@
 use spotlang::objective::Objective;
 use spotlang::objective::pendulum::DdpgPendulum;
 use spotlang::objective::pendulum::agent::{BATCH, Config, Ddpg, flops_per_step};
+use spotlang::objective::pendulum::denormal::FlushDenormals;
 use spotlang::objective::pendulum::gemm::{View, gemm, kernel, padded};
 use spotlang::objective::pendulum::layers::Activation;
 use spotlang::value::{Params, Value};
@@ -170,6 +171,8 @@ fn bench_steps() {
             ..Config::default()
         };
         let mut agent = Ddpg::new(cfg, 1);
+        // as `Ddpg::train` runs (the objective's configuration)
+        let _ftz = FlushDenormals::new();
         black_box(agent.episode()); // warm-up
         let (mut cpu, mut wall) = (Vec::new(), Vec::new());
         for _ in 0..episodes {
@@ -195,9 +198,12 @@ fn bench_eval50() {
     println!("## one evaluation at the defaults, max_episodes = 50, seed 1");
     let mut p = Params::new();
     p.insert("max_episodes".into(), Value::Int(50));
-    let t = Instant::now();
+    let t = Clock::start();
     match DdpgPendulum.evaluate(&p, 1) {
-        Ok(e) => println!("objective {:.2} in {:.2} s", e.y, t.elapsed().as_secs_f64()),
+        Ok(e) => {
+            let (wall, cpu) = t.read();
+            println!("objective {:.2} in {cpu:.2} s CPU ({wall:.2} s wall)", e.y);
+        }
         Err(e) => println!("failed: {e}"),
     }
 }
@@ -206,11 +212,11 @@ fn bench_learning() {
     println!("## learning check: defaults, 100 episodes, seeds 1-10");
     println!("(book: 183.62 ± 37.49; Keras here: 187.76 ± 30.65)");
     let mut values = Vec::new();
-    let t = Instant::now();
+    let t = Clock::start();
     for seed in 1..=10 {
         match DdpgPendulum.evaluate(&Params::new(), seed) {
             Ok(e) => {
-                println!("seed {seed:2}: {:.2}", e.y);
+                println!("seed {seed:2}: {:.4}", e.y);
                 values.push(e.y);
             }
             Err(e) => println!("seed {seed:2}: failed: {e}"),
@@ -219,10 +225,8 @@ fn bench_learning() {
     let n = values.len() as f64;
     let mean = values.iter().sum::<f64>() / n;
     let sd = (values.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (n - 1.0)).sqrt();
-    println!(
-        "mean {mean:.2} sd {sd:.2} (n = {n}) in {:.1} s",
-        t.elapsed().as_secs_f64()
-    );
+    let (wall, cpu) = t.read();
+    println!("mean {mean:.2} sd {sd:.2} (n = {n}) in {cpu:.1} s CPU ({wall:.1} s wall)");
 }
 
 fn main() {

@@ -7,6 +7,7 @@
 
 use super::adam::{Adam, soft_update};
 use super::buffer::{Batch, Replay};
+use super::denormal::FlushDenormals;
 use super::env::{EPISODE_STEPS, MAX_TORQUE, Pendulum};
 use super::layers::Activation;
 use super::nets::{Actor, ActorCache, ActorGrads, Critic, CriticCache, CriticGrads, OBS};
@@ -239,8 +240,10 @@ impl Ddpg {
         ret
     }
 
-    /// Trains for `max_episodes` episodes; the per-episode returns.
+    /// Trains for `max_episodes` episodes with subnormals flushed to zero (as TensorFlow
+    /// runs); the per-episode returns.
     pub fn train(&mut self) -> Vec<f64> {
+        let _ftz = FlushDenormals::new();
         (0..self.cfg.max_episodes).map(|_| self.episode()).collect()
     }
 

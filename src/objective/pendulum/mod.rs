@@ -7,6 +7,7 @@
 pub mod adam;
 pub mod agent;
 pub mod buffer;
+pub mod denormal;
 pub mod env;
 pub mod exp;
 pub mod gemm;
