@@ -155,15 +155,16 @@ fn bench_steps() {
         "## training steps (one env step = policy forward + critic and actor update at batch 64)"
     );
     println!(
-        "s/episode by CPU time (best, median) and by wall clock (best); steps/s and GFLOP/s from the best CPU time"
+        "s/episode by CPU time (best, median of 5 rounds) and by wall clock (best); steps/s and GFLOP/s from the best CPU time"
     );
+    println!("(each round runs enough episodes for ≥ 0.2 s: the CPU clock ticks in milliseconds)");
     println!("H    act     cpu best  cpu median  wall best  steps/s  GFLOP/s");
-    for (h, act, episodes) in [
-        (8, Activation::Relu, 10),
-        (64, Activation::Relu, 6),
-        (64, Activation::Swish, 4),
-        (256, Activation::Relu, 4),
-        (256, Activation::Swish, 2),
+    for (h, act, per_round) in [
+        (8, Activation::Relu, 50),
+        (64, Activation::Relu, 10),
+        (64, Activation::Swish, 8),
+        (256, Activation::Relu, 1),
+        (256, Activation::Swish, 1),
     ] {
         let cfg = Config {
             num_hidden: h,
@@ -175,12 +176,14 @@ fn bench_steps() {
         let _ftz = FlushDenormals::new();
         black_box(agent.episode()); // warm-up
         let (mut cpu, mut wall) = (Vec::new(), Vec::new());
-        for _ in 0..episodes {
+        for _ in 0..5 {
             let t = Clock::start();
-            black_box(agent.episode());
+            for _ in 0..per_round {
+                black_box(agent.episode());
+            }
             let (w, c) = t.read();
-            wall.push(w);
-            cpu.push(c);
+            wall.push(w / per_round as f64);
+            cpu.push(c / per_round as f64);
         }
         let best = cpu.iter().cloned().fold(f64::INFINITY, f64::min);
         let wall_best = wall.iter().cloned().fold(f64::INFINITY, f64::min);
