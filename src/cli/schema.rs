@@ -1,14 +1,117 @@
-//! `spotlang schema`.
+//! `spotlang schema`: a JSON Schema (draft 2020-12) of the TOML form, so editors (e.g. VS
+//! Code's TOML extensions, with `#:schema` or a settings association) complete and validate
+//! specs. It covers shape and enumerations; `spotlang check` covers the semantics.
 
+use serde_json::{Value, json};
 use std::process::ExitCode;
 
 #[derive(Debug, clap::Args)]
-pub struct Args {
-    /// Arguments (placeholder until the subcommand is built).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+pub struct Args {}
+
+fn count() -> Value {
+    json!({
+        "description": "a positive integer, or an expression over `dim` such as \"5 * dim\"",
+        "anyOf": [ { "type": "integer", "minimum": 1 }, { "type": "string" } ]
+    })
+}
+
+fn number() -> Value {
+    json!({ "anyOf": [ { "type": "number" }, { "type": "string" } ] })
+}
+
+fn object(props: Value, required: &[&str]) -> Value {
+    json!({ "type": "object", "additionalProperties": false, "properties": props, "required": required })
+}
+
+/// The schema as a JSON value.
+pub fn json_schema() -> Value {
+    let transforms: Vec<&str> = crate::transform::Transform::all_names().collect();
+    let value = json!({ "type": ["string", "number", "integer"] });
+    json!({
+        "$schema": "https://json-schema.org/draft/2020-12/schema",
+        "$id": "https://spotlang.invalid/spec.schema.json",
+        "title": "spotlang experiment spec (TOML form)",
+        "type": "object",
+        "additionalProperties": false,
+        "required": ["experiment", "tunevars"],
+        "properties": {
+            "experiment": object(json!({
+                "name": { "type": "string" },
+                "objective": { "type": "string", "enum": crate::objective::names() }
+            }), &["name", "objective"]),
+            "objective": object(json!({
+                "command": { "type": "array", "items": { "type": "string" }, "minItems": 1 },
+                "mode": { "enum": ["worker", "per-eval"] },
+                "timeout": { "type": "number", "exclusiveMinimum": 0 },
+                "env": { "type": "object", "additionalProperties": { "type": "string" } },
+                "cwd": { "type": "string" }
+            }), &["command"]),
+            "tunevars": {
+                "type": "object",
+                "minProperties": 1,
+                "additionalProperties": object(json!({
+                    "type": { "enum": ["integer", "numeric", "factor"] },
+                    "lower": { "type": "number", "description": "tuning scale" },
+                    "upper": { "type": "number", "description": "tuning scale" },
+                    "transform": { "enum": transforms },
+                    "levels": { "type": "array", "items": value, "minItems": 1, "uniqueItems": true },
+                    "default": { "description": "natural scale", "type": ["string", "number", "integer"] }
+                }), &["type"])
+            },
+            "fixvars": { "type": "object", "additionalProperties": value },
+            "relvars": { "type": "object", "additionalProperties": { "type": "string", "description": "expression, e.g. \"round(max(0.3 * minsplit, 1))\"" } },
+            "control": object(json!({
+                "fun_evals": count(),
+                "noise": { "type": "boolean" },
+                "replicates": count(),
+                "seed_spot": { "type": "integer", "minimum": 0 },
+                "seed_fun": { "type": "integer", "minimum": 0 },
+                "max_time": number(),
+                "plots": { "type": "boolean" },
+                "jobs": count(),
+                "batch": count(),
+                "design": { "anyOf": [ { "enum": ["lhd", "uniform"] }, object(json!({
+                    "type": { "enum": ["lhd", "uniform"] },
+                    "size": count(), "replicates": count(), "retries": count(),
+                    "include_defaults": { "type": "boolean" }
+                }), &[]) ] },
+                "model": { "anyOf": [ { "enum": ["kriging"] }, object(json!({
+                    "type": { "enum": ["kriging"] },
+                    "target": { "enum": ["y", "s", "ei"] },
+                    "use_lambda": { "type": "boolean" },
+                    "reinterpolate": { "type": "boolean" },
+                    "theta_lower": number(), "theta_upper": number(),
+                    "lambda_lower": number(), "lambda_upper": number(),
+                    "budget_per_parameter": count()
+                }), &[]) ] },
+                "optimizer": { "anyOf": [ { "enum": ["lhd", "de"] }, object(json!({
+                    "type": { "enum": ["lhd", "de"] },
+                    "fun_evals": count(), "population": count(),
+                    "f": number(), "cr": number(), "restarts": count()
+                }), &[]) ] },
+                "imputation": object(json!({
+                    "method": { "enum": ["max", "mean"] },
+                    "penalty": number()
+                }), &[])
+            }), &[]),
+            "validation": object(json!({
+                "replicates": count(),
+                "fixvars": { "type": "object", "additionalProperties": value },
+                "severity": object(json!({ "alpha": number(), "beta": number(), "delta": number() }), &[])
+            }), &[])
+        }
+    })
 }
 
 pub fn run(_args: Args) -> ExitCode {
-    super::not_yet("schema")
+    match serde_json::to_string_pretty(&json_schema()) {
+        Ok(s) => {
+            println!("{s}");
+            ExitCode::from(super::EXIT_OK)
+        }
+        Err(e) => {
+            eprintln!("cannot serialize the schema: {e}");
+            ExitCode::from(super::EXIT_ERRORS)
+        }
+    }
 }

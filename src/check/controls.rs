@@ -1,0 +1,660 @@
+//! The experiment header, the controls (with SPOT's defaults), the validation block and the
+//! command objective's table.
+
+use super::{Cx, ValidationSpec, keys, objective, value_of};
+use crate::diagnostic as d;
+use crate::objective::Schema;
+use crate::plan::{
+    CommandMode, CommandSpec, Control, DesignControl, DesignKind, Dimension, Experiment,
+    Imputation, ImputeMethod, ModelControl, ModelKind, OptimizerControl, OptimizerKind, Severity,
+    Target,
+};
+use crate::syntax::{Node, NodeKind, Span, Table};
+use crate::value::Value;
+use indexmap::IndexMap;
+
+pub(super) fn experiment(cx: &mut Cx, root: &Table, whole: Span) -> Option<Experiment> {
+    let Some(entry) = root.entry("experiment") else {
+        cx.push(d::missing_key(
+            "experiment",
+            whole,
+            "the spec",
+            "[experiment] name = \"demo\" objective = \"branin\"",
+        ));
+        return None;
+    };
+    let t = cx.table_at(root, "experiment")?;
+    cx.keys(t, keys::EXPERIMENT, "[experiment]");
+    let name = match t.get("name") {
+        Some(n) => cx.string("name", n).map(str::to_string),
+        None => {
+            cx.push(d::missing_key(
+                "name",
+                entry.key_span,
+                "[experiment]",
+                "name = \"demo\"",
+            ));
+            None
+        }
+    };
+    let objective = match t.get("objective") {
+        Some(n) => {
+            let s = cx.string("objective", n)?;
+            let known = crate::objective::names();
+            if crate::objective::schema(s).is_none() {
+                cx.push(d::unknown_objective(s, n.span, &known));
+                None
+            } else {
+                Some(s.to_string())
+            }
+        }
+        None => {
+            cx.push(d::missing_key(
+                "objective",
+                entry.key_span,
+                "[experiment]",
+                "objective = \"branin\"",
+            ));
+            None
+        }
+    };
+    let objective = objective?;
+    let objective_span = t.get("objective").map_or(whole, |n| n.span);
+    let command = command(cx, root, &objective, objective_span);
+    Some(Experiment {
+        name: name?,
+        objective,
+        command: command?,
+    })
+}
+
+/// The command objective's table: `Some(None)` for other objectives, `None` on errors.
+fn command(
+    cx: &mut Cx,
+    root: &Table,
+    objective: &str,
+    objective_span: Span,
+) -> Option<Option<CommandSpec>> {
+    let table = root.entry("objective");
+    if objective != crate::objective::command::NAME {
+        if let Some(e) = table {
+            cx.push(d::command_unexpected(e.key_span, objective));
+            return None;
+        }
+        return Some(None);
+    }
+    let Some(e) = table else {
+        cx.push(d::command_missing(objective_span));
+        return None;
+    };
+    let t = cx.table_at(root, "objective")?;
+    cx.keys(t, keys::COMMAND, "the command objective");
+    let mut ok = true;
+    let argv = match t.get("command") {
+        None => {
+            cx.push(d::command_missing(e.key_span));
+            None
+        }
+        Some(node) => match &node.kind {
+            NodeKind::Array(items) if items.is_empty() => {
+                cx.push(d::command_empty(node.span));
+                None
+            }
+            NodeKind::Array(items) => items
+                .iter()
+                .map(|i| cx.string("command", i).map(str::to_string))
+                .collect::<Vec<_>>()
+                .into_iter()
+                .collect::<Option<Vec<_>>>(),
+            _ => {
+                cx.push(d::wrong_type(
+                    "command",
+                    node.span,
+                    "an array of strings",
+                    node.kind_name(),
+                ));
+                None
+            }
+        },
+    };
+    let mode = match t.get("mode") {
+        None => Some(CommandMode::Worker),
+        Some(node) => match cx.string("mode", node)? {
+            "worker" => Some(CommandMode::Worker),
+            "per-eval" | "per_eval" => Some(CommandMode::PerEval),
+            other => {
+                cx.push(d::unknown_choice(
+                    "mode",
+                    node.span,
+                    other,
+                    &["worker", "per-eval"],
+                ));
+                None
+            }
+        },
+    };
+    let timeout = match t.get("timeout") {
+        None => Some(None),
+        Some(node) => match cx.literal("timeout", node) {
+            Some(x) if x > 0.0 => Some(Some(x)),
+            Some(x) => {
+                cx.push(d::out_of_range("timeout", node.span, x, "(0, ∞) seconds"));
+                None
+            }
+            None => None,
+        },
+    };
+    let mut env = IndexMap::new();
+    if let Some(node) = t.get("env") {
+        match &node.kind {
+            NodeKind::Table(et) => {
+                for e in &et.entries {
+                    match cx.string(&e.key, &e.value) {
+                        Some(v) => {
+                            env.insert(e.key.clone(), v.to_string());
+                        }
+                        None => ok = false,
+                    }
+                }
+            }
+            _ => {
+                cx.push(d::wrong_type(
+                    "env",
+                    node.span,
+                    "a table of strings",
+                    node.kind_name(),
+                ));
+                ok = false;
+            }
+        }
+    }
+    let cwd = match t.get("cwd") {
+        None => Some(None),
+        Some(node) => cx.string("cwd", node).map(|s| Some(s.to_string())),
+    };
+    if !ok {
+        return None;
+    }
+    Some(Some(CommandSpec {
+        argv: argv?,
+        mode: mode?,
+        timeout: timeout?,
+        env,
+        cwd: cwd?,
+    }))
+}
+
+/// A sub-table of the controls, or its shorthand `design = "lhd"` (just the type).
+enum Sub<'a> {
+    Absent,
+    Type(&'a Node),
+    Table(&'a Table),
+}
+
+fn sub<'a>(cx: &mut Cx, t: &'a Table, key: &str) -> Option<Sub<'a>> {
+    match t.get(key) {
+        None => Some(Sub::Absent),
+        Some(n) => match &n.kind {
+            NodeKind::Table(st) => Some(Sub::Table(st)),
+            NodeKind::Str(_) => Some(Sub::Type(n)),
+            _ => {
+                cx.push(d::wrong_type(key, n.span, "a table", n.kind_name()));
+                None
+            }
+        },
+    }
+}
+
+impl<'a> Sub<'a> {
+    fn get(&self, key: &str) -> Option<&'a Node> {
+        match self {
+            Sub::Table(t) => t.get(key),
+            Sub::Type(n) if key == "type" => Some(n),
+            _ => None,
+        }
+    }
+}
+
+/// Reads an optional key with `read`, falling back to `default`; `None` only on an error.
+fn opt<T>(node: Option<&Node>, default: T, read: impl FnOnce(&Node) -> Option<T>) -> Option<T> {
+    match node {
+        None => Some(default),
+        Some(n) => read(n),
+    }
+}
+
+pub(super) fn control(
+    cx: &mut Cx,
+    node: Option<&Node>,
+    dim: usize,
+    dims: &[Option<Dimension>],
+) -> Option<Control> {
+    let empty = Table::default();
+    let t = match node {
+        None => &empty,
+        Some(n) => match &n.kind {
+            NodeKind::Table(t) => t,
+            _ => {
+                cx.push(d::wrong_type("control", n.span, "a table", n.kind_name()));
+                return None;
+            }
+        },
+    };
+    cx.keys(t, keys::CONTROL, "[control]");
+    let fun_evals = opt(t.get("fun_evals"), 20, |n| cx.count("fun_evals", n, dim));
+    let noise = opt(t.get("noise"), false, |n| cx.boolean("noise", n));
+    let replicates = opt(t.get("replicates"), 1, |n| cx.count("replicates", n, dim));
+    let seed_spot = opt(t.get("seed_spot"), 1, |n| cx.seed("seed_spot", n));
+    let seed_fun = opt(t.get("seed_fun"), 1, |n| cx.seed("seed_fun", n));
+    let max_time = opt(t.get("max_time"), None, |n| {
+        match cx.number("max_time", n, dim)? {
+            x if x > 0.0 => Some(Some(x)),
+            x => {
+                cx.push(d::out_of_range("max_time", n.span, x, "(0, ∞) minutes"));
+                None
+            }
+        }
+    });
+    let plots = opt(t.get("plots"), false, |n| cx.boolean("plots", n));
+    let jobs = opt(t.get("jobs"), None, |n| cx.count("jobs", n, dim).map(Some));
+    let batch = opt(t.get("batch"), 1, |n| cx.count("batch", n, dim));
+    let design = design(cx, t, dim, dims);
+    let model = model(cx, t, dim);
+    let optimizer = optimizer(cx, t, dim);
+    let imputation = imputation(cx, t, dim);
+
+    if let (Some(false), Some(r)) = (noise, replicates)
+        && r > 1
+        && let Some(n) = t.get("replicates")
+    {
+        cx.push(d::replicates_without_noise(n.span, r));
+    }
+    if let (Some(fe), Some(des)) = (fun_evals, &design) {
+        let configs = des.size + usize::from(des.include_defaults);
+        let initial = configs.saturating_mul(des.replicates);
+        let span = t
+            .get("fun_evals")
+            .map(|n| n.span)
+            .or_else(|| t.get("design").map(|n| n.span));
+        let span = span.unwrap_or_default();
+        if initial > fe {
+            cx.push(d::design_too_large(
+                span,
+                initial,
+                configs,
+                des.replicates,
+                fe,
+            ));
+        } else if initial == fe {
+            cx.push(d::no_sequential(span, fe));
+        }
+    }
+    Some(Control {
+        fun_evals: fun_evals?,
+        noise: noise?,
+        replicates: replicates?,
+        seed_spot: seed_spot?,
+        seed_fun: seed_fun?,
+        max_time: max_time?,
+        plots: plots?,
+        jobs: jobs?,
+        batch: batch?,
+        design: design?,
+        model: model?,
+        optimizer: optimizer?,
+        imputation: imputation?,
+    })
+}
+
+fn kind_of<T: Copy>(
+    cx: &mut Cx,
+    node: Option<&Node>,
+    default: T,
+    known: &[(&str, T)],
+    unknown: fn(&str, Span, &[&str]) -> d::Diag,
+) -> Option<T> {
+    opt(node, default, |n| {
+        let s = cx.string("type", n)?;
+        match known.iter().find(|(k, _)| *k == s) {
+            Some((_, v)) => Some(*v),
+            None => {
+                let names: Vec<&str> = known.iter().map(|(k, _)| *k).collect();
+                cx.push(unknown(s, n.span, &names));
+                None
+            }
+        }
+    })
+}
+
+fn design(cx: &mut Cx, t: &Table, dim: usize, dims: &[Option<Dimension>]) -> Option<DesignControl> {
+    let s = sub(cx, t, "design")?;
+    if let Sub::Table(st) = s {
+        cx.keys(st, keys::DESIGN, "the design");
+    }
+    let kind = kind_of(
+        cx,
+        s.get("type"),
+        DesignKind::Lhd,
+        &[("lhd", DesignKind::Lhd), ("uniform", DesignKind::Uniform)],
+        d::unknown_design,
+    );
+    let size = opt(s.get("size"), 10, |n| cx.count("size", n, dim));
+    let replicates = opt(s.get("replicates"), 1, |n| cx.count("replicates", n, dim));
+    let retries = opt(s.get("retries"), 10, |n| cx.count("retries", n, dim));
+    let include_defaults = opt(s.get("include_defaults"), false, |n| {
+        cx.boolean("include_defaults", n)
+    });
+    if include_defaults == Some(true) {
+        let missing: Vec<&str> = dims
+            .iter()
+            .flatten()
+            .filter(|d| d.default.is_none())
+            .map(|d| d.name.as_str())
+            .collect();
+        if !missing.is_empty() {
+            let span = s
+                .get("include_defaults")
+                .map(|n| n.span)
+                .unwrap_or_default();
+            cx.push(d::design_defaults_incomplete(span, &missing));
+            return None;
+        }
+    }
+    Some(DesignControl {
+        kind: kind?,
+        size: size?,
+        replicates: replicates?,
+        retries: retries?,
+        include_defaults: include_defaults?,
+    })
+}
+
+fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
+    let s = sub(cx, t, "model")?;
+    if let Sub::Table(st) = s {
+        cx.keys(st, keys::MODEL, "the model");
+    }
+    let kind = kind_of(
+        cx,
+        s.get("type"),
+        ModelKind::Kriging,
+        &[("kriging", ModelKind::Kriging)],
+        d::unknown_model,
+    );
+    let target = opt(s.get("target"), Target::Y, |n| {
+        let v = cx.string("target", n)?;
+        match v {
+            "y" => Some(Target::Y),
+            "s" => Some(Target::S),
+            "ei" => Some(Target::Ei),
+            other => {
+                cx.push(d::unknown_choice(
+                    "target",
+                    n.span,
+                    other,
+                    &["y", "s", "ei"],
+                ));
+                None
+            }
+        }
+    });
+    let use_lambda = opt(s.get("use_lambda"), true, |n| cx.boolean("use_lambda", n));
+    let reinterpolate = opt(s.get("reinterpolate"), true, |n| {
+        cx.boolean("reinterpolate", n)
+    });
+    let positive = |cx: &mut Cx, key: &str, default: f64| {
+        opt(s.get(key), default, |n| match cx.number(key, n, dim)? {
+            x if x > 0.0 => Some(x),
+            x => {
+                cx.push(d::out_of_range(key, n.span, x, "(0, ∞)"));
+                None
+            }
+        })
+    };
+    let theta_lower = positive(cx, "theta_lower", 1e-4);
+    let theta_upper = positive(cx, "theta_upper", 100.0);
+    let lambda_lower = opt(s.get("lambda_lower"), -6.0, |n| {
+        cx.number("lambda_lower", n, dim)
+    });
+    let lambda_upper = opt(s.get("lambda_upper"), 0.0, |n| {
+        cx.number("lambda_upper", n, dim)
+    });
+    let budget = opt(s.get("budget_per_parameter"), 200, |n| {
+        cx.count("budget_per_parameter", n, dim)
+    });
+    let ordered = |cx: &mut Cx, lo: Option<f64>, hi: Option<f64>, key: &str| match (lo, hi) {
+        (Some(a), Some(b)) if a >= b => {
+            let span = s
+                .get(key)
+                .or_else(|| s.get("type"))
+                .map(|n| n.span)
+                .unwrap_or_default();
+            cx.push(d::out_of_range(
+                key,
+                span,
+                a,
+                &format!(
+                    "values below the upper bound {}",
+                    crate::plan::compile::fmt_num(b)
+                ),
+            ));
+            None
+        }
+        (Some(a), Some(b)) => Some((a, b)),
+        _ => None,
+    };
+    let theta = ordered(cx, theta_lower, theta_upper, "theta_lower");
+    let lambda = ordered(cx, lambda_lower, lambda_upper, "lambda_lower");
+    Some(ModelControl {
+        kind: kind?,
+        target: target?,
+        use_lambda: use_lambda?,
+        reinterpolate: reinterpolate?,
+        log10_theta: theta.map(|(a, b)| (a.log10(), b.log10()))?,
+        log10_lambda: lambda?,
+        budget_per_parameter: budget?,
+    })
+}
+
+fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
+    let s = sub(cx, t, "optimizer")?;
+    if let Sub::Table(st) = s {
+        cx.keys(st, keys::OPTIMIZER, "the optimizer");
+    }
+    let kind = kind_of(
+        cx,
+        s.get("type"),
+        OptimizerKind::Lhd,
+        &[("lhd", OptimizerKind::Lhd), ("de", OptimizerKind::De)],
+        d::unknown_optimizer,
+    )?;
+    let default_evals = match kind {
+        OptimizerKind::Lhd => 100,
+        OptimizerKind::De => 200,
+    };
+    let fun_evals = opt(s.get("fun_evals"), default_evals, |n| {
+        cx.count("fun_evals", n, dim)
+    });
+    let population = opt(s.get("population"), (10 * dim).max(1), |n| {
+        cx.count("population", n, dim)
+    });
+    let unit = |cx: &mut Cx, key: &str, default: f64, lo_open: bool, hi: f64| {
+        opt(s.get(key), default, |n| match cx.number(key, n, dim)? {
+            x if (if lo_open { x > 0.0 } else { x >= 0.0 }) && x <= hi => Some(x),
+            x => {
+                let range = format!(
+                    "{}0, {}]",
+                    if lo_open { "(" } else { "[" },
+                    crate::plan::compile::fmt_num(hi)
+                );
+                cx.push(d::out_of_range(key, n.span, x, &range));
+                None
+            }
+        })
+    };
+    let f = unit(cx, "f", 0.8, true, 2.0);
+    let cr = unit(cx, "cr", 0.5, false, 1.0);
+    let restarts = opt(s.get("restarts"), 1, |n| cx.count("restarts", n, dim));
+    if kind == OptimizerKind::De
+        && let Some(p) = population
+        && p < 4
+        && let Some(n) = s.get("population")
+    {
+        cx.push(d::out_of_range(
+            "population",
+            n.span,
+            p as f64,
+            "[4, ∞) (DE needs four members)",
+        ));
+        return None;
+    }
+    Some(OptimizerControl {
+        kind,
+        fun_evals: fun_evals?,
+        population: population?,
+        f: f?,
+        cr: cr?,
+        restarts: restarts?,
+    })
+}
+
+fn imputation(cx: &mut Cx, t: &Table, dim: usize) -> Option<Imputation> {
+    let Some(node) = t.get("imputation") else {
+        return Some(Imputation {
+            method: ImputeMethod::Max,
+            penalty: 3.0,
+        });
+    };
+    let st = match &node.kind {
+        NodeKind::Table(st) => st,
+        _ => {
+            cx.push(d::wrong_type(
+                "imputation",
+                node.span,
+                "a table",
+                node.kind_name(),
+            ));
+            return None;
+        }
+    };
+    cx.keys(st, keys::IMPUTATION, "the imputation");
+    let method = opt(st.get("method"), ImputeMethod::Max, |n| {
+        match cx.string("method", n)? {
+            "max" => Some(ImputeMethod::Max),
+            "mean" => Some(ImputeMethod::Mean),
+            other => {
+                cx.push(d::unknown_choice("method", n.span, other, &["max", "mean"]));
+                None
+            }
+        }
+    });
+    let penalty = opt(st.get("penalty"), 3.0, |n| {
+        match cx.number("penalty", n, dim)? {
+            x if x >= 0.0 => Some(x),
+            x => {
+                cx.push(d::out_of_range("penalty", n.span, x, "[0, ∞)"));
+                None
+            }
+        }
+    });
+    Some(Imputation {
+        method: method?,
+        penalty: penalty?,
+    })
+}
+
+pub(super) fn validation(
+    cx: &mut Cx,
+    node: &Node,
+    dim: usize,
+    fixed: &IndexMap<String, Value>,
+    schema: Option<&Schema>,
+) -> Option<ValidationSpec> {
+    let t = match &node.kind {
+        NodeKind::Table(t) => t,
+        _ => {
+            cx.push(d::wrong_type(
+                "validation",
+                node.span,
+                "a table",
+                node.kind_name(),
+            ));
+            return None;
+        }
+    };
+    cx.keys(t, keys::VALIDATION, "[validation]");
+    let replicates = opt(t.get("replicates"), 10, |n| cx.count("replicates", n, dim));
+    let mut overrides = IndexMap::new();
+    let mut ok = true;
+    if let Some(ft) = cx.table_at(t, "fixvars") {
+        for e in &ft.entries {
+            let Some(v) = value_of(&e.value) else {
+                cx.push(d::wrong_type(
+                    &e.key,
+                    e.value.span,
+                    "a number or string",
+                    e.value.kind_name(),
+                ));
+                ok = false;
+                continue;
+            };
+            if !fixed.contains_key(&e.key) {
+                cx.push(d::validation_not_fixed(&e.key, e.key_span));
+                ok = false;
+                continue;
+            }
+            if let Some(p) = schema.and_then(|s| objective::param(s, &e.key)) {
+                objective::fixed_fits(cx, &e.key, &p, &v, e.value.span);
+            }
+            overrides.insert(e.key.clone(), v);
+        }
+    }
+    let sev = match t.get("severity") {
+        None => None,
+        Some(n) => match &n.kind {
+            NodeKind::Table(st) => Some(st),
+            _ => {
+                cx.push(d::wrong_type("severity", n.span, "a table", n.kind_name()));
+                ok = false;
+                None
+            }
+        },
+    };
+    if let Some(st) = sev {
+        cx.keys(st, keys::SEVERITY, "the severity");
+    }
+    let prob = |cx: &mut Cx, key: &str, default: f64| {
+        opt(sev.and_then(|st| st.get(key)), default, |n| {
+            match cx.number(key, n, dim)? {
+                x if x > 0.0 && x < 1.0 => Some(x),
+                x => {
+                    cx.push(d::out_of_range(key, n.span, x, "(0, 1)"));
+                    None
+                }
+            }
+        })
+    };
+    let alpha = prob(cx, "alpha", 0.05);
+    let beta = prob(cx, "beta", 0.2);
+    let delta = opt(sev.and_then(|st| st.get("delta")), None, |n| {
+        match cx.number("delta", n, dim)? {
+            x if x > 0.0 => Some(Some(x)),
+            x => {
+                cx.push(d::out_of_range("delta", n.span, x, "(0, ∞)"));
+                None
+            }
+        }
+    });
+    if !ok {
+        return None;
+    }
+    Some(ValidationSpec {
+        replicates: replicates?,
+        fixed: overrides,
+        severity: Severity {
+            alpha: alpha?,
+            beta: beta?,
+            delta: delta?,
+        },
+    })
+}

@@ -1,1 +1,0 @@
-//! Diagnostics: codes, spans, help lines, rendering (issue 2).

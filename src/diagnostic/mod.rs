@@ -1,0 +1,788 @@
+//! Diagnostics: every code, every message, every explanation, in one file (issue 2).
+//!
+//! A [`Diag`] is plain data (code, message, labelled spans, help); the checker builds them only
+//! through the constructors below, so all user-facing wording can be reviewed here. Codes are
+//! `spotlang::<area>::<snake_case>`, stable, and never reused; `spotlang explain CODE` prints
+//! [`Code::explain`]. Rendering goes through miette's graphical handler.
+
+use crate::syntax::Span;
+use std::fmt;
+
+/// Whether a diagnostic stops compilation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Level {
+    Error,
+    Warning,
+}
+
+macro_rules! codes {
+    ($( $variant:ident => $code:literal, $level:ident, $explain:literal; )*) => {
+        /// Every diagnostic code spotlang emits.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Code { $( $variant, )* }
+
+        impl Code {
+            pub const ALL: &'static [Code] = &[ $( Code::$variant, )* ];
+
+            /// The stable code string, e.g. `spotlang::bounds::inverted`.
+            pub fn as_str(self) -> &'static str {
+                match self { $( Code::$variant => $code, )* }
+            }
+
+            pub fn level(self) -> Level {
+                match self { $( Code::$variant => Level::$level, )* }
+            }
+
+            /// The long explanation: what is wrong, a wrong example, a fixed example.
+            pub fn explain(self) -> &'static str {
+                match self { $( Code::$variant => $explain, )* }
+            }
+        }
+    };
+}
+
+impl Code {
+    /// Looks a code up by its full string or by the part after `spotlang::`.
+    pub fn parse(s: &str) -> Option<Code> {
+        let s = s.trim();
+        let full = if s.starts_with("spotlang::") {
+            s.to_string()
+        } else {
+            format!("spotlang::{s}")
+        };
+        Code::ALL.iter().copied().find(|c| c.as_str() == full)
+    }
+
+    /// The file-name form of the code used by `tests/bad-specs/` (`bounds-inverted`).
+    pub fn file_stem(self) -> String {
+        self.as_str()
+            .trim_start_matches("spotlang::")
+            .replace("::", "-")
+    }
+}
+
+impl fmt::Display for Code {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
+
+include!("codes.rs");
+
+/// A labelled span.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Label {
+    pub span: Span,
+    pub text: String,
+}
+
+/// One problem found in a spec.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Diag {
+    pub code: Code,
+    pub message: String,
+    /// The first label is the primary one.
+    pub labels: Vec<Label>,
+    pub help: Option<String>,
+}
+
+impl Diag {
+    pub fn new(code: Code, message: impl Into<String>) -> Diag {
+        Diag {
+            code,
+            message: message.into(),
+            labels: Vec::new(),
+            help: None,
+        }
+    }
+
+    pub fn label(mut self, span: Span, text: impl Into<String>) -> Diag {
+        self.labels.push(Label {
+            span,
+            text: text.into(),
+        });
+        self
+    }
+
+    pub fn help(mut self, help: impl Into<String>) -> Diag {
+        self.help = Some(help.into());
+        self
+    }
+
+    pub fn is_error(&self) -> bool {
+        self.code.level() == Level::Error
+    }
+
+    fn sort_key(&self) -> usize {
+        self.labels.first().map_or(0, |l| l.span.start)
+    }
+}
+
+/// Renders diagnostics (sorted by position) with miette's graphical handler: unicode, colour
+/// only when asked, fixed width, so tests can snapshot the text.
+pub fn render(diags: &[Diag], name: &str, src: &str, color: bool) -> String {
+    let mut sorted: Vec<&Diag> = diags.iter().collect();
+    sorted.sort_by_key(|d| (d.sort_key(), !d.is_error()));
+    let theme = if color {
+        miette::GraphicalTheme::unicode()
+    } else {
+        miette::GraphicalTheme::unicode_nocolor()
+    };
+    let handler = miette::GraphicalReportHandler::new_themed(theme).with_width(80);
+    let source = miette::NamedSource::new(name, src.to_string());
+    let mut out = String::new();
+    for d in sorted {
+        let view = View {
+            diag: d,
+            source: &source,
+        };
+        if handler.render_report(&mut out, &view).is_err() {
+            out.push_str(&format!("{}: {}\n", d.code, d.message));
+        }
+    }
+    out
+}
+
+struct View<'a> {
+    diag: &'a Diag,
+    source: &'a miette::NamedSource<String>,
+}
+
+impl fmt::Debug for View<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.diag.message)
+    }
+}
+
+impl fmt::Display for View<'_> {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(&self.diag.message)
+    }
+}
+
+impl std::error::Error for View<'_> {}
+
+impl miette::Diagnostic for View<'_> {
+    fn code<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        Some(Box::new(self.diag.code.as_str()))
+    }
+
+    fn severity(&self) -> Option<miette::Severity> {
+        Some(match self.diag.code.level() {
+            Level::Error => miette::Severity::Error,
+            Level::Warning => miette::Severity::Warning,
+        })
+    }
+
+    fn help<'a>(&'a self) -> Option<Box<dyn fmt::Display + 'a>> {
+        self.diag
+            .help
+            .as_ref()
+            .map(|h| Box::new(h.as_str()) as Box<dyn fmt::Display>)
+    }
+
+    fn source_code(&self) -> Option<&dyn miette::SourceCode> {
+        if self.diag.labels.is_empty() {
+            None
+        } else {
+            Some(self.source)
+        }
+    }
+
+    fn labels(&self) -> Option<Box<dyn Iterator<Item = miette::LabeledSpan> + '_>> {
+        if self.diag.labels.is_empty() {
+            return None;
+        }
+        let len = self.source.inner().len();
+        Some(Box::new(self.diag.labels.iter().enumerate().map(
+            move |(i, l)| {
+                let start = l.span.start.min(len);
+                let end = l.span.end.clamp(start, len);
+                let span = miette::SourceSpan::from((start, end - start));
+                let text = (!l.text.is_empty()).then(|| l.text.clone());
+                if i == 0 {
+                    miette::LabeledSpan::new_primary_with_span(text, span)
+                } else {
+                    miette::LabeledSpan::new_with_span(text, span)
+                }
+            },
+        )))
+    }
+}
+
+// ---- did you mean -------------------------------------------------------------------------
+
+/// The closest candidate to `word`, if any is close enough to be a likely typo.
+pub fn closest<'a>(word: &str, candidates: impl IntoIterator<Item = &'a str>) -> Option<&'a str> {
+    let lower = word.to_lowercase();
+    candidates
+        .into_iter()
+        .map(|c| (strsim::jaro_winkler(&lower, &c.to_lowercase()), c))
+        .filter(|(score, _)| *score >= 0.85)
+        .max_by(|a, b| a.0.total_cmp(&b.0))
+        .map(|(_, c)| c)
+}
+
+fn did_you_mean(word: &str, candidates: &[&str]) -> Option<String> {
+    closest(word, candidates.iter().copied()).map(|c| format!("did you mean `{c}`?"))
+}
+
+fn list(items: &[&str]) -> String {
+    items
+        .iter()
+        .map(|s| format!("`{s}`"))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn num(x: f64) -> String {
+    crate::plan::compile::fmt_num(x)
+}
+
+// ---- constructors: all wording lives below ------------------------------------------------
+
+pub fn toml_syntax(span: Span, message: String) -> Diag {
+    Diag::new(Code::SyntaxToml, format!("TOML syntax error: {message}"))
+        .label(span, "here")
+        .help("see docs/language.md for the TOML form of a spec")
+}
+
+pub fn spot_syntax(span: Span, message: String) -> Diag {
+    Diag::new(Code::SyntaxSpot, format!(".spot syntax error: {message}"))
+        .label(span, message)
+        .help("see grammar/README.md for the .spot grammar")
+}
+
+pub fn expression_syntax(span: Span, message: String) -> Diag {
+    Diag::new(Code::SyntaxExpression, format!("invalid expression: {message}"))
+        .label(span, message)
+        .help("expressions use numbers, names, + - * / ^, parentheses and functions such as round(…), max(…)")
+}
+
+pub fn unknown_function(name: &str, span: Span) -> Diag {
+    let names: Vec<&str> = crate::expr::Func::ALL.iter().map(|f| f.name()).collect();
+    Diag::new(Code::UnknownFunction, format!("unknown function `{name}`"))
+        .label(span, "not a known function")
+        .help(match did_you_mean(name, &names) {
+            Some(h) => h,
+            None => format!("known functions: {}", list(&names)),
+        })
+}
+
+pub fn internal_bug(span: Span, what: &str) -> Diag {
+    Diag::new(Code::InternalBug, format!("internal error: {what}"))
+        .label(span, "while reading this")
+        .help("this is a bug in spotlang; please report it with the spec that triggers it")
+}
+
+pub fn unknown_extension(path: &str) -> Diag {
+    Diag::new(
+        Code::FileUnknownExtension,
+        format!("`{path}`: a spec file must end in `.toml` or `.spot`"),
+    )
+    .help("rename the file, e.g. `experiment.toml`")
+}
+
+pub fn unreadable(path: &str, err: &str) -> Diag {
+    Diag::new(Code::FileUnreadable, format!("cannot read `{path}`: {err}"))
+}
+
+pub fn duplicate_key(key: &str, span: Span, first: Span) -> Diag {
+    Diag::new(Code::KeyDuplicate, format!("`{key}` is given twice"))
+        .label(span, "given again here")
+        .label(first, "first given here")
+        .help("keep one of the two")
+}
+
+pub fn unknown_key(key: &str, span: Span, context: &str, allowed: &[&str]) -> Diag {
+    Diag::new(
+        Code::KeyUnknown,
+        format!("unknown key `{key}` in {context}"),
+    )
+    .label(span, "unknown key")
+    .help(match did_you_mean(key, allowed) {
+        Some(h) => h,
+        None => format!("{context} accepts {}", list(allowed)),
+    })
+}
+
+pub fn spot_r_name(key: &str, span: Span, snake: &str) -> Diag {
+    Diag::new(
+        Code::KeySpotRName,
+        format!("`{key}` is SPOT's R name; spotlang spells it `{snake}`"),
+    )
+    .label(span, "R name")
+    .help(format!("write `{snake}`"))
+}
+
+pub fn missing_key(key: &str, span: Span, context: &str, example: &str) -> Diag {
+    Diag::new(Code::KeyMissing, format!("{context} needs `{key}`"))
+        .label(span, format!("`{key}` is missing here"))
+        .help(format!("add e.g. `{example}`"))
+}
+
+pub fn wrong_type(key: &str, span: Span, expected: &str, found: &str) -> Diag {
+    Diag::new(
+        Code::ValueWrongType,
+        format!("`{key}` must be {expected}, found {found}"),
+    )
+    .label(span, format!("expected {expected}"))
+}
+
+pub fn unknown_choice(key: &str, span: Span, value: &str, known: &[&str]) -> Diag {
+    Diag::new(
+        Code::ValueUnknownChoice,
+        format!("`{value}` is not a valid `{key}`"),
+    )
+    .label(span, "unknown value")
+    .help(match did_you_mean(value, known) {
+        Some(h) => format!("{h} (known: {})", list(known)),
+        None => format!("known values: {}", list(known)),
+    })
+}
+
+pub fn out_of_range(key: &str, span: Span, value: f64, range: &str) -> Diag {
+    Diag::new(
+        Code::ValueOutOfRange,
+        format!("`{key}` = {} is outside {range}", num(value)),
+    )
+    .label(span, format!("must be in {range}"))
+}
+
+pub fn not_positive(key: &str, span: Span, value: f64) -> Diag {
+    Diag::new(
+        Code::ValueNotPositive,
+        format!("`{key}` must be a positive count, got {}", num(value)),
+    )
+    .label(span, "must be at least 1")
+}
+
+pub fn not_integer(key: &str, span: Span, value: f64) -> Diag {
+    Diag::new(
+        Code::ValueNotInteger,
+        format!(
+            "`{key}` must be a whole number, but evaluates to {}",
+            num(value)
+        ),
+    )
+    .label(span, format!("evaluates to {}", num(value)))
+    .help("round it, e.g. `round(2.5 * dim)`")
+}
+
+fn unknown_name_of(code: Code, what: &str, name: &str, span: Span, known: &[&str]) -> Diag {
+    Diag::new(code, format!("unknown {what} `{name}`"))
+        .label(span, format!("not a known {what}"))
+        .help(match did_you_mean(name, known) {
+            Some(h) => format!("{h} (known: {})", list(known)),
+            None => format!("known {what}s: {}", list(known)),
+        })
+}
+
+pub fn unknown_objective(name: &str, span: Span, known: &[&str]) -> Diag {
+    unknown_name_of(Code::ObjectiveUnknown, "objective", name, span, known)
+}
+
+pub fn unknown_transform(name: &str, span: Span, known: &[&str]) -> Diag {
+    unknown_name_of(Code::TransformUnknown, "transform", name, span, known)
+}
+
+pub fn unknown_design(name: &str, span: Span, known: &[&str]) -> Diag {
+    unknown_name_of(Code::DesignUnknown, "design", name, span, known)
+}
+
+pub fn unknown_model(name: &str, span: Span, known: &[&str]) -> Diag {
+    unknown_name_of(Code::ModelUnknown, "model", name, span, known)
+}
+
+pub fn unknown_optimizer(name: &str, span: Span, known: &[&str]) -> Diag {
+    unknown_name_of(Code::OptimizerUnknown, "optimizer", name, span, known)
+}
+
+pub fn unknown_var_type(name: &str, span: Span) -> Diag {
+    let known = ["integer", "numeric", "factor"];
+    let alias = match name {
+        "int" | "Integer" | "discrete" => Some("integer"),
+        "float" | "double" | "real" | "continuous" | "Numeric" | "num" => Some("numeric"),
+        "categorical" | "choice" | "Factor" | "category" => Some("factor"),
+        _ => None,
+    };
+    Diag::new(
+        Code::VarUnknownType,
+        format!("unknown variable type `{name}`"),
+    )
+    .label(span, "not a variable type")
+    .help(
+        match alias
+            .map(str::to_string)
+            .or_else(|| closest(name, known).map(str::to_string))
+        {
+            Some(t) => format!("did you mean `{t}`? (types: `integer`, `numeric`, `factor`)"),
+            None => "types: `integer`, `numeric`, `factor`".to_string(),
+        },
+    )
+}
+
+pub fn no_tuned_variables(span: Span) -> Diag {
+    Diag::new(Code::VarNone, "the spec tunes no variables")
+        .label(span, "in this experiment")
+        .help("declare at least one `[tunevars.NAME]` (TOML) or `tune NAME : …` (.spot)")
+}
+
+pub fn declared_twice(name: &str, span: Span, first: Span, first_kind: &str, kind: &str) -> Diag {
+    Diag::new(
+        Code::VarDeclaredTwice,
+        format!("`{name}` is declared as {first_kind} and as {kind}"),
+    )
+    .label(span, format!("{kind} here"))
+    .label(first, format!("{first_kind} here"))
+    .help("a variable is either tuned, fixed or relative; remove one declaration")
+}
+
+pub fn bounds_missing(name: &str, span: Span, which: &str) -> Diag {
+    Diag::new(
+        Code::BoundsMissing,
+        format!("`{name}` needs a `{which}` bound"),
+    )
+    .label(span, format!("no `{which}` given"))
+    .help("integer and numeric variables need `lower` and `upper` (in the tuning scale)")
+}
+
+pub fn bounds_inverted(name: &str, lower: (f64, Span), upper: (f64, Span)) -> Diag {
+    let help = if lower.0 == upper.0 {
+        format!("a variable with one value is a fixed one: move `{name}` to fixvars")
+    } else {
+        "swap the two bounds".to_string()
+    };
+    Diag::new(
+        Code::BoundsInverted,
+        format!(
+            "`{name}`: lower bound {} is not below upper bound {}",
+            num(lower.0),
+            num(upper.0)
+        ),
+    )
+    .label(lower.1, "lower")
+    .label(upper.1, "upper")
+    .help(help)
+}
+
+pub fn bounds_fractional(name: &str, span: Span, value: f64) -> Diag {
+    Diag::new(
+        Code::BoundsFractionalInteger,
+        format!(
+            "`{name}` is an integer variable but has the fractional bound {}",
+            num(value)
+        ),
+    )
+    .label(span, "not a whole number")
+    .help(format!(
+        "use {} or {}, or declare `{name}` numeric",
+        num(value.floor()),
+        num(value.ceil())
+    ))
+}
+
+pub fn bounds_outside_domain(
+    name: &str,
+    span: Span,
+    transform: &str,
+    natural: (f64, f64),
+    domain: &str,
+) -> Diag {
+    Diag::new(
+        Code::BoundsOutsideDomain,
+        format!(
+            "`{name}`: the bounds give natural values [{}, {}] through `{transform}`, outside the objective's domain {domain}",
+            num(natural.0),
+            num(natural.1)
+        ),
+    )
+    .label(span, format!("natural scale [{}, {}]", num(natural.0), num(natural.1)))
+    .help(format!(
+        "bounds are in the tuning scale; choose them so that `{transform}` maps them into {domain}"
+    ))
+}
+
+pub fn bounds_natural_scale(
+    name: &str,
+    span: Span,
+    transform: &str,
+    lower: f64,
+    upper: f64,
+) -> Diag {
+    let inv = if transform.contains('2') {
+        "log2"
+    } else {
+        "log10"
+    };
+    Diag::new(
+        Code::BoundsNaturalScale,
+        format!(
+            "`{name}`: bounds [{}, {}] look like natural-scale values, but `{transform}` reads them as exponents",
+            num(lower),
+            num(upper)
+        ),
+    )
+    .label(span, format!("searched as {transform} of these"))
+    .help(format!(
+        "write the bounds as exponents, e.g. lower = {inv}({}) = {}",
+        num(lower),
+        num(if inv == "log2" { lower.log2() } else { lower.log10() })
+    ))
+}
+
+pub fn factor_no_levels(name: &str, span: Span) -> Diag {
+    Diag::new(
+        Code::FactorNoLevels,
+        format!("factor `{name}` has no levels"),
+    )
+    .label(span, "needs `levels`")
+    .help("list the levels, e.g. `levels = [\"relu\", \"swish\"]` or `{relu, swish}` in .spot")
+}
+
+pub fn factor_duplicate_level(name: &str, level: &str, span: Span, first: Span) -> Diag {
+    Diag::new(
+        Code::FactorDuplicateLevel,
+        format!("factor `{name}` lists the level `{level}` twice"),
+    )
+    .label(span, "repeated here")
+    .label(first, "first listed here")
+    .help("each level must appear once; remove the repetition")
+}
+
+pub fn factor_unsupported_level(name: &str, level: &str, span: Span, known: &[&str]) -> Diag {
+    Diag::new(
+        Code::FactorUnsupportedLevel,
+        format!("the objective does not support `{level}` for `{name}`"),
+    )
+    .label(span, "unsupported level")
+    .help(match did_you_mean(level, known) {
+        Some(h) => format!("{h} (supported: {})", list(known)),
+        None => format!("supported levels: {}", list(known)),
+    })
+}
+
+pub fn factor_ignored_key(name: &str, key: &str, span: Span) -> Diag {
+    Diag::new(
+        Code::FactorIgnoredKey,
+        format!("`{key}` has no effect on the factor `{name}`"),
+    )
+    .label(span, "ignored")
+    .help("a factor is coded 1..L by its levels; remove this key")
+}
+
+pub fn default_out_of_bounds(
+    name: &str,
+    span: Span,
+    natural: &str,
+    tuning: Option<f64>,
+    bounds: (f64, f64),
+    natural_bounds: (f64, f64),
+) -> Diag {
+    let tuning = match tuning {
+        Some(t) => format!("tuning scale {}", num(t)),
+        None => "no tuning-scale value reaches it".to_string(),
+    };
+    Diag::new(
+        Code::DefaultOutOfBounds,
+        format!(
+            "default of `{name}` ({natural}; {tuning}) lies outside the bounds [{}, {}] (natural scale [{}, {}])",
+            num(bounds.0),
+            num(bounds.1),
+            num(natural_bounds.0),
+            num(natural_bounds.1)
+        ),
+    )
+    .label(span, "outside the bounds")
+    .help("defaults are written in the natural scale; widen the bounds or change the default")
+}
+
+pub fn default_not_a_level(name: &str, value: &str, span: Span, levels: &[&str]) -> Diag {
+    Diag::new(
+        Code::DefaultNotALevel,
+        format!("default `{value}` of `{name}` is not one of its levels"),
+    )
+    .label(span, "not a level")
+    .help(match did_you_mean(value, levels) {
+        Some(h) => format!("{h} (levels: {})", list(levels)),
+        None => format!("levels: {}", list(levels)),
+    })
+}
+
+pub fn default_off_grid(name: &str, span: Span, natural: f64, tuning: f64) -> Diag {
+    Diag::new(
+        Code::DefaultOffGrid,
+        format!(
+            "default {} of the integer variable `{name}` is not on its grid (tuning scale {})",
+            num(natural),
+            num(tuning)
+        ),
+    )
+    .label(span, "not reachable by a whole tuning value")
+    .help("integer variables take whole numbers in the tuning scale; pick a default they can reach")
+}
+
+pub fn default_schema_outside(name: &str, span: Span, natural: &str) -> Diag {
+    Diag::new(
+        Code::DefaultSchemaOutside,
+        format!(
+            "the objective's default {natural} for `{name}` lies outside the declared bounds, so the plan has no default for it"
+        ),
+    )
+    .label(span, "declared here")
+    .help("give `default` explicitly, or widen the bounds to include the objective's default")
+}
+
+pub fn design_defaults_incomplete(span: Span, missing: &[&str]) -> Diag {
+    Diag::new(
+        Code::DesignDefaultsIncomplete,
+        format!(
+            "`include_defaults` needs a default for every tuned variable; missing: {}",
+            list(missing)
+        ),
+    )
+    .label(span, "asks for the default configuration")
+    .help("give those variables a `default`, or set `include_defaults = false`")
+}
+
+pub fn unknown_param(name: &str, span: Span, objective: &str, known: &[&str]) -> Diag {
+    Diag::new(
+        Code::ObjectiveUnknownParam,
+        format!("objective `{objective}` has no parameter `{name}`"),
+    )
+    .label(span, "not accepted by the objective")
+    .help(match did_you_mean(name, known) {
+        Some(h) => h,
+        None if known.is_empty() => "this objective takes no named parameters".to_string(),
+        None => format!("`{objective}` accepts {}", list(known)),
+    })
+}
+
+pub fn missing_param(names: &[String], span: Span, objective: &str) -> Diag {
+    let names: Vec<&str> = names.iter().map(String::as_str).collect();
+    Diag::new(
+        Code::ObjectiveMissingParam,
+        format!("objective `{objective}` needs {}", list(&names)),
+    )
+    .label(span, "this objective")
+    .help("tune or fix every required parameter")
+}
+
+pub fn kind_mismatch(name: &str, span: Span, declared: &str, expected: &str) -> Diag {
+    Diag::new(
+        Code::ObjectiveKindMismatch,
+        format!("`{name}` is declared {declared}, but the objective takes {expected}"),
+    )
+    .label(span, format!("declared {declared}"))
+    .help(format!("declare `{name}` as {expected}"))
+}
+
+pub fn fixed_outside_domain(name: &str, span: Span, value: &str, domain: &str) -> Diag {
+    Diag::new(
+        Code::ObjectiveFixedOutsideDomain,
+        format!("`{name}` = {value} is not a value the objective accepts ({domain})"),
+    )
+    .label(span, format!("must be {domain}"))
+}
+
+pub fn unknown_name(name: &str, span: Span, known: &[&str], context: &str) -> Diag {
+    Diag::new(
+        Code::ExprUnknownName,
+        format!("unknown name `{name}` in {context}"),
+    )
+    .label(span, "not defined")
+    .help(match did_you_mean(name, known) {
+        Some(h) => h,
+        None if known.is_empty() => format!("{context} cannot use names"),
+        None => format!("{context} can use {}", list(known)),
+    })
+}
+
+pub fn relvar_cycle(cycle: &[String], span: Span, others: Vec<(Span, String)>) -> Diag {
+    let mut d = Diag::new(
+        Code::RelvarCycle,
+        format!(
+            "relative variables depend on each other in a cycle: {}",
+            cycle.join(" → ")
+        ),
+    )
+    .label(span, "this one starts the cycle");
+    for (s, n) in others {
+        d = d.label(s, format!("`{n}` is part of it"));
+    }
+    d.help("a relative variable may only use tuned, fixed and earlier relative variables without going round")
+}
+
+pub fn design_too_large(
+    span: Span,
+    initial: usize,
+    configs: usize,
+    reps: usize,
+    fun_evals: usize,
+) -> Diag {
+    Diag::new(
+        Code::BudgetDesignTooLarge,
+        format!(
+            "the initial design needs {initial} evaluations ({configs} configurations × {reps} replicates), more than fun_evals = {fun_evals}"
+        ),
+    )
+    .label(span, format!("budget {fun_evals}"))
+    .help(format!(
+        "raise `fun_evals` to at least {initial}, or shrink the design's size or replicates"
+    ))
+}
+
+pub fn no_sequential(span: Span, fun_evals: usize) -> Diag {
+    Diag::new(
+        Code::BudgetNoSequential,
+        format!("the initial design uses all {fun_evals} evaluations; no sequential step will run"),
+    )
+    .label(span, "fully spent by the design")
+    .help("SPOT warns \"only building a design\" here; raise `fun_evals` to let the model propose points")
+}
+
+pub fn replicates_without_noise(span: Span, reps: usize) -> Diag {
+    Diag::new(
+        Code::ControlReplicatesWithoutNoise,
+        format!("`replicates = {reps}` has no effect with `noise = false`"),
+    )
+    .label(span, "ignored")
+    .help("SPOT evaluates new points once when noise is off; set `noise = true` or remove `replicates`")
+}
+
+pub fn validation_not_fixed(name: &str, span: Span) -> Diag {
+    Diag::new(
+        Code::ValidationNotFixed,
+        format!("validation overrides `{name}`, which is not a fixed variable"),
+    )
+    .label(span, "not in fixvars")
+    .help(format!(
+        "validation may only change fixed variables; add `{name}` to the experiment's fixvars"
+    ))
+}
+
+pub fn command_missing(span: Span) -> Diag {
+    Diag::new(
+        Code::CommandMissing,
+        "objective `command` needs a program to run",
+    )
+    .label(span, "no program given")
+    .help("TOML: add `[objective]` with `command = [\"python3\", \"train.py\"]`; .spot: `objective command { run = [\"python3\", \"train.py\"] }`")
+}
+
+pub fn command_empty(span: Span) -> Diag {
+    Diag::new(Code::CommandEmpty, "the command is empty")
+        .label(span, "needs at least the program")
+        .help("give the program and its arguments, e.g. `[\"python3\", \"train.py\"]`")
+}
+
+pub fn command_unexpected(span: Span, objective: &str) -> Diag {
+    Diag::new(
+        Code::CommandUnexpected,
+        format!(
+            "an objective table is only used with `objective = \"command\"`, not `{objective}`"
+        ),
+    )
+    .label(span, "ignored by this objective")
+    .help("remove the table, or set the experiment's objective to `command`")
+}

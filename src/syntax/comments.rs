@@ -1,0 +1,158 @@
+//! Comments, kept so `spotlang fmt` can carry them across: both syntaxes use `#` to the end of
+//! the line. The parsers drop comments; this module finds them in the source and attaches each
+//! to the entry it most likely describes (whole-line comments to the next entry, end-of-line
+//! comments to the entry on that line).
+
+use super::tree::{Doc, Table};
+
+#[derive(Debug, Clone, PartialEq)]
+struct Comment {
+    line: usize,
+    text: String,
+    /// Nothing but whitespace before the `#` on its line.
+    whole_line: bool,
+}
+
+/// Finds `#` comments outside string literals (TOML's four string forms; `.spot` strings are a
+/// subset of TOML's basic strings).
+fn scan(src: &str) -> Vec<Comment> {
+    let bytes = src.as_bytes();
+    let mut out = Vec::new();
+    let mut i = 0;
+    let mut line = 0;
+    let mut line_has_code = false;
+    while i < bytes.len() {
+        let c = bytes[i];
+        match c {
+            b'\n' => {
+                line += 1;
+                line_has_code = false;
+                i += 1;
+            }
+            b'#' => {
+                let end = src[i..].find('\n').map_or(src.len(), |n| i + n);
+                let text = src[i + 1..end].trim_end().to_string();
+                let text = text.strip_prefix(' ').map(str::to_string).unwrap_or(text);
+                out.push(Comment {
+                    line,
+                    text,
+                    whole_line: !line_has_code,
+                });
+                i = end;
+            }
+            b'"' | b'\'' => {
+                line_has_code = true;
+                let triple = bytes.get(i + 1) == Some(&c) && bytes.get(i + 2) == Some(&c);
+                if triple {
+                    i += 3;
+                    while i < bytes.len() {
+                        if bytes[i] == b'\n' {
+                            line += 1;
+                        }
+                        if c == b'"' && bytes[i] == b'\\' {
+                            i += 2;
+                            continue;
+                        }
+                        if bytes[i] == c
+                            && bytes.get(i + 1) == Some(&c)
+                            && bytes.get(i + 2) == Some(&c)
+                        {
+                            i += 3;
+                            break;
+                        }
+                        i += 1;
+                    }
+                } else {
+                    i += 1;
+                    while i < bytes.len() && bytes[i] != b'\n' {
+                        if c == b'"' && bytes[i] == b'\\' {
+                            i += 2;
+                            continue;
+                        }
+                        if bytes[i] == c {
+                            i += 1;
+                            break;
+                        }
+                        i += 1;
+                    }
+                }
+            }
+            b' ' | b'\t' | b'\r' => i += 1,
+            _ => {
+                line_has_code = true;
+                i += 1;
+            }
+        }
+    }
+    out
+}
+
+/// Attaches the comments of `src` to the entries of `doc` (outer entries first, in source
+/// order); comments no entry claims go to `doc.header`.
+pub fn attach(doc: &mut Doc, src: &str) {
+    let comments = scan(src);
+    if comments.is_empty() {
+        return;
+    }
+    let line_starts: Vec<usize> = std::iter::once(0)
+        .chain(src.match_indices('\n').map(|(i, _)| i + 1))
+        .collect();
+    let line_of = |offset: usize| {
+        line_starts
+            .partition_point(|&s| s <= offset)
+            .saturating_sub(1)
+    };
+    let mut claimed = vec![false; comments.len()];
+    walk(&mut doc.root, &comments, &mut claimed, &line_of);
+    doc.header = comments
+        .iter()
+        .zip(&claimed)
+        .filter(|(_, c)| !**c)
+        .map(|(c, _)| c.text.clone())
+        .collect();
+}
+
+fn walk(
+    table: &mut Table,
+    comments: &[Comment],
+    claimed: &mut [bool],
+    line_of: &dyn Fn(usize) -> usize,
+) {
+    for entry in &mut table.entries {
+        let line = line_of(entry.key_span.start);
+        for (i, c) in comments.iter().enumerate() {
+            if claimed[i] {
+                continue;
+            }
+            if c.whole_line && c.line < line {
+                entry.comments.push(c.text.clone());
+                claimed[i] = true;
+            } else if !c.whole_line && c.line == line && entry.trailing.is_none() {
+                entry.trailing = Some(c.text.clone());
+                claimed[i] = true;
+            }
+        }
+        if let super::tree::NodeKind::Table(t) = &mut entry.value.kind {
+            walk(t, comments, claimed, line_of);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn comments_outside_strings_only() {
+        let src = "# head\na = \"x # not\" # tail\nb = 'y#' \n  # next\nc = \"\"\"\n#no\n\"\"\"\n";
+        let c = scan(src);
+        let texts: Vec<_> = c
+            .iter()
+            .map(|c| (c.line, c.text.as_str(), c.whole_line))
+            .collect();
+        assert_eq!(
+            texts,
+            vec![(0, "head", true), (1, "tail", false), (3, "next", true)]
+        );
+    }
+}

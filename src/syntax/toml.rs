@@ -1,0 +1,97 @@
+//! The TOML front end: `toml`'s spanned document parser, lowered into the shared [`Doc`] in
+//! declaration order (the parser's maps are sorted by key, so entries are re-sorted by span).
+
+use super::tree::{Doc, Entry, Node, NodeKind, Span, Table};
+use crate::diagnostic::{self as d, Diag};
+use toml::de::{DeTable, DeValue};
+
+pub fn parse(src: &str) -> (Option<Doc>, Vec<Diag>) {
+    let (table, errors) = DeTable::parse_recoverable(src);
+    let diags: Vec<Diag> = errors
+        .iter()
+        .map(|e| {
+            let span = e
+                .span()
+                .map(|r| Span::new(r.start, r.end))
+                .unwrap_or_default();
+            d::toml_syntax(span, e.message().trim().to_string())
+        })
+        .collect();
+    if !diags.is_empty() {
+        return (None, diags);
+    }
+    let mut doc = Doc {
+        root: lower_table(table.get_ref()),
+        header: Vec::new(),
+    };
+    super::comments::attach(&mut doc, src);
+    (Some(doc), diags)
+}
+
+fn lower_table(t: &DeTable<'_>) -> Table {
+    let mut entries: Vec<Entry> = t
+        .iter()
+        .map(|(k, v)| Entry {
+            key: k.get_ref().to_string(),
+            key_span: Span::new(k.span().start, k.span().end),
+            value: lower_value(v.get_ref(), Span::new(v.span().start, v.span().end)),
+            comments: Vec::new(),
+            trailing: None,
+        })
+        .collect();
+    entries.sort_by_key(|e| e.key_span.start);
+    Table { entries }
+}
+
+fn lower_value(v: &DeValue<'_>, span: Span) -> Node {
+    let kind = match v {
+        DeValue::String(s) => NodeKind::Str(s.to_string()),
+        DeValue::Integer(i) => {
+            match i64::from_str_radix(&i.as_str().replace('_', ""), i.radix()) {
+                Ok(n) => NodeKind::Int(n),
+                // Out of i64 range: keep it as a float so the checker reports the range.
+                Err(_) => NodeKind::Float(i.as_str().parse().unwrap_or(f64::INFINITY)),
+            }
+        }
+        DeValue::Float(f) => {
+            NodeKind::Float(f.as_str().replace('_', "").parse().unwrap_or(f64::NAN))
+        }
+        DeValue::Boolean(b) => NodeKind::Bool(*b),
+        DeValue::Datetime(dt) => NodeKind::Str(dt.to_string()),
+        DeValue::Array(a) => NodeKind::Array(
+            a.iter()
+                .map(|x| lower_value(x.get_ref(), Span::new(x.span().start, x.span().end)))
+                .collect(),
+        ),
+        DeValue::Table(t) => NodeKind::Table(lower_table(t)),
+    };
+    Node::new(kind, span)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn keeps_declaration_order_and_spans() {
+        let src = "[tunevars.zeta]\ntype = \"numeric\"\n[tunevars.alpha]\nlower = 1\n";
+        let (doc, diags) = parse(src);
+        assert!(diags.is_empty());
+        let doc = doc.unwrap();
+        let tv = doc.root.get("tunevars").unwrap().as_table().unwrap();
+        let keys: Vec<_> = tv.entries.iter().map(|e| e.key.as_str()).collect();
+        assert_eq!(keys, ["zeta", "alpha"]);
+        let alpha = tv.entry("alpha").unwrap();
+        assert_eq!(&src[alpha.key_span.start..alpha.key_span.end], "alpha");
+        let lower = alpha.value.as_table().unwrap().get("lower").unwrap();
+        assert_eq!(&src[lower.span.start..lower.span.end], "1");
+    }
+
+    #[test]
+    fn syntax_errors_have_spans() {
+        let (doc, diags) = parse("[control]\nfun_evals = = 3\n");
+        assert!(doc.is_none());
+        assert_eq!(diags[0].code, crate::diagnostic::Code::SyntaxToml);
+        assert!(diags[0].labels[0].span.start >= 10);
+    }
+}
