@@ -64,24 +64,9 @@ fn type_name(t: VarType) -> &'static str {
     }
 }
 
-/// Numbers in tables: short, and at most 6 significant digits for derived values.
+/// Numbers in tables: at most six significant digits.
 fn short(x: f64) -> String {
-    let s = fmt_num(x);
-    if s.len() <= 8 || x == 0.0 || !x.is_finite() {
-        return s;
-    }
-    let mag = x.abs().log10().floor() as i32;
-    if !(-4..10).contains(&mag) {
-        return format!("{x:.5e}");
-    }
-    let decimals = (5 - mag).max(0) as usize;
-    let t = format!("{x:.decimals$}");
-    let t = if t.contains('.') {
-        t.trim_end_matches('0').trim_end_matches('.').to_string()
-    } else {
-        t
-    };
-    if t == "-0" { "0".into() } else { t }
+    fmt_num(x)
 }
 
 fn table(rows: &[Vec<String>]) -> String {

@@ -441,7 +441,10 @@ pub fn declared_twice(name: &str, span: Span, first: Span, first_kind: &str, kin
 pub fn bounds_missing(name: &str, span: Span, which: &str) -> Diag {
     Diag::new(
         Code::BoundsMissing,
-        format!("`{name}` needs a `{which}` bound"),
+        format!(
+            "`{name}` needs {} `{which}` bound",
+            if which == "upper" { "an" } else { "a" }
+        ),
     )
     .label(span, format!("no `{which}` given"))
     .help("integer and numeric variables need `lower` and `upper` (in the tuning scale)")

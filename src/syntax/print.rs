@@ -215,7 +215,8 @@ pub fn to_spot(doc: &Doc) -> Result<String, PrintError> {
                                 } else {
                                     c.key.as_str()
                                 };
-                                spot_entry(&mut out, key, c, "    ", true)?;
+                                let quote_all = c.key == "command" || c.key == "env";
+                                spot_entry(&mut out, key, c, "    ", quote_all)?;
                             }
                             let _ = writeln!(out, "{ind}}}");
                         } else {
@@ -254,8 +255,7 @@ pub fn to_spot(doc: &Doc) -> Result<String, PrintError> {
                 }
             }
             "control" | "validation" => {
-                sep(&mut out, 4);
-                out.push('\n');
+                sep(&mut out, if e.key == "control" { 4 } else { 5 });
                 comments(&mut out, &e.comments, ind);
                 let kw = if e.key == "control" {
                     "control"

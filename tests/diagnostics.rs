@@ -1,0 +1,167 @@
+//! Every file in `tests/bad-specs/` is named after the diagnostic code it must produce
+//! (`bounds-inverted.spot` → `spotlang::bounds::inverted`); the rendered report (no colour,
+//! width 80) is snapshotted. Every code has an explanation, and every code a user can trigger
+//! has a bad spec.
+
+use spotlang::diagnostic::{Code, Level, render};
+use spotlang::plan::compile::compile_str;
+use spotlang::syntax::Format;
+use std::collections::HashSet;
+use std::path::{Path, PathBuf};
+
+fn bad_specs() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/bad-specs")
+}
+
+fn code_of(path: &Path) -> Code {
+    let stem = path
+        .file_stem()
+        .and_then(|s| s.to_str())
+        .expect("file stem");
+    let code = stem.replacen('-', "::", 1);
+    Code::parse(&code).unwrap_or_else(|| panic!("{}: no code `{code}`", path.display()))
+}
+
+#[test]
+fn bad_specs_report_their_code() {
+    insta::glob!("bad-specs", "*.{toml,spot}", |path| {
+        let src = std::fs::read_to_string(path).expect("readable");
+        let format = Format::from_path(path).expect("extension");
+        let code = code_of(path);
+        let out = compile_str(&src, format);
+        assert!(
+            out.diags.iter().any(|d| d.code == code),
+            "{}: expected {code}, got {:?}",
+            path.display(),
+            out.diags
+                .iter()
+                .map(|d| d.code.as_str())
+                .collect::<Vec<_>>()
+        );
+        // Errors stop compilation; a warning-only spec still compiles.
+        assert_eq!(out.plan.is_none(), out.has_errors(), "{}", path.display());
+        for d in &out.diags {
+            assert!(
+                !d.labels.is_empty(),
+                "{}: {} has no span",
+                path.display(),
+                d.code
+            );
+            assert!(d.labels[0].span.end <= src.len());
+        }
+        let name = format!("bad-specs/{}", path.file_name().unwrap().to_string_lossy());
+        insta::assert_snapshot!(render(&out.diags, &name, &src, false));
+    });
+}
+
+#[test]
+fn enough_bad_specs_in_both_syntaxes() {
+    let mut toml = 0;
+    let mut spot = 0;
+    let mut covered = HashSet::new();
+    for e in std::fs::read_dir(bad_specs()).unwrap() {
+        let path = e.unwrap().path();
+        match Format::from_path(&path) {
+            Some(Format::Toml) => toml += 1,
+            Some(Format::Spot) => spot += 1,
+            None => continue,
+        }
+        covered.insert(code_of(&path));
+    }
+    assert!(toml + spot >= 25, "{toml} + {spot} bad specs");
+    assert!(toml >= 10 && spot >= 10, "{toml} TOML, {spot} .spot");
+    // Codes no spec text can trigger: file problems and the internal-bug guard.
+    let untriggerable = [
+        Code::FileUnknownExtension,
+        Code::FileUnreadable,
+        Code::InternalBug,
+    ];
+    for c in Code::ALL {
+        if !untriggerable.contains(c) {
+            assert!(covered.contains(c), "no bad spec for {c}");
+        }
+    }
+}
+
+#[test]
+fn every_code_is_explained_with_examples() {
+    let mut seen = HashSet::new();
+    for c in Code::ALL {
+        assert!(seen.insert(c.as_str()), "{c} is used twice");
+        assert!(c.as_str().starts_with("spotlang::"));
+        let rest = &c.as_str()["spotlang::".len()..];
+        let parts: Vec<&str> = rest.split("::").collect();
+        assert_eq!(parts.len(), 2, "{c}: spotlang::<area>::<name>");
+        assert!(
+            parts
+                .iter()
+                .all(|p| p.chars().all(|ch| ch.is_ascii_lowercase() || ch == '_')),
+            "{c} is snake_case"
+        );
+        let text = c.explain();
+        assert!(text.contains("Wrong:") && text.contains("Fixed:"), "{c}");
+        assert_eq!(Code::parse(c.as_str()), Some(*c));
+        assert_eq!(Code::parse(rest), Some(*c));
+    }
+}
+
+#[test]
+fn all_errors_in_one_pass() {
+    let src = r#"
+[experiment]
+name = "many"
+objective = "ddpg_pendulum"
+
+[tunevars.gamma]
+type = "numeric"
+lower = -4
+upper = 0.5
+transform = "1-10^x"
+
+[tunevars.activation]
+type = "factor"
+levels = ["relu", "relu"]
+
+[fixvars]
+max_episode = 50
+
+[control]
+funEvals = 300
+replicates = 0
+"#;
+    let out = compile_str(src, Format::Toml);
+    let codes: HashSet<&str> = out.diags.iter().map(|d| d.code.as_str()).collect();
+    for want in [
+        "spotlang::bounds::outside_domain",
+        "spotlang::factor::duplicate_level",
+        "spotlang::objective::unknown_param",
+        "spotlang::key::spot_r_name",
+        "spotlang::value::not_positive",
+    ] {
+        assert!(codes.contains(want), "missing {want} in {codes:?}");
+    }
+}
+
+#[test]
+fn did_you_mean_names_the_right_key() {
+    let src = "experiment e {\n  objective ddpg_pendulum\n  tune critc_lr : numeric [-5, -1] via 10^x\n}\n";
+    let out = compile_str(src, Format::Spot);
+    let d = out
+        .diags
+        .iter()
+        .find(|d| d.code == Code::ObjectiveUnknownParam)
+        .expect("unknown parameter reported");
+    assert_eq!(d.help.as_deref(), Some("did you mean `critic_lr`?"));
+    assert_eq!(
+        &src[d.labels[0].span.start..d.labels[0].span.end],
+        "critc_lr"
+    );
+}
+
+#[test]
+fn warnings_are_not_errors() {
+    let src = std::fs::read_to_string(bad_specs().join("budget-no_sequential.toml")).unwrap();
+    let out = compile_str(&src, Format::Toml);
+    assert!(out.plan.is_some());
+    assert!(out.diags.iter().all(|d| d.code.level() == Level::Warning));
+}

@@ -1,0 +1,153 @@
+//! Neither front end panics, whatever it is fed: arbitrary text, and real specs with bytes
+//! inserted, deleted or replaced (bounded case counts, so CI stays fast). Whatever compiles
+//! can also be formatted in both syntaxes without panicking.
+
+use proptest::prelude::*;
+use spotlang::cli::fmt::format_source;
+use spotlang::plan::compile::compile_str;
+use spotlang::syntax::Format;
+
+const SEEDS: &[(&str, Format)] = &[
+    (
+        include_str!("../specs/ch11-ddpg-pendulum.toml"),
+        Format::Toml,
+    ),
+    (
+        include_str!("../specs/ch11-ddpg-pendulum.spot"),
+        Format::Spot,
+    ),
+    (include_str!("../specs/rpart-relvars.spot"), Format::Spot),
+    (include_str!("../specs/rpart-relvars.toml"), Format::Toml),
+];
+
+/// Pieces that make mutations land on interesting syntax.
+const TOKENS: &[&str] = &[
+    "[",
+    "]",
+    "{",
+    "}",
+    "(",
+    ")",
+    "=",
+    ",",
+    "\"",
+    "#",
+    "\n",
+    "-",
+    "^",
+    "*",
+    "dim",
+    "1e400",
+    "tune",
+    "fix",
+    "rel",
+    "via",
+    "default",
+    ":",
+    "0",
+    "-0.3",
+    "[tunevars.x]",
+    "[control]",
+    "design",
+    "round(",
+    "nan",
+    "inf",
+    "\u{feff}",
+    "é",
+    "9999999999999999999999",
+];
+
+fn exercise(src: &str, format: Format) {
+    let out = compile_str(src, format);
+    let _ = spotlang::diagnostic::render(&out.diags, "fuzz", src, false);
+    if out.plan.is_some() {
+        for to in [Format::Toml, Format::Spot] {
+            let _ = format_source("fuzz", src, format, to, false);
+        }
+    }
+}
+
+#[derive(Debug, Clone)]
+enum Edit {
+    Insert(usize, usize),
+    Delete(usize, usize),
+    Replace(usize, usize),
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        (any::<usize>(), 0..TOKENS.len()).prop_map(|(a, t)| Edit::Insert(a, t)),
+        (any::<usize>(), 1usize..12).prop_map(|(a, n)| Edit::Delete(a, n)),
+        (any::<usize>(), 0..TOKENS.len()).prop_map(|(a, t)| Edit::Replace(a, t)),
+    ]
+}
+
+fn apply(src: &str, edits: &[Edit]) -> String {
+    let mut s: Vec<char> = src.chars().collect();
+    for e in edits {
+        let len = s.len().max(1);
+        match *e {
+            Edit::Insert(at, t) => {
+                let at = at % (s.len() + 1);
+                s.splice(at..at, TOKENS[t].chars());
+            }
+            Edit::Delete(at, n) => {
+                let at = at % len;
+                let end = (at + n).min(s.len());
+                if at < end {
+                    s.drain(at..end);
+                }
+            }
+            Edit::Replace(at, t) => {
+                if !s.is_empty() {
+                    let at = at % s.len();
+                    s.splice(at..at + 1, TOKENS[t].chars());
+                }
+            }
+        }
+    }
+    s.into_iter().collect()
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, ..ProptestConfig::default() })]
+
+    #[test]
+    fn arbitrary_text_never_panics(src in "\\PC{0,300}") {
+        exercise(&src, Format::Toml);
+        exercise(&src, Format::Spot);
+    }
+
+    #[test]
+    fn token_soup_never_panics(parts in proptest::collection::vec(0..TOKENS.len(), 0..60)) {
+        let src: String = parts.iter().map(|&i| TOKENS[i]).collect::<Vec<_>>().join(" ");
+        exercise(&src, Format::Toml);
+        exercise(&src, Format::Spot);
+    }
+
+    #[test]
+    fn mutated_specs_never_panic(seed in 0..SEEDS.len(), edits in proptest::collection::vec(edit(), 1..6)) {
+        let (src, format) = SEEDS[seed];
+        exercise(&apply(src, &edits), format);
+    }
+}
+
+#[test]
+fn deep_nesting_is_refused_not_overflowed() {
+    let deep = format!(
+        "experiment e {{ rel a = {}1{} }}",
+        "(".repeat(5000),
+        ")".repeat(5000)
+    );
+    let out = compile_str(&deep, Format::Spot);
+    assert!(out.has_errors());
+    let deep_toml = format!("a = {}1{}", "[".repeat(5000), "]".repeat(5000));
+    let out = compile_str(&deep_toml, Format::Toml);
+    assert!(out.has_errors());
+    let deep_expr = format!(
+        "[relvars]\na = \"{}1{}\"",
+        "(".repeat(5000),
+        ")".repeat(5000)
+    );
+    let _ = compile_str(&deep_expr, Format::Toml);
+}

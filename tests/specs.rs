@@ -1,0 +1,187 @@
+//! Every spec in `specs/` compiles; its plan (JSON-shaped YAML and the text form) is pinned by
+//! a snapshot; TOML/`.spot` twins compile to equal plans and byte-identical JSON; `fmt`
+//! round trips keep the plan.
+
+use spotlang::cli::fmt::format_source;
+use spotlang::cli::plan::{to_json, to_text};
+use spotlang::plan::Plan;
+use spotlang::plan::compile::compile_str;
+use spotlang::syntax::Format;
+use std::path::{Path, PathBuf};
+
+fn specs_dir() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("specs")
+}
+
+fn plan_of_text(name: &str, src: &str, format: Format) -> Plan {
+    let out = compile_str(src, format);
+    assert!(
+        !out.has_errors(),
+        "{name} has errors:\n{}",
+        spotlang::diagnostic::render(&out.diags, name, src, false)
+    );
+    out.plan.expect("no errors, so a plan")
+}
+
+fn plan_of(path: &Path) -> Plan {
+    let src = std::fs::read_to_string(path).expect("spec file is readable");
+    let format = Format::from_path(path).expect("spec has a known extension");
+    plan_of_text(&path.display().to_string(), &src, format)
+}
+
+#[test]
+fn plan_snapshots() {
+    insta::glob!("../specs", "*.{toml,spot}", |path| {
+        let plan = plan_of(path);
+        insta::assert_yaml_snapshot!("plan", plan);
+        insta::assert_snapshot!("text", to_text(&plan));
+    });
+}
+
+#[test]
+fn every_spec_is_warning_free() {
+    for entry in std::fs::read_dir(specs_dir()).expect("specs/ exists") {
+        let path = entry.expect("dir entry").path();
+        let src = std::fs::read_to_string(&path).expect("readable");
+        let out = compile_str(&src, Format::from_path(&path).expect("extension"));
+        assert!(out.diags.is_empty(), "{}: {:?}", path.display(), out.diags);
+    }
+}
+
+#[test]
+fn twins_compile_to_identical_plans() {
+    let mut twins = 0;
+    for entry in std::fs::read_dir(specs_dir()).expect("specs/ exists") {
+        let spot = entry.expect("dir entry").path();
+        if spot.extension().and_then(|e| e.to_str()) != Some("spot") {
+            continue;
+        }
+        let toml = spot.with_extension("toml");
+        let (a, b) = (plan_of(&toml), plan_of(&spot));
+        assert_eq!(a, b, "{}", spot.display());
+        assert_eq!(to_json(&a).unwrap(), to_json(&b).unwrap());
+        twins += 1;
+    }
+    assert!(twins >= 2, "the ch11 and relvars specs have twins");
+}
+
+#[test]
+fn twins_parse_to_equal_asts() {
+    for name in ["ch11-ddpg-pendulum", "rpart-relvars"] {
+        let read =
+            |ext: &str| std::fs::read_to_string(specs_dir().join(format!("{name}.{ext}"))).unwrap();
+        let (t, _) = spotlang::syntax::parse(&read("toml"), Format::Toml);
+        let (s, _) = spotlang::syntax::parse(&read("spot"), Format::Spot);
+        let (t, s) = (t.unwrap(), s.unwrap());
+        // Entry order inside tables can differ (a `.spot` block puts its type word first), so
+        // compare table by table, order-insensitively at the top.
+        for e in &t.root.entries {
+            let other = s
+                .root
+                .get(&e.key)
+                .unwrap_or_else(|| panic!("{name}: .spot lacks {}", e.key));
+            assert_eq!(&e.value, other, "{name}: {}", e.key);
+        }
+        assert_eq!(t.root.entries.len(), s.root.entries.len());
+    }
+}
+
+#[test]
+fn fmt_round_trips_keep_the_plan() {
+    for entry in std::fs::read_dir(specs_dir()).expect("specs/ exists") {
+        let path = entry.expect("dir entry").path();
+        let name = path.display().to_string();
+        let src = std::fs::read_to_string(&path).unwrap();
+        let from = Format::from_path(&path).unwrap();
+        let original = plan_of(&path);
+        let spot = format_source(&name, &src, from, Format::Spot, false).unwrap();
+        assert_eq!(
+            plan_of_text(&name, &spot, Format::Spot),
+            original,
+            "{name} → spot"
+        );
+        let toml = format_source(&name, &spot, Format::Spot, Format::Toml, false).unwrap();
+        assert_eq!(
+            plan_of_text(&name, &toml, Format::Toml),
+            original,
+            "{name} → spot → toml"
+        );
+        // Canonical form is a fixed point, and comments survive both conversions.
+        let again = format_source(&name, &toml, Format::Toml, Format::Toml, false).unwrap();
+        assert_eq!(again, toml, "{name}: fmt is idempotent");
+        let again = format_source(&name, &spot, Format::Spot, Format::Spot, false).unwrap();
+        assert_eq!(again, spot, "{name}: fmt is idempotent on .spot");
+        let comments = src
+            .lines()
+            .filter(|l| l.trim_start().starts_with('#'))
+            .count();
+        let kept = toml.lines().filter(|l| l.contains('#')).count();
+        assert!(
+            kept >= comments,
+            "{name}: {kept} of {comments} comment lines kept"
+        );
+    }
+}
+
+#[test]
+fn ch11_plan_matches_the_chapter() {
+    let p = plan_of(&specs_dir().join("ch11-ddpg-pendulum.toml"));
+    assert_eq!(p.dim(), 6);
+    let gamma = &p.dimensions[3];
+    assert_eq!(gamma.name, "gamma");
+    assert!((gamma.natural_lower - (1.0 - 10f64.powf(-0.3))).abs() < 1e-12);
+    assert!((gamma.natural_upper - 0.9999).abs() < 1e-12);
+    assert!(gamma.natural_lower < 0.93668 && 0.93668 < gamma.natural_upper);
+    assert_eq!(p.control.design.size, 30);
+    assert_eq!(p.control.optimizer.fun_evals, 2400);
+    assert_eq!(p.control.optimizer.population, 60);
+    assert_eq!(p.budget.initial_evaluations, 150);
+    assert_eq!(p.budget.max_iterations, 30);
+    let v = p.validation.as_ref().unwrap();
+    assert_eq!(v.seed_start, 301);
+    assert_eq!(p.budget.validation_evaluations, 20);
+    assert_eq!(v.severity.delta, Some(40.0));
+    // The tuned values the book reports lie inside the bounds (tuning scale).
+    let inside = |i: usize, natural: f64| {
+        let d = &p.dimensions[i];
+        let t = d.transform.invert(natural).unwrap();
+        d.lower <= t && t <= d.upper
+    };
+    assert!(inside(2, 0.00074) && inside(4, 0.01481) && inside(3, 0.93668));
+    let x = p.default_x().unwrap();
+    let params = p.params(&x, None).unwrap();
+    assert_eq!(params["num_hidden"], spotlang::value::Value::Int(256));
+    assert_eq!(
+        params["activation"],
+        spotlang::value::Value::Str("relu".into())
+    );
+    assert!((params["critic_lr"].as_f64().unwrap() - 0.002).abs() < 1e-15);
+}
+
+#[test]
+fn quick_spec_fits_its_budget() {
+    let p = plan_of(&specs_dir().join("ch11-quick.toml"));
+    assert_eq!(p.budget.fun_evals, 40);
+    assert_eq!(p.budget.initial_evaluations, 24);
+    assert_eq!(p.budget.max_iterations, 8);
+    assert_eq!(p.fixed["max_episodes"], spotlang::value::Value::Int(12));
+    assert_eq!(p.validation.as_ref().unwrap().replicates, 4);
+    assert!(
+        p.default_x().is_some(),
+        "every variable has a default inside its bounds"
+    );
+}
+
+#[test]
+fn relvars_are_ordered_and_evaluated() {
+    let p = plan_of(&specs_dir().join("rpart-relvars.toml"));
+    assert_eq!(p.relative.len(), 1);
+    assert!(p.relative[0].integer);
+    let x = p.default_x().unwrap();
+    let params = p.params(&x, None).unwrap();
+    assert_eq!(params["minbucket"], spotlang::value::Value::Int(6));
+    assert_eq!(p.budget.initial_configs, 13);
+    let cmd = p.experiment.command.as_ref().unwrap();
+    assert_eq!(cmd.argv, ["python3", "rpart_objective.py"]);
+    assert_eq!(cmd.timeout, Some(60.0));
+}
