@@ -5,7 +5,7 @@
 //! complete: [`crate::plan::compile::compile`] turns it into a plan without failing.
 
 mod controls;
-mod keys;
+pub mod keys;
 mod objective;
 mod vars;
 
@@ -252,5 +252,69 @@ fn value_of(node: &Node) -> Option<Value> {
         NodeKind::Float(x) => Some(Value::Num(*x)),
         NodeKind::Str(s) => Some(Value::Str(s.clone())),
         _ => None,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use crate::plan::compile::compile_str;
+    use crate::syntax::Format;
+    use crate::value::Value;
+
+    fn plan(src: &str) -> crate::plan::Plan {
+        let out = compile_str(src, Format::Spot);
+        assert!(!out.has_errors(), "{:?}", out.diags);
+        out.plan.expect("compiles")
+    }
+
+    #[test]
+    fn relvars_sort_by_dependency_not_declaration() {
+        let p = plan(
+            "experiment e { objective command { run = [\"x\"] }\n tune a : numeric [0, 1]\n rel c = b * 2\n rel b = floor(a + 1)\n }",
+        );
+        let order: Vec<&str> = p.relative.iter().map(|r| r.name.as_str()).collect();
+        assert_eq!(order, ["b", "c"]);
+        assert!(p.relative[0].integer && !p.relative[1].integer);
+        let params = p.params(&[0.5], None).unwrap();
+        assert_eq!(params["b"], Value::Int(1));
+        assert_eq!(params["c"], Value::Num(2.0));
+    }
+
+    #[test]
+    fn schema_defaults_fill_in_through_the_transform() {
+        let p = plan(
+            "experiment e { objective ddpg_pendulum\n tune gamma : numeric [-4, -1] via 1-10^x\n tune num_hidden : integer [3, 9] via 2^x default 128\n tune activation : factor {swish, relu} }",
+        );
+        let g = p.dimensions[0].default.as_ref().unwrap();
+        assert!((g.tuning - (-2.0)).abs() < 1e-12, "gamma 0.99 is 1 - 10^-2");
+        assert_eq!(g.natural, Value::Num(0.99));
+        let u = p.dimensions[1].default.as_ref().unwrap();
+        assert_eq!((u.tuning, u.natural.clone()), (7.0, Value::Num(128.0)));
+        let a = p.dimensions[2].default.as_ref().unwrap();
+        assert_eq!(
+            (a.tuning, a.natural.clone()),
+            (2.0, Value::Str("relu".into()))
+        );
+    }
+
+    #[test]
+    fn edge_defaults_survive_round_off() {
+        // log10(0.1) is -0.9999999999999998 or -1 depending on the platform's libm; either way
+        // the default sits on the bound.
+        let p = plan(
+            "experiment e { objective ddpg_pendulum\n tune tau : numeric [-4, -1] via 10^x default 0.1 }",
+        );
+        let d = p.dimensions[0].default.as_ref().unwrap();
+        assert!(d.tuning <= -1.0 && d.tuning > -1.0 - 1e-12);
+    }
+
+    #[test]
+    fn noise_off_iterations_ignore_replicates() {
+        let p = plan(
+            "experiment e { objective branin\n tune x1 : numeric [-5, 10]\n tune x2 : numeric [0, 15]\n control { fun_evals = 25 batch = 2 } }",
+        );
+        assert_eq!(p.budget.sequential_evaluations, 15);
+        assert_eq!(p.budget.max_iterations, 8);
+        assert!(p.deviations.iter().any(|d| d.contains("D9")));
     }
 }

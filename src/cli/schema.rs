@@ -115,3 +115,63 @@ pub fn run(_args: Args) -> ExitCode {
         }
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::check::keys;
+
+    fn props<'a>(v: &'a Value, path: &[&str]) -> Vec<&'a str> {
+        let mut at = v;
+        for p in path {
+            at = &at[*p];
+        }
+        let mut names: Vec<&str> = at["properties"]
+            .as_object()
+            .map(|o| o.keys().map(String::as_str).collect())
+            .unwrap_or_default();
+        names.sort_unstable();
+        names
+    }
+
+    fn sorted<'a>(keys: &[&'a str]) -> Vec<&'a str> {
+        let mut k = keys.to_vec();
+        k.sort_unstable();
+        k
+    }
+
+    /// The schema and the checker must not drift apart: same keys in every table.
+    #[test]
+    fn schema_keys_match_the_checker() {
+        let s = json_schema();
+        assert_eq!(props(&s, &[]), sorted(keys::TOP));
+        assert_eq!(
+            props(&s, &["properties", "experiment"]),
+            sorted(keys::EXPERIMENT)
+        );
+        assert_eq!(
+            props(&s, &["properties", "objective"]),
+            sorted(keys::COMMAND)
+        );
+        assert_eq!(
+            props(&s, &["properties", "tunevars", "additionalProperties"]),
+            sorted(keys::TUNEVAR)
+        );
+        let control = &s["properties"]["control"];
+        assert_eq!(props(control, &[]), sorted(keys::CONTROL));
+        let sub = |k: &str| props(&control["properties"][k]["anyOf"][1], &[]);
+        assert_eq!(sub("design"), sorted(keys::DESIGN));
+        assert_eq!(sub("model"), sorted(keys::MODEL));
+        assert_eq!(sub("optimizer"), sorted(keys::OPTIMIZER));
+        assert_eq!(
+            props(control, &["properties", "imputation"]),
+            sorted(keys::IMPUTATION)
+        );
+        let v = &s["properties"]["validation"];
+        assert_eq!(props(v, &[]), sorted(keys::VALIDATION));
+        assert_eq!(
+            props(v, &["properties", "severity"]),
+            sorted(keys::SEVERITY)
+        );
+    }
+}
