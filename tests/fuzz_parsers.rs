@@ -151,3 +151,19 @@ fn deep_nesting_is_refused_not_overflowed() {
     );
     let _ = compile_str(&deep_expr, Format::Toml);
 }
+
+#[test]
+fn spans_inside_multibyte_text_render() {
+    for src in [
+        "experiment é {",
+        "[control]\nfun_evals = é\n",
+        "experiment e { tune x : numeric [0, é] }",
+    ] {
+        for f in [Format::Toml, Format::Spot] {
+            let out = compile_str(src, f);
+            assert!(out.has_errors());
+            let text = spotlang::diagnostic::render(&out.diags, "m", src, false);
+            assert!(text.contains("spotlang::"), "{text}");
+        }
+    }
+}

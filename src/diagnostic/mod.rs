@@ -193,11 +193,28 @@ impl miette::Diagnostic for View<'_> {
         if self.diag.labels.is_empty() {
             return None;
         }
-        let len = self.source.inner().len();
+        let text = self.source.inner().as_str();
+        let len = text.len();
+        // Spans from parsers may end mid-character (a one-byte caret before `é`) or past the
+        // end of input; widen them to character boundaries inside the text.
+        let floor = move |mut i: usize| {
+            i = i.min(len);
+            while !text.is_char_boundary(i) {
+                i -= 1;
+            }
+            i
+        };
+        let ceil = move |mut i: usize| {
+            i = i.min(len);
+            while !text.is_char_boundary(i) {
+                i += 1;
+            }
+            i
+        };
         Some(Box::new(self.diag.labels.iter().enumerate().map(
             move |(i, l)| {
-                let start = l.span.start.min(len);
-                let end = l.span.end.clamp(start, len);
+                let start = floor(l.span.start);
+                let end = ceil(l.span.end.max(start));
                 let span = miette::SourceSpan::from((start, end - start));
                 let text = (!l.text.is_empty()).then(|| l.text.clone());
                 if i == 0 {
