@@ -60,9 +60,13 @@ const TOKENS: &[&str] = &[
 fn exercise(src: &str, format: Format) {
     let out = compile_str(src, format);
     let _ = spotlang::diagnostic::render(&out.diags, "fuzz", src, false);
-    if out.plan.is_some() {
+    // Whatever compiles converts to both forms, and the conversion keeps the plan.
+    if let Some(plan) = out.plan {
         for to in [Format::Toml, Format::Spot] {
-            let _ = format_source("fuzz", src, format, to, false);
+            let text = format_source("fuzz", src, format, to, false)
+                .unwrap_or_else(|e| panic!("cannot format {src:?} as {to:?}: {e}"));
+            let back = compile_str(&text, to);
+            assert_eq!(back.plan.as_ref(), Some(&plan), "{src:?} → {to:?}:\n{text}");
         }
     }
 }
@@ -110,7 +114,7 @@ fn apply(src: &str, edits: &[Edit]) -> String {
 }
 
 proptest! {
-    #![proptest_config(ProptestConfig { cases: 200, failure_persistence: None, ..ProptestConfig::default() })]
+    #![proptest_config(ProptestConfig { cases: 256, failure_persistence: None, ..ProptestConfig::default() })]
 
     #[test]
     fn arbitrary_text_never_panics(src in "\\PC{0,300}") {

@@ -505,7 +505,13 @@ fn order(cx: &mut Cx, vars: Vec<(RelVar, Span, Span)>) -> Vec<RelVar> {
     out
 }
 
-/// A name may be tuned, fixed or relative, but only one of them.
+fn is_ident(s: &str) -> bool {
+    let mut chars = s.chars();
+    matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// A name may be tuned, fixed or relative, but only one of them, and it must be an identifier.
 pub(super) fn declared_once(cx: &mut Cx, root: &Table) {
     let mut seen: Vec<(&str, Span, &str)> = Vec::new();
     for (key, kind) in [
@@ -517,6 +523,9 @@ pub(super) fn declared_once(cx: &mut Cx, root: &Table) {
             continue;
         };
         for e in &t.entries {
+            if !is_ident(&e.key) {
+                cx.push(d::invalid_name(&e.key, e.key_span));
+            }
             if let Some((_, first, first_kind)) = seen.iter().find(|(n, _, _)| *n == e.key) {
                 cx.push(d::declared_twice(
                     &e.key, e.key_span, *first, first_kind, kind,

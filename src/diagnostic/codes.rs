@@ -259,6 +259,18 @@ Fixed:
     lower = -5
     upper = 5
 ";
+    VarInvalidName => "spotlang::var::invalid_name", Error,
+"Variable names are identifiers (letters, digits and `_`, not starting with a digit), so that
+expressions can refer to them and both syntaxes can write them.
+
+Wrong:
+    [tunevars.\"batch size\"]
+    type = \"integer\"
+
+Fixed:
+    [tunevars.batch_size]
+    type = \"integer\"
+";
     VarDeclaredTwice => "spotlang::var::declared_twice", Error,
 "A name is declared as more than one of tuned, fixed and relative variable; each parameter
 gets its value from exactly one place.

@@ -445,6 +445,27 @@ pub fn no_tuned_variables(span: Span) -> Diag {
         .help("declare at least one `[tunevars.NAME]` (TOML) or `tune NAME : …` (.spot)")
 }
 
+pub fn invalid_name(name: &str, span: Span) -> Diag {
+    let fixed: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    let fixed = if fixed.starts_with(|c: char| c.is_ascii_digit()) || fixed.is_empty() {
+        format!("_{fixed}")
+    } else {
+        fixed
+    };
+    Diag::new(
+        Code::VarInvalidName,
+        format!("`{name}` is not a valid variable name"),
+    )
+    .label(
+        span,
+        "letters, digits and `_` only, not starting with a digit",
+    )
+    .help(format!("rename it, e.g. `{fixed}`"))
+}
+
 pub fn declared_twice(name: &str, span: Span, first: Span, first_kind: &str, kind: &str) -> Diag {
     Diag::new(
         Code::VarDeclaredTwice,

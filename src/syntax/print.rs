@@ -378,7 +378,11 @@ fn spot_entry(
                     NodeKind::Table(_) => {
                         Err(format!("`{key}.{}` nests too deep for one line", x.key))
                     }
-                    _ => Ok(format!("{} = {}", x.key, spot_value(&x.value, quote_all)?)),
+                    _ => Ok(format!(
+                        "{} = {}",
+                        spot_key(&x.key),
+                        spot_value(&x.value, quote_all)?
+                    )),
                 })
                 .collect();
             let inner = inner?;
@@ -390,7 +394,12 @@ fn spot_entry(
             trailing(out, &e.trailing);
         }
         _ => {
-            let _ = write!(out, "{ind}{key} = {}", spot_value(&e.value, quote_all)?);
+            let _ = write!(
+                out,
+                "{ind}{} = {}",
+                spot_key(key),
+                spot_value(&e.value, quote_all)?
+            );
             trailing(out, &e.trailing);
         }
     }
@@ -411,6 +420,10 @@ fn spot_value(n: &Node, quote_all: bool) -> Result<String, PrintError> {
         }
         NodeKind::Table(_) => return Err("`.spot` has no inline tables in this position".into()),
     })
+}
+
+fn spot_key(k: &str) -> String {
+    if is_ident(k) { k.to_string() } else { quote(k) }
 }
 
 fn is_ident(s: &str) -> bool {

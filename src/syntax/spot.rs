@@ -126,6 +126,7 @@ fn rule_words(r: Rule) -> &'static str {
         Rule::sub_block => "a sub-block",
         Rule::assign => "`key = value`",
         Rule::ident => "a name",
+        Rule::key => "a key",
         Rule::value => "a value",
         Rule::array => "an array",
         Rule::boolean => "`true` or `false`",
@@ -383,7 +384,14 @@ impl Lowering {
     fn assign(&mut self, p: Pair<'_, Rule>) -> (String, Span, Node) {
         let mut inner = p.into_inner();
         match (inner.next(), inner.next()) {
-            (Some(k), Some(v)) => (k.as_str().to_string(), span_of(&k), self.value(v)),
+            (Some(k), Some(v)) => {
+                let key = match k.clone().into_inner().next() {
+                    Some(s) if s.as_rule() == Rule::string => string_node(s),
+                    _ => Node::new(NodeKind::Str(k.as_str().to_string()), span_of(&k)),
+                };
+                let name = key.as_str().unwrap_or_default().to_string();
+                (name, key.span, self.value(v))
+            }
             _ => (
                 String::new(),
                 Span::default(),
