@@ -126,7 +126,7 @@ pub fn load(path: &Path) -> Result<Loaded, LoadFailure> {
 pub fn compile(spec: CheckedSpec) -> Plan {
     let c = &spec.control;
     let initial_configs = c.design.size + usize::from(c.design.include_defaults);
-    let initial_evaluations = initial_configs * c.design.replicates;
+    let initial_evaluations = initial_configs.saturating_mul(c.design.replicates);
     let sequential = c.fun_evals.saturating_sub(initial_evaluations);
     let per_iteration = if c.noise {
         c.replicates * c.batch
@@ -136,7 +136,7 @@ pub fn compile(spec: CheckedSpec) -> Plan {
     let validation = spec.validation.map(|v| Validation {
         replicates: v.replicates,
         fixed: v.fixed,
-        seed_start: c.seed_fun + c.fun_evals as u64,
+        seed_start: c.seed_fun.saturating_add(c.fun_evals as u64),
         severity: v.severity,
     });
     let budget = Budget {
@@ -146,7 +146,9 @@ pub fn compile(spec: CheckedSpec) -> Plan {
         initial_evaluations,
         sequential_evaluations: sequential,
         max_iterations: sequential.div_ceil(per_iteration.max(1)),
-        validation_evaluations: validation.as_ref().map_or(0, |v| 2 * v.replicates),
+        validation_evaluations: validation
+            .as_ref()
+            .map_or(0, |v| v.replicates.saturating_mul(2)),
     };
     let mut plan = Plan {
         version: super::PLAN_VERSION,

@@ -11,6 +11,14 @@ use pest::iterators::Pair;
 /// Parses `text`, which starts at byte `offset` of the source (spans in diagnostics point
 /// into the source, not into the string).
 pub fn parse(text: &str, offset: usize) -> Result<Expr, Diag> {
+    // The grammar skips `#` comments between tokens, which is right in a `.spot` file but
+    // would silently cut a TOML string short ("4#00" is not 4).
+    if let Some(at) = text.find('#') {
+        return Err(d::expression_syntax(
+            Span::new(offset + at, offset + at + 1),
+            "`#` cannot appear in an expression".into(),
+        ));
+    }
     let pairs = SpotParser::parse(Rule::expr_only, text)
         .map_err(|e| super::spot::syntax_error(e, offset, d::expression_syntax))?;
     let expr = pairs
@@ -143,6 +151,10 @@ mod tests {
         let err = parse("rnd(x)", 3).unwrap_err();
         assert_eq!(err.code, crate::diagnostic::Code::UnknownFunction);
         assert_eq!(err.labels[0].span, Span::new(3, 6));
+        assert_eq!(
+            parse("4#00 * dim", 0).unwrap_err().labels[0].span,
+            Span::new(1, 2)
+        );
         assert_eq!(
             parse("round(1, 2)", 0).unwrap_err().code,
             crate::diagnostic::Code::SyntaxExpression

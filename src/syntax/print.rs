@@ -440,6 +440,7 @@ fn spot_word_or_quote(s: &str) -> String {
         && s != "true"
         && s != "false"
         && number_literal(s).is_none()
+        && !s.contains('#')
         && SpotParser::parse(Rule::expr_only, s).is_ok();
     if bare { s.to_string() } else { quote(s) }
 }

@@ -149,13 +149,25 @@ fn span_of(p: &Pair<'_, Rule>) -> Span {
 }
 
 /// The text and span of an expression without the whitespace and comments pest's implicit
-/// skipping leaves at its end (an expression never contains `#`).
+/// skipping leaves in it (an expression itself never contains `#`, so everything from a `#`
+/// to the end of its line is a comment).
 fn expr_text(p: &Pair<'_, Rule>) -> (String, Span) {
-    let text = p.as_str();
-    let cut = text.find('#').unwrap_or(text.len());
-    let trimmed = text[..cut].trim();
-    let start = p.as_span().start() + (text.len() - text.trim_start().len());
-    (trimmed.to_string(), Span::new(start, start + trimmed.len()))
+    let raw = p.as_str();
+    let base = p.as_span().start();
+    let mut parts = Vec::new();
+    let mut end = 0;
+    let mut offset = 0;
+    for line in raw.split('\n') {
+        let code = line.find('#').map_or(line, |i| &line[..i]);
+        if !code.trim().is_empty() {
+            end = offset + code.trim_end().len();
+        }
+        parts.push(code);
+        offset += line.len() + 1;
+    }
+    let start = raw.len() - raw.trim_start().len();
+    let text = parts.join("\n").trim().to_string();
+    (text, Span::new(base + start, base + end.max(start)))
 }
 
 struct Lowering {
@@ -525,4 +537,41 @@ fn string_node(p: Pair<'_, Rule>) -> Node {
         }
     }
     Node::new(NodeKind::Str(out), span)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn expressions_lose_comments_and_keep_tight_spans() {
+        let src = "experiment e {\n  control { design { size = 5 *  # five per variable\n    dim   # k\n  } }\n}\n";
+        let (doc, diags) = parse(src);
+        assert!(diags.is_empty(), "{diags:?}");
+        let doc = doc.unwrap();
+        let size = doc
+            .root
+            .get("control")
+            .and_then(|c| c.as_table())
+            .and_then(|c| c.get("design"))
+            .and_then(|d| d.as_table())
+            .and_then(|d| d.get("size"))
+            .unwrap();
+        assert_eq!(size.as_str(), Some("5 *  \n    dim"));
+        assert_eq!(
+            &src[size.span.start..size.span.end],
+            "5 *  # five per variable\n    dim"
+        );
+        let e = crate::syntax::expr::parse(size.as_str().unwrap(), 0).unwrap();
+        assert_eq!(e.to_string(), "5 * dim");
+    }
+
+    #[test]
+    fn numbers_stay_numbers() {
+        assert_eq!(number_literal("-0.3"), Some(NodeKind::Float(-0.3)));
+        assert_eq!(number_literal("256"), Some(NodeKind::Int(256)));
+        assert_eq!(number_literal("1e-4"), Some(NodeKind::Float(1e-4)));
+        assert_eq!(number_literal("5 * dim"), None);
+        assert_eq!(number_literal("dim"), None);
+    }
 }
