@@ -18,6 +18,8 @@ const SEEDS: &[(&str, Format)] = &[
     ),
     (include_str!("../specs/rpart-relvars.spot"), Format::Spot),
     (include_str!("../specs/rpart-relvars.toml"), Format::Toml),
+    (include_str!("../specs/branin.toml"), Format::Toml),
+    (include_str!("../specs/ch11-quick.toml"), Format::Toml),
 ];
 
 /// Pieces that make mutations land on interesting syntax.

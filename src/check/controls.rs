@@ -1,7 +1,7 @@
 //! The experiment header, the controls (with SPOT's defaults), the validation block and the
 //! command objective's table.
 
-use super::{Cx, ValidationSpec, keys, objective, value_of};
+use super::{Cx, ValidationSpec, keys, objective};
 use crate::diagnostic as d;
 use crate::objective::Schema;
 use crate::plan::{
@@ -588,13 +588,7 @@ pub(super) fn validation(
     let mut ok = true;
     if let Some(ft) = cx.table_at(t, "fixvars") {
         for e in &ft.entries {
-            let Some(v) = value_of(&e.value) else {
-                cx.push(d::wrong_type(
-                    &e.key,
-                    e.value.span,
-                    "a number or string",
-                    e.value.kind_name(),
-                ));
+            let Some(v) = cx.value(&e.key, &e.value, "a number or string") else {
                 ok = false;
                 continue;
             };

@@ -165,6 +165,22 @@ impl<'s> Cx<'s> {
         }
     }
 
+    /// A natural-scale value (fixed variable, level, default of a factor): a finite number or
+    /// a string.
+    fn value(&mut self, key: &str, node: &Node, expected: &str) -> Option<Value> {
+        if let NodeKind::Float(x) = node.kind
+            && !x.is_finite()
+        {
+            self.push(d::out_of_range(key, node.span, x, "the finite numbers"));
+            return None;
+        }
+        let v = value_of(node);
+        if v.is_none() {
+            self.push(d::wrong_type(key, node.span, expected, node.kind_name()));
+        }
+        v
+    }
+
     /// Where the text of a string node starts in the source (after its opening quote).
     fn text_offset(&self, node: &Node) -> usize {
         let at = node.span.start;

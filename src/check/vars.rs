@@ -1,6 +1,6 @@
 //! Tuned, fixed and relative variables.
 
-use super::{Cx, keys, objective, value_of};
+use super::{Cx, keys, objective};
 use crate::diagnostic as d;
 use crate::expr::{Expr, Func};
 use crate::objective::Schema;
@@ -281,13 +281,7 @@ fn factor(
     let mut levels: Vec<(Value, Span)> = Vec::new();
     let mut ok = true;
     for item in items {
-        let Some(v) = value_of(item) else {
-            cx.push(d::wrong_type(
-                "levels",
-                item.span,
-                "a string or number",
-                item.kind_name(),
-            ));
+        let Some(v) = cx.value("levels", item, "a string or number") else {
             ok = false;
             continue;
         };
@@ -323,13 +317,7 @@ fn factor(
     let find = |v: &Value| texts.iter().position(|l| *l == level_text(v));
     match t.get("default") {
         Some(node) => {
-            let Some(v) = value_of(node) else {
-                cx.push(d::wrong_type(
-                    "default",
-                    node.span,
-                    "one of the levels",
-                    node.kind_name(),
-                ));
+            let Some(v) = cx.value("default", node, "one of the levels") else {
                 return None;
             };
             match find(&v) {
@@ -379,13 +367,7 @@ pub(super) fn fixed(
         return out;
     };
     for e in &table.entries {
-        let Some(v) = value_of(&e.value) else {
-            cx.push(d::wrong_type(
-                &e.key,
-                e.value.span,
-                "a number or string",
-                e.value.kind_name(),
-            ));
+        let Some(v) = cx.value(&e.key, &e.value, "a number or string") else {
             continue;
         };
         if let Some(s) = schema {

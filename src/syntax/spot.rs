@@ -511,8 +511,14 @@ pub(crate) fn number_literal(text: &str) -> Option<NodeKind> {
     }
     let neg = text.starts_with('-');
     if body.chars().all(|c| c.is_ascii_digit()) {
-        let v: i64 = body.parse().ok()?;
-        Some(NodeKind::Int(if neg { -v } else { v }))
+        match body.parse::<i64>() {
+            Ok(v) => Some(NodeKind::Int(if neg { -v } else { v })),
+            // Beyond i64, as TOML's front end does: a float, so range checks can name it.
+            Err(_) => {
+                let v: f64 = body.parse().ok()?;
+                Some(NodeKind::Float(if neg { -v } else { v }))
+            }
+        }
     } else {
         let v: f64 = body.parse().ok()?;
         Some(NodeKind::Float(if neg { -v } else { v }))
