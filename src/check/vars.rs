@@ -317,9 +317,7 @@ fn factor(
     let find = |v: &Value| texts.iter().position(|l| *l == level_text(v));
     match t.get("default") {
         Some(node) => {
-            let Some(v) = cx.value("default", node, "one of the levels") else {
-                return None;
-            };
+            let v = cx.value("default", node, "one of the levels")?;
             match find(&v) {
                 Some(i) => {
                     dim.default = Some(DefaultValue {
