@@ -41,6 +41,10 @@ fn check_exit_codes() {
         err.contains("bounds-inverted.toml:"),
         "names the file and line: {err}"
     );
+    assert!(
+        !err.contains('\u{1b}'),
+        "no colour when stderr is not a terminal"
+    );
     assert_eq!(code(&spotlang(&["check", "specs/does-not-exist.toml"])), 2);
     assert_eq!(code(&spotlang(&["check", "Cargo.lock"])), 2);
     assert_eq!(code(&spotlang(&["check"])), 2, "no file is a usage error");
