@@ -185,3 +185,25 @@ fn relvars_are_ordered_and_evaluated() {
     assert_eq!(cmd.argv, ["python3", "rpart_objective.py"]);
     assert_eq!(cmd.timeout, Some(60.0));
 }
+
+#[test]
+fn load_is_the_contract_run_uses() {
+    use spotlang::plan::compile::load;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let ok = load(&root.join("specs/ch11-ddpg-pendulum.spot")).expect("compiles");
+    assert!(ok.warnings.is_empty());
+    assert!(ok.source.starts_with("# Chapter 11"));
+    assert_eq!(
+        ok.plan,
+        plan_of(&root.join("specs/ch11-ddpg-pendulum.toml"))
+    );
+    let warn =
+        load(&root.join("tests/bad-specs/budget-no_sequential.toml")).expect("warnings only");
+    assert!(warn.warnings.contains("spotlang::budget::no_sequential"));
+    let bad = load(&root.join("tests/bad-specs/relvar-cycle.spot")).unwrap_err();
+    assert!(!bad.io && bad.rendered.contains("spotlang::relvar::cycle"));
+    let missing = load(&root.join("specs/missing.toml")).unwrap_err();
+    assert!(missing.io && missing.rendered.contains("spotlang::file::unreadable"));
+    let ext = load(&root.join("Cargo.toml.bak")).unwrap_err();
+    assert!(ext.io && ext.rendered.contains("spotlang::file::unknown_extension"));
+}
