@@ -79,6 +79,17 @@ fn run(cx: &mut Cx, doc: &Doc) -> Option<CheckedSpec> {
     let validation = root
         .get("validation")
         .and_then(|v| controls::validation(cx, v, dim, &fixed, schema.as_ref()));
+    if let Some(entry) = root.entry("validation") {
+        let missing: Vec<&str> = dimensions
+            .iter()
+            .flatten()
+            .filter(|d| d.default.is_none())
+            .map(|d| d.name.as_str())
+            .collect();
+        if !missing.is_empty() {
+            cx.push(d::validation_no_default(entry.key_span, &missing));
+        }
+    }
     Some(CheckedSpec {
         experiment: experiment?,
         dimensions: dimensions.into_iter().collect::<Option<Vec<_>>>()?,

@@ -149,12 +149,14 @@ Fixed:
 [0, 1], a command timeout above 0, seeds at least 0).
 
 Wrong:
-    [validation.severity]
-    alpha = 5
+    [control.optimizer]
+    type = \"de\"
+    cr = 1.5
 
 Fixed:
-    [validation.severity]
-    alpha = 0.05
+    [control.optimizer]
+    type = \"de\"
+    cr = 0.5
 ";
     ValueNotPositive => "spotlang::value::not_positive", Error,
 "A count (evaluations, replicates, design size, population, …) must be at least 1.
@@ -552,6 +554,18 @@ Wrong:
 Fixed:
     [validation]
     fixvars = { max_episodes = 100 }
+";
+    ValidationNoDefault => "spotlang::validation::no_default", Error,
+"The validation compares the tuned configuration with the default one, so every tuned variable
+needs a default: its own `default`, or the objective's (test functions have none).
+
+Wrong:
+    tune x1 : numeric [-5, 10]
+    validate { replicates = 10 }
+
+Fixed:
+    tune x1 : numeric [-5, 10] default 2.5
+    validate { replicates = 10 }
 ";
     CommandMissing => "spotlang::command::missing", Error,
 "`objective = \"command\"` runs an external program, which the spec must name.

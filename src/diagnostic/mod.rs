@@ -802,6 +802,19 @@ pub fn validation_not_fixed(name: &str, span: Span) -> Diag {
     ))
 }
 
+pub fn validation_no_default(span: Span, missing: &[&str]) -> Diag {
+    Diag::new(
+        Code::ValidationNoDefault,
+        format!(
+            "the validation compares against the default configuration, but {} {} no default",
+            list(missing),
+            if missing.len() == 1 { "has" } else { "have" }
+        ),
+    )
+    .label(span, "needs a default for every tuned variable")
+    .help("give each tuned variable a `default` (natural scale), or drop the validation block")
+}
+
 pub fn command_missing(span: Span) -> Diag {
     Diag::new(
         Code::CommandMissing,
