@@ -1,9 +1,15 @@
-//! Optimizers on the surrogate and in the likelihood fit: Differential Evolution (issue 3).
-//!
-//! PLACEHOLDER body (random search) until DEoptim's local-to-best strategy lands; the
-//! signatures are the contract the engine and the Kriging fit code against.
+//! Optimizers on the surrogate and in the likelihood fit (issue 3): Differential Evolution as
+//! SPOT's `optimDE` ([`de`], [`de_batch`]) and SPOT's default surrogate optimizer `optimLHD`
+//! ([`lhd_search`]: the best point of one maximin Latin hypercube).
 
-use rand::{Rng, RngExt};
+mod de;
+mod lhd_search;
+
+pub use de::{de_batch, generations};
+pub use lhd_search::{SPOT_RETRIES, lhd_search, lhd_search_batch};
+
+use crate::plan::OptimizerControl;
+use rand::Rng;
 
 /// Settings of one DE run (SPOT `optimDE`).
 #[derive(Debug, Clone, PartialEq)]
@@ -28,8 +34,20 @@ impl DeConfig {
             cr: 0.5,
         }
     }
+
+    /// The plan's surrogate-search settings; a population of 0 means SPOT's 10 × `dim`.
+    pub fn from_optimizer(opt: &OptimizerControl, dim: usize) -> DeConfig {
+        let mut cfg = DeConfig::spot(dim, opt.fun_evals);
+        if opt.population > 0 {
+            cfg.population = opt.population.max(4);
+        }
+        cfg.f = opt.f;
+        cfg.cr = opt.cr;
+        cfg
+    }
 }
 
+/// The outcome of a search; `generations` is 0 for [`lhd_search`].
 #[derive(Debug, Clone, PartialEq)]
 pub struct DeResult {
     pub x: Vec<f64>,
@@ -38,8 +56,9 @@ pub struct DeResult {
     pub generations: usize,
 }
 
-/// Minimizes `f` over the box `[lower, upper]`. Never returns a NaN objective value as the
-/// best unless every evaluation was NaN.
+/// Minimizes `f` over the box `[lower, upper]` by DEoptim's local-to-best DE (see
+/// [`de_batch`]). Never returns a NaN objective value as the best unless every evaluation was
+/// NaN.
 pub fn de<R: Rng + ?Sized>(
     f: &mut dyn FnMut(&[f64]) -> f64,
     lower: &[f64],
@@ -47,22 +66,15 @@ pub fn de<R: Rng + ?Sized>(
     cfg: &DeConfig,
     rng: &mut R,
 ) -> DeResult {
-    let mut best = (lower.to_vec(), f64::INFINITY);
-    for _ in 0..cfg.fun_evals.max(1) {
-        let x: Vec<f64> = lower
-            .iter()
-            .zip(upper)
-            .map(|(&l, &u)| l + rng.random::<f64>() * (u - l))
-            .collect();
-        let y = f(&x);
-        if y <= best.1 || best.1.is_nan() {
-            best = (x, y);
-        }
-    }
-    DeResult {
-        x: best.0,
-        y: best.1,
-        evaluations: cfg.fun_evals.max(1),
-        generations: 0,
-    }
+    de_batch(
+        &mut |pts: &[Vec<f64>], out: &mut [f64]| {
+            for (p, o) in pts.iter().zip(out.iter_mut()) {
+                *o = f(p);
+            }
+        },
+        lower,
+        upper,
+        cfg,
+        rng,
+    )
 }
