@@ -3,7 +3,8 @@
 //!
 //! Faithful parts:
 //! - uniform random initial population of NP members (no LHS), evaluated in order; the best is
-//!   the first member with the smallest value;
+//!   found with `≤`, so among equal values the last member (as in `de4_0.c`; the reference
+//!   note says "first", the code says otherwise);
 //! - per generation and member i: three distinct random indices r1, r2, r3 ≠ i (r1 is drawn
 //!   but unused by strategy 2, as in DEoptim); a random start component j; then the cyclic
 //!   run `trial_j = x_ij + F·(best_j − x_ij) + F·(x_r2,j − x_r3,j)`, continued while
@@ -25,7 +26,7 @@
 //! evaluate it in parallel: every random draw happens before the batch is handed over, hence
 //! the result depends only on the values returned, never on the order of evaluation.
 
-use super::{DeConfig, DeResult};
+use super::{BatchObjective, DeConfig, DeResult};
 use rand::{Rng, RngExt};
 
 /// `a` is at least as good as `b`: `a ≤ b`, NaN worst.
@@ -43,7 +44,7 @@ pub fn generations(fun_evals: usize, population: usize) -> usize {
 /// DE with a batch objective: `f(points, values)` must fill `values[i]` with the objective
 /// value of `points[i]`. See the module docs for the algorithm.
 pub fn de_batch<R: Rng + ?Sized>(
-    f: &mut dyn FnMut(&[Vec<f64>], &mut [f64]),
+    f: &mut BatchObjective<'_>,
     lower: &[f64],
     upper: &[f64],
     cfg: &DeConfig,
@@ -64,9 +65,10 @@ pub fn de_batch<R: Rng + ?Sized>(
     let mut val = vec![f64::NAN; np];
     f(&pop, &mut val);
     let mut evaluations = np;
+    // DEoptim scans with `≤`: among equal values the last member is the best.
     let mut ibest = 0;
     for i in 1..np {
-        if val[i] < val[ibest] || (val[ibest].is_nan() && !val[i].is_nan()) {
+        if no_worse(val[i], val[ibest]) {
             ibest = i;
         }
     }
@@ -90,7 +92,9 @@ pub fn de_batch<R: Rng + ?Sized>(
             let mut j = rng.random_range(0..d);
             let mut k = 0;
             loop {
-                t[j] = pop[i][j] + cfg.f * (best_prev[j] - pop[i][j]) + cfg.f * (pop[r2][j] - pop[r3][j]);
+                t[j] = pop[i][j]
+                    + cfg.f * (best_prev[j] - pop[i][j])
+                    + cfg.f * (pop[r2][j] - pop[r3][j]);
                 j = (j + 1) % d;
                 k += 1;
                 if !(rng.random::<f64>() < cfg.cr && k < d) {
@@ -189,7 +193,11 @@ mod tests {
         let r = de(
             &mut |x: &[f64]| {
                 assert!(x.iter().all(|v| (-2.0..=3.0).contains(v)), "{x:?}");
-                if x[0] > 0.0 { f64::NAN } else { x[0] * x[0] + x[1] }
+                if x[0] > 0.0 {
+                    f64::NAN
+                } else {
+                    x[0] * x[0] + x[1]
+                }
             },
             &[-2.0; 2],
             &[3.0; 2],
@@ -205,16 +213,31 @@ mod tests {
         // 2-D: NP 20, budget 4000 → 199 generations.
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let cfg = DeConfig::spot(2, 4000);
-        let r = de(&mut |x: &[f64]| rosenbrock(x), &[-5.0; 2], &[10.0; 2], &cfg, &mut rng);
+        let r = de(
+            &mut |x: &[f64]| rosenbrock(x),
+            &[-5.0; 2],
+            &[10.0; 2],
+            &cfg,
+            &mut rng,
+        );
         assert!(r.y < 1e-6, "{r:?}");
-        assert!((r.x[0] - 1.0).abs() < 1e-2 && (r.x[1] - 1.0).abs() < 1e-2, "{r:?}");
+        assert!(
+            (r.x[0] - 1.0).abs() < 1e-2 && (r.x[1] - 1.0).abs() < 1e-2,
+            "{r:?}"
+        );
     }
 
     #[test]
     fn rastrigin_2d_reaches_the_optimum() {
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         let cfg = DeConfig::spot(2, 4000);
-        let r = de(&mut |x: &[f64]| rastrigin(x), &[-5.12; 2], &[5.12; 2], &cfg, &mut rng);
+        let r = de(
+            &mut |x: &[f64]| rastrigin(x),
+            &[-5.12; 2],
+            &[5.12; 2],
+            &cfg,
+            &mut rng,
+        );
         assert!(r.y < 1e-6, "{r:?}");
     }
 

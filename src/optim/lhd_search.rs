@@ -3,7 +3,7 @@
 //! return its best point. Cheap and global, but with no refinement: the proposal is only as
 //! fine as the design's strata.
 
-use super::DeResult;
+use super::{BatchObjective, DeResult};
 use crate::design;
 use crate::plan::VarType;
 use rand::Rng;
@@ -37,7 +37,7 @@ pub fn lhd_search<R: Rng + ?Sized>(
 
 /// [`lhd_search`] with a batch objective: `f(points, values)` fills `values[i]`.
 pub fn lhd_search_batch<R: Rng + ?Sized>(
-    f: &mut dyn FnMut(&[Vec<f64>], &mut [f64]),
+    f: &mut BatchObjective<'_>,
     lower: &[f64],
     upper: &[f64],
     fun_evals: usize,

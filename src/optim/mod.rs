@@ -11,6 +11,10 @@ pub use lhd_search::{SPOT_RETRIES, lhd_search, lhd_search_batch};
 use crate::plan::OptimizerControl;
 use rand::Rng;
 
+/// A batch objective: `f(points, values)` fills `values[i]` with the value at `points[i]`,
+/// in any order (or in parallel); the searches draw all their random numbers before calling it.
+pub type BatchObjective<'a> = dyn FnMut(&[Vec<f64>], &mut [f64]) + 'a;
+
 /// Settings of one DE run (SPOT `optimDE`).
 #[derive(Debug, Clone, PartialEq)]
 pub struct DeConfig {

@@ -1,10 +1,45 @@
 //! Surrogate models: Kriging with nugget, prediction, expected improvement (issue 3).
 //!
-//! PLACEHOLDER bodies (a constant model) until SPOT's `buildKriging` lands; the signatures are
-//! the contract the engine codes against.
+//! [`Kriging`] is SPOT's `buildKriging` (Forrester-style ordinary Kriging, reference §4):
+//! - x scaled per column by the data's own min and max (a constant column by min − 0.5 and
+//!   max + 0.5); y raw;
+//! - Gaussian kernel `Ψ_ij = exp(−Σ θ_l d_l²)`, one θ per dimension, Hamming distance for
+//!   factors, nugget `λ` on the diagonal when `use_lambda`;
+//! - hyperparameters `[log10 θ, log10 λ]` by maximum likelihood ([`likelihood`]) with SPOT's
+//!   `optimDE` settings: NP = 10·n_par, budget 200·n_par (19 generations);
+//! - prediction `ŷ = μ̂ + ψᵀΨ⁻¹(y − 1μ̂)` and either `s² = σ̂²(1 + λ − ψᵀΨ⁻¹ψ)`
+//!   (`reinterpolate = false`) or Forrester's re-interpolation `s² = σ̂²_ri(1 − ψᵀΨ_B⁻¹ψ)` with
+//!   `Ψ_B = Ψ − λI + ε I`, `σ̂²_ri = (y − 1μ̂)ᵀΨ⁻¹Ψ_BΨ⁻¹(y − 1μ̂)/n`; `s = sqrt(|s²|)`;
+//!   Ψ_B⁻¹ by LU, by the pseudo-inverse (MASS `ginv` tolerance) where R's `solve` refuses
+//!   (rcond < ε), and Ψ⁻¹ as last resort, as SPOT;
+//! - inputs to predict rounded on integer/factor dimensions (R `round`, half to even);
+//! - EI against the best mean over unique x, minimized as −log10(EI + 2.225e-308).
+//!
+//! Known SPOT quirks reproduced: the μ̂-uncertainty term of the variance is omitted; with
+//! λ > 0 the mean does not interpolate; the scaling follows the data range, so the model's
+//! x scale changes from one iteration to the next.
+//!
+//! Deliberate deviations (all where SPOT would stop with an error or produce NaN):
+//! - where the best hyperparameters give no usable Ψ (SPOT: "buildKriging failed to produce a
+//!   valid correlation matrix"), λ is raised a decade at a time (from 1e-12 when the nugget is
+//!   off) until Ψ is well conditioned; [`Kriging::guard`] says so;
+//! - constant y (σ̂² = 0) yields a valid constant model with s = 0 (SPOT's likelihood is −∞);
+//! - EI guards, see [`ei`]; the likelihood's penalty base, see [`likelihood`].
+//! - The MLE's DE evaluates its population in parallel (rayon) for n ≥ 48: bit-identical to
+//!   the sequential order, because every evaluation is a pure function of its parameters.
 
+pub mod ei;
+pub mod likelihood;
+pub mod linalg;
+
+use crate::optim::{self, DeConfig};
 use crate::plan::{Plan, Target, VarType};
+use likelihood::{Distances, Workspace};
 use rand::Rng;
+use rayon::prelude::*;
+
+/// Below this many rows the MLE evaluates its population sequentially (threads cost more).
+pub const PARALLEL_MIN_N: usize = 48;
 
 /// Settings of a Kriging fit, SPOT `modelControl`.
 #[derive(Debug, Clone, PartialEq)]
@@ -32,6 +67,18 @@ impl KrigingConfig {
             budget_per_parameter: m.budget_per_parameter,
         }
     }
+
+    /// SPOT's `buildKriging` defaults for `types` (reinterpolation on, as in SPOT).
+    pub fn spot(types: Vec<VarType>) -> KrigingConfig {
+        KrigingConfig {
+            types,
+            log10_theta: (-4.0, 2.0),
+            log10_lambda: (-6.0, 0.0),
+            use_lambda: true,
+            reinterpolate: true,
+            budget_per_parameter: 200,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -47,13 +94,48 @@ pub enum FitError {
     Empty,
     #[error("x and y differ in length ({x} rows, {y} values)")]
     Shape { x: usize, y: usize },
+    #[error("row {row} of x has {got} coordinates, expected {expected}")]
+    Dimension {
+        row: usize,
+        expected: usize,
+        got: usize,
+    },
+    #[error("value {index} of y or x is not a finite number (impute failures before fitting)")]
+    NonFinite { index: usize },
+}
+
+/// Re-interpolation parts (Forrester): `σ̂²_ri` and Ψ_B⁻¹ (row-major).
+#[derive(Debug, Clone)]
+struct Reinterpolation {
+    sigma2: f64,
+    psi_b_inv: Vec<f64>,
 }
 
 /// A fitted ordinary Kriging model (Forrester style, as SPOT's `buildKriging`).
 #[derive(Debug, Clone)]
 pub struct Kriging {
-    mean: f64,
+    types: Vec<VarType>,
+    n: usize,
+    k: usize,
+    x_min: Vec<f64>,
+    x_range: Vec<f64>,
+    /// Scaled inputs, row-major n × k.
+    xs: Vec<f64>,
+    log10_theta: Vec<f64>,
+    theta: Vec<f64>,
+    log10_lambda: f64,
+    lambda: f64,
+    mu: f64,
+    sigma2: f64,
+    neg_ln_like: f64,
+    /// Cholesky factor of Ψ, row-major lower.
+    chol: Vec<f64>,
+    /// Ψ⁻¹(y − 1μ̂).
+    alpha: Vec<f64>,
+    reinterp: Option<Reinterpolation>,
     best_mean: f64,
+    evaluations: usize,
+    guard: Option<String>,
 }
 
 impl Kriging {
@@ -65,7 +147,285 @@ impl Kriging {
         cfg: &KrigingConfig,
         rng: &mut R,
     ) -> Result<Kriging, FitError> {
-        let _ = (cfg, rng);
+        Self::fit_with(x, y, cfg, rng, None)
+    }
+
+    /// [`Kriging::fit`] with the MLE's parallelism forced on or off (`None`: by n). The
+    /// result is the same either way; this exists for tests and benchmarks.
+    pub fn fit_with<R: Rng + ?Sized>(
+        x: &[Vec<f64>],
+        y: &[f64],
+        cfg: &KrigingConfig,
+        rng: &mut R,
+        parallel: Option<bool>,
+    ) -> Result<Kriging, FitError> {
+        let prep = Prepared::new(x, y, cfg)?;
+        let (n, k) = (prep.n, prep.k);
+        let n_par = k + usize::from(cfg.use_lambda);
+        let mut lower = vec![cfg.log10_theta.0; k];
+        let mut upper = vec![cfg.log10_theta.1; k];
+        if cfg.use_lambda {
+            lower.push(cfg.log10_lambda.0);
+            upper.push(cfg.log10_lambda.1);
+        }
+        let de_cfg = DeConfig::spot(n_par, cfg.budget_per_parameter * n_par);
+        let penval = likelihood::penalty_base(y);
+        let parallel = parallel.unwrap_or(n >= PARALLEL_MIN_N);
+        let dist = &prep.dist;
+        let use_lambda = cfg.use_lambda;
+        let mut seq_ws = Workspace::new(n);
+        let res = optim::de_batch(
+            &mut |pts: &[Vec<f64>], out: &mut [f64]| {
+                if parallel {
+                    pts.par_iter()
+                        .zip(out.par_iter_mut())
+                        .with_min_len(2)
+                        .for_each_init(
+                            || Workspace::new(n),
+                            |ws, (p, o)| {
+                                *o = likelihood::evaluate(dist, y, p, use_lambda, penval, ws)
+                                    .neg_ln_like
+                            },
+                        );
+                } else {
+                    for (p, o) in pts.iter().zip(out.iter_mut()) {
+                        *o = likelihood::evaluate(dist, y, p, use_lambda, penval, &mut seq_ws)
+                            .neg_ln_like;
+                    }
+                }
+            },
+            &lower,
+            &upper,
+            &de_cfg,
+            rng,
+        );
+        let log10_lambda = if cfg.use_lambda {
+            res.x[k]
+        } else {
+            f64::NEG_INFINITY
+        };
+        let mut model = prep.finish(&res.x[..k], log10_lambda, cfg)?;
+        model.evaluations = res.evaluations;
+        Ok(model)
+    }
+
+    /// The model at given hyperparameters (no likelihood search): log10 θ per dimension and
+    /// log10 λ (ignored unless `cfg.use_lambda`).
+    pub fn with_hyperparameters(
+        x: &[Vec<f64>],
+        y: &[f64],
+        cfg: &KrigingConfig,
+        log10_theta: &[f64],
+        log10_lambda: f64,
+    ) -> Result<Kriging, FitError> {
+        let prep = Prepared::new(x, y, cfg)?;
+        if log10_theta.len() != prep.k {
+            return Err(FitError::Dimension {
+                row: 0,
+                expected: prep.k,
+                got: log10_theta.len(),
+            });
+        }
+        let l = if cfg.use_lambda {
+            log10_lambda
+        } else {
+            f64::NEG_INFINITY
+        };
+        prep.finish(log10_theta, l, cfg)
+    }
+
+    /// SPOT's NegLnLike (with its penalties) at `params = [log10 θ_1..k, (log10 λ)]`.
+    pub fn neg_ln_like_at(
+        x: &[Vec<f64>],
+        y: &[f64],
+        cfg: &KrigingConfig,
+        params: &[f64],
+    ) -> Result<f64, FitError> {
+        let prep = Prepared::new(x, y, cfg)?;
+        let need = prep.k + usize::from(cfg.use_lambda);
+        if params.len() != need {
+            return Err(FitError::Dimension {
+                row: 0,
+                expected: need,
+                got: params.len(),
+            });
+        }
+        let mut ws = Workspace::new(prep.n);
+        let pen = likelihood::penalty_base(y);
+        Ok(likelihood::evaluate(&prep.dist, y, params, cfg.use_lambda, pen, &mut ws).neg_ln_like)
+    }
+
+    pub fn predict(&self, x: &[f64]) -> Prediction {
+        let mut psi = vec![0.0; self.n];
+        let mut work = vec![0.0; self.n];
+        self.predict_into(x, &mut psi, &mut work)
+    }
+
+    /// Predictions for many points; parallel over points for large batches (the values do
+    /// not depend on it).
+    pub fn predict_many(&self, xs: &[Vec<f64>]) -> Vec<Prediction> {
+        let n = self.n;
+        if xs.len() * n * n < 4_000_000 {
+            let (mut psi, mut work) = (vec![0.0; n], vec![0.0; n]);
+            return xs
+                .iter()
+                .map(|x| self.predict_into(x, &mut psi, &mut work))
+                .collect();
+        }
+        xs.par_iter()
+            .with_min_len(16)
+            .map_init(
+                || (vec![0.0; n], vec![0.0; n]),
+                |(psi, work), x| self.predict_into(x, psi, work),
+            )
+            .collect()
+    }
+
+    fn predict_into(&self, x: &[f64], psi: &mut [f64], work: &mut [f64]) -> Prediction {
+        let (n, k) = (self.n, self.k);
+        let mut xt = [0.0f64; 64];
+        let mut xt_vec;
+        let xt: &mut [f64] = if k <= 64 {
+            &mut xt[..k]
+        } else {
+            xt_vec = vec![0.0; k];
+            &mut xt_vec
+        };
+        for (l, t) in xt.iter_mut().enumerate() {
+            let mut v = x.get(l).copied().unwrap_or(f64::NAN);
+            if self.types.get(l).is_some_and(|t| *t != VarType::Numeric) {
+                v = v.round_ties_even();
+            }
+            *t = (v - self.x_min[l]) / self.x_range[l];
+        }
+        for (row, p) in self.xs.chunks_exact(k.max(1)).zip(psi.iter_mut()) {
+            let mut s = 0.0;
+            for l in 0..k {
+                let d2 = if self.types.get(l) == Some(&VarType::Factor) {
+                    if xt[l] != row[l] { 1.0 } else { 0.0 }
+                } else {
+                    let d = xt[l] - row[l];
+                    d * d
+                };
+                s += self.theta[l] * d2;
+            }
+            *p = (-s).exp();
+        }
+        let mean = self.mu + linalg::dot(psi, &self.alpha);
+        let s2 = match &self.reinterp {
+            Some(ri) => {
+                let mut q = 0.0;
+                for i in 0..n {
+                    q += psi[i] * linalg::dot(&ri.psi_b_inv[i * n..i * n + n], psi);
+                }
+                ri.sigma2 * (1.0 - q)
+            }
+            None => {
+                work.copy_from_slice(psi);
+                linalg::forward(&self.chol, n, work);
+                self.sigma2 * (1.0 + self.lambda - linalg::dot(work, work))
+            }
+        };
+        let sd = s2.abs().sqrt();
+        Prediction {
+            mean,
+            sd: if sd.is_finite() { sd } else { 0.0 },
+        }
+    }
+
+    /// The value the infill search minimizes: the mean (`y`), minus the standard deviation
+    /// (`s`), or −log10(EI + 2.225e-308) against [`Kriging::best_mean`] (`ei`).
+    pub fn infill(&self, target: Target, x: &[f64]) -> f64 {
+        Self::infill_value(target, self.predict(x), self.best_mean)
+    }
+
+    /// [`Kriging::infill`] for many points at once.
+    pub fn infill_many(&self, target: Target, xs: &[Vec<f64>]) -> Vec<f64> {
+        self.predict_many(xs)
+            .into_iter()
+            .map(|p| Self::infill_value(target, p, self.best_mean))
+            .collect()
+    }
+
+    fn infill_value(target: Target, p: Prediction, best: f64) -> f64 {
+        match target {
+            Target::Y => p.mean,
+            Target::S => -p.sd,
+            Target::Ei => ei::neg_log10_ei(p.mean, p.sd, best),
+        }
+    }
+
+    /// The smallest mean of y over the unique rows of x: EI's reference value.
+    pub fn best_mean(&self) -> f64 {
+        self.best_mean
+    }
+
+    /// Fitted log10 θ per dimension.
+    pub fn log10_theta(&self) -> &[f64] {
+        &self.log10_theta
+    }
+    /// Fitted θ per dimension (linear scale).
+    pub fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+    /// Nugget λ (0 when the nugget is off).
+    pub fn lambda(&self) -> f64 {
+        self.lambda
+    }
+    /// log10 λ (−∞ when the nugget is off, as SPOT's `Lambda`).
+    pub fn log10_lambda(&self) -> f64 {
+        self.log10_lambda
+    }
+    /// μ̂.
+    pub fn mu(&self) -> f64 {
+        self.mu
+    }
+    /// σ̂² (of the regression model; the re-interpolated one is [`Kriging::sigma2_reinterpolated`]).
+    pub fn sigma2(&self) -> f64 {
+        self.sigma2
+    }
+    /// σ̂²_ri when the model re-interpolates.
+    pub fn sigma2_reinterpolated(&self) -> Option<f64> {
+        self.reinterp.as_ref().map(|r| r.sigma2)
+    }
+    /// NegLnLike at the fitted hyperparameters (n·ln σ̂² + ln|Ψ|; 1e4 for constant y).
+    pub fn neg_ln_like(&self) -> f64 {
+        self.neg_ln_like
+    }
+    /// Likelihood evaluations spent by the fit (0 for [`Kriging::with_hyperparameters`]).
+    pub fn evaluations(&self) -> usize {
+        self.evaluations
+    }
+    /// Rows of the training data.
+    pub fn len(&self) -> usize {
+        self.n
+    }
+    /// Never true: a model has at least one row.
+    pub fn is_empty(&self) -> bool {
+        self.n == 0
+    }
+    /// Set when the fit had to deviate from SPOT to produce a usable model (the nugget was
+    /// raised); says how.
+    pub fn guard(&self) -> Option<&str> {
+        self.guard.as_deref()
+    }
+}
+
+/// Validated, scaled data with its distance tensor: everything a fit needs before θ.
+struct Prepared {
+    n: usize,
+    k: usize,
+    types: Vec<VarType>,
+    x_min: Vec<f64>,
+    x_range: Vec<f64>,
+    xs: Vec<f64>,
+    y: Vec<f64>,
+    dist: Distances,
+    best_mean: f64,
+}
+
+impl Prepared {
+    fn new(x: &[Vec<f64>], y: &[f64], cfg: &KrigingConfig) -> Result<Prepared, FitError> {
         if x.len() != y.len() {
             return Err(FitError::Shape {
                 x: x.len(),
@@ -75,32 +435,272 @@ impl Kriging {
         if y.is_empty() {
             return Err(FitError::Empty);
         }
-        let mean = y.iter().sum::<f64>() / y.len() as f64;
-        let best_mean = y.iter().copied().fold(f64::INFINITY, f64::min);
-        Ok(Kriging { mean, best_mean })
+        let n = y.len();
+        let k = x[0].len();
+        for (row, p) in x.iter().enumerate() {
+            if p.len() != k {
+                return Err(FitError::Dimension {
+                    row,
+                    expected: k,
+                    got: p.len(),
+                });
+            }
+            if p.iter().any(|v| !v.is_finite()) {
+                return Err(FitError::NonFinite { index: row });
+            }
+        }
+        if let Some(index) = y.iter().position(|v| !v.is_finite()) {
+            return Err(FitError::NonFinite { index });
+        }
+        let mut types = cfg.types.clone();
+        types.resize(k, VarType::Numeric);
+        // normalizeMatrix: data min/max per column; a constant column maps to 0.5.
+        let mut x_min = vec![f64::INFINITY; k];
+        let mut x_max = vec![f64::NEG_INFINITY; k];
+        for p in x {
+            for l in 0..k {
+                x_min[l] = x_min[l].min(p[l]);
+                x_max[l] = x_max[l].max(p[l]);
+            }
+        }
+        let mut x_range = vec![0.0; k];
+        for l in 0..k {
+            let r = x_max[l] - x_min[l];
+            if r == 0.0 {
+                x_min[l] -= 0.5;
+                x_range[l] = 1.0;
+            } else {
+                x_range[l] = r;
+            }
+        }
+        let mut xs = vec![0.0; n * k];
+        for (i, p) in x.iter().enumerate() {
+            for l in 0..k {
+                xs[i * k + l] = (p[l] - x_min[l]) / x_range[l];
+            }
+        }
+        let dist = Distances::new(&xs, n, k, &types);
+        Ok(Prepared {
+            n,
+            k,
+            types,
+            x_min,
+            x_range,
+            xs,
+            y: y.to_vec(),
+            dist,
+            best_mean: best_mean_over_unique(x, y),
+        })
     }
 
-    pub fn predict(&self, x: &[f64]) -> Prediction {
-        let _ = x;
-        Prediction {
-            mean: self.mean,
-            sd: 1.0,
+    /// The model at the given hyperparameters, raising λ where Ψ is unusable (module docs).
+    fn finish(
+        self,
+        log10_theta: &[f64],
+        log10_lambda: f64,
+        cfg: &KrigingConfig,
+    ) -> Result<Kriging, FitError> {
+        let (n, k) = (self.n, self.k);
+        let mut ws = Workspace::new(n);
+        let mut guard = None;
+        let mut l10 = log10_lambda;
+        let mut use_lambda = cfg.use_lambda;
+        let mut params: Vec<f64> = log10_theta.to_vec();
+        params.push(l10);
+        let mut lk = likelihood::evaluate(&self.dist, &self.y, &params, use_lambda, 1e8, &mut ws);
+        let usable = |lk: &likelihood::Likelihood| {
+            (lk.penalty.is_none() || lk.penalty == Some(likelihood::Penalty::NonFinite))
+                && lk.mu.is_finite()
+                && lk.sigma2.is_finite()
+        };
+        if !usable(&lk) {
+            // Raise the nugget a decade at a time; Ψ + λI with λ ≥ 1 is always usable.
+            l10 = if l10.is_finite() {
+                l10.floor() + 1.0
+            } else {
+                -12.0
+            };
+            use_lambda = true;
+            loop {
+                params[k] = l10;
+                lk = likelihood::evaluate(&self.dist, &self.y, &params, true, 1e8, &mut ws);
+                if usable(&lk) || l10 >= 6.0 {
+                    break;
+                }
+                l10 += 1.0;
+            }
+            guard = Some(format!(
+                "the fitted hyperparameters gave an unusable correlation matrix; nugget raised to λ = 1e{l10}"
+            ));
+        }
+        let lambda = if use_lambda { 10f64.powf(l10) } else { 0.0 };
+        let theta: Vec<f64> = log10_theta.iter().map(|t| 10f64.powf(*t)).collect();
+        if !usable(&lk) {
+            // Still nothing usable (pathological θ): a constant model, certain nowhere.
+            let mean = self.y.iter().sum::<f64>() / n as f64;
+            return Ok(self.constant_model(mean, log10_theta, theta, guard));
+        }
+        // alpha = Ψ⁻¹(y − 1μ̂) = L⁻ᵀ (L⁻¹(y − 1μ̂)); ws.uy holds the inner factor.
+        let chol = std::mem::take(&mut ws.psi);
+        let mut alpha = ws.uy.clone();
+        linalg::backward(&chol, n, &mut alpha);
+        let reinterp = if cfg.reinterpolate {
+            Some(reinterpolation(&self.dist, &theta, lambda, &alpha, &chol))
+        } else {
+            None
+        };
+        Ok(Kriging {
+            types: self.types,
+            n,
+            k,
+            x_min: self.x_min,
+            x_range: self.x_range,
+            xs: self.xs,
+            log10_theta: log10_theta.to_vec(),
+            theta,
+            log10_lambda: if use_lambda { l10 } else { f64::NEG_INFINITY },
+            lambda,
+            mu: lk.mu,
+            sigma2: lk.sigma2,
+            neg_ln_like: lk.neg_ln_like,
+            chol,
+            alpha,
+            reinterp,
+            best_mean: self.best_mean,
+            evaluations: 0,
+            guard,
+        })
+    }
+
+    fn constant_model(
+        self,
+        mean: f64,
+        log10_theta: &[f64],
+        theta: Vec<f64>,
+        guard: Option<String>,
+    ) -> Kriging {
+        let n = self.n;
+        let var = self.y.iter().map(|v| (v - mean) * (v - mean)).sum::<f64>() / n as f64;
+        let mut chol = vec![0.0; n * n];
+        for i in 0..n {
+            chol[i * n + i] = 1.0;
+        }
+        Kriging {
+            types: self.types,
+            n,
+            k: self.k,
+            x_min: self.x_min,
+            x_range: self.x_range,
+            xs: self.xs,
+            log10_theta: log10_theta.to_vec(),
+            theta: vec![0.0; theta.len()],
+            log10_lambda: f64::NEG_INFINITY,
+            lambda: 0.0,
+            mu: mean,
+            sigma2: var,
+            neg_ln_like: 1e4,
+            chol,
+            alpha: vec![0.0; n],
+            reinterp: None,
+            best_mean: self.best_mean,
+            evaluations: 0,
+            guard: guard.map(|g| g + "; no λ helped, so the model is the constant mean"),
         }
     }
+}
 
-    /// The value the infill search minimizes: the mean (`y`), minus the standard deviation
-    /// (`s`), or −log10(EI + 2.225e-308) against [`Kriging::best_mean`] (`ei`).
-    pub fn infill(&self, target: Target, x: &[f64]) -> f64 {
-        let p = self.predict(x);
-        match target {
-            Target::Y => p.mean,
-            Target::S => -p.sd,
-            Target::Ei => 0.0,
+/// Forrester's re-interpolation parts (module docs), with SPOT's inverse fallbacks.
+fn reinterpolation(
+    dist: &Distances,
+    theta: &[f64],
+    lambda: f64,
+    alpha: &[f64],
+    chol: &[f64],
+) -> Reinterpolation {
+    let n = dist.n;
+    let mut psi_b = vec![0.0; n * n];
+    let mut colsum = vec![0.0; n];
+    likelihood::build_psi(dist, theta, lambda, &mut psi_b, &mut colsum);
+    for i in 0..n {
+        psi_b[i * n + i] = (psi_b[i * n + i] - lambda) + f64::EPSILON;
+    }
+    let mut q = 0.0;
+    for i in 0..n {
+        q += alpha[i] * linalg::dot(&psi_b[i * n..i * n + n], alpha);
+    }
+    let sigma2 = q / n as f64;
+    let m = nalgebra::DMatrix::from_row_slice(n, n, &psi_b);
+    let inv = invert_like_r_solve(&m).or_else(|| {
+        let tol = f64::EPSILON.sqrt();
+        let svd = m.clone().svd(true, true);
+        let smax = svd.singular_values.max();
+        svd.pseudo_inverse(tol * smax).ok()
+    });
+    let psi_b_inv = match inv {
+        // nalgebra is column-major; Ψ_B⁻¹ is symmetric up to round-off, store it row-major.
+        Some(inv) => inv.transpose().as_slice().to_vec(),
+        None => {
+            let mut full = vec![0.0; n * n];
+            for j in 0..n {
+                let mut e = vec![0.0; n];
+                e[j] = 1.0;
+                linalg::chol_solve(chol, n, &mut e);
+                for i in 0..n {
+                    full[i * n + j] = e[i];
+                }
+            }
+            full
         }
-    }
+    };
+    Reinterpolation { sigma2, psi_b_inv }
+}
 
-    /// The smallest mean of y over the unique rows of x: EI's reference value.
-    pub fn best_mean(&self) -> f64 {
-        self.best_mean
+/// R's `solve(A)`: an LU inverse, refused (None) when A is singular or its estimated
+/// reciprocal condition number is below machine epsilon.
+fn invert_like_r_solve(m: &nalgebra::DMatrix<f64>) -> Option<nalgebra::DMatrix<f64>> {
+    let n = m.nrows();
+    let lu = m.clone().lu();
+    if !lu.is_invertible() {
+        return None;
     }
+    let norm1 = (0..n)
+        .map(|j| m.column(j).iter().map(|v| v.abs()).sum::<f64>())
+        .fold(0.0, f64::max);
+    let (mut x, mut xi, mut z) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+    let est = linalg::inv_norm1_estimate(
+        n,
+        &mut |b: &mut [f64]| {
+            let mut v = nalgebra::DVector::from_column_slice(b);
+            if lu.solve_mut(&mut v) {
+                b.copy_from_slice(v.as_slice());
+            } else {
+                b.fill(f64::NAN);
+            }
+        },
+        &mut x,
+        &mut xi,
+        &mut z,
+    );
+    let rcond = 1.0 / (norm1 * est);
+    if rcond.is_nan() || rcond < f64::EPSILON {
+        return None;
+    }
+    lu.try_inverse()
+}
+
+/// min over unique rows of x of the mean of y at that row (SPOT's `fit$min`).
+fn best_mean_over_unique(x: &[Vec<f64>], y: &[f64]) -> f64 {
+    use std::collections::HashMap;
+    let mut groups: HashMap<Vec<u64>, (f64, usize)> = HashMap::new();
+    for (p, &v) in x.iter().zip(y) {
+        // +0.0 and −0.0 are the same point.
+        let key: Vec<u64> = p.iter().map(|c| (c + 0.0).to_bits()).collect();
+        let e = groups.entry(key).or_insert((0.0, 0));
+        e.0 += v;
+        e.1 += 1;
+    }
+    groups
+        .values()
+        .map(|(s, c)| s / *c as f64)
+        .fold(f64::INFINITY, f64::min)
 }
