@@ -26,6 +26,27 @@ fn objective(x: &[f64]) -> f64 {
         .sum()
 }
 
+/// CPU time of this thread in seconds (Linux `schedstat`), if available: under a loaded
+/// machine it is a steadier figure than wall time for the single-threaded parts.
+fn thread_cpu() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// Runs `f`, returning its result, wall seconds and thread-CPU seconds (NaN if unknown).
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
+    let c0 = thread_cpu();
+    let t = Instant::now();
+    let out = f();
+    let wall = t.elapsed().as_secs_f64();
+    let cpu = match (c0, thread_cpu()) {
+        (Some(a), Some(b)) => b - a,
+        _ => f64::NAN,
+    };
+    (out, wall, cpu)
+}
+
 fn median(mut v: Vec<f64>) -> f64 {
     v.sort_by(f64::total_cmp);
     v[v.len() / 2]
@@ -43,57 +64,69 @@ fn main() {
     let probes = design::uniform(&mut rng, &lower, &upper, &types, 10_000);
 
     println!("Kriging speed, k = {K}, single-threaded unless noted; median of {reps} runs");
+    println!("wall seconds, and in brackets CPU seconds of the thread (steadier under load)");
     println!(
-        "{:>5} {:>10} {:>12} {:>12} {:>14} {:>12} {:>9}",
-        "n", "fit s", "predict10k s", "EI-search s", "likelihood/s", "fit par. s", "speedup"
+        "{:>5} {:>20} {:>20} {:>20} {:>12} {:>12} {:>9}",
+        "n", "fit s", "predict10k s", "EI-search s", "lik./CPU-s", "fit par. s", "par/seq"
     );
     for n in [30usize, 60, 150, 300] {
         let x = design::lhd(&mut rng, &lower, &upper, &types, n, 10, &[]);
         let y: Vec<f64> = x.iter().map(|p| objective(p)).collect();
-        let (mut fit_s, mut pred_s, mut ei_s, mut par_s) = (vec![], vec![], vec![], vec![]);
+        let mut t: [Vec<f64>; 7] = Default::default();
         let mut evals = 0;
         let mut model = None;
         for r in 0..reps {
-            let t = Instant::now();
-            let m = Kriging::fit_with(&x, &y, &cfg, &mut ChaCha8Rng::seed_from_u64(r as u64), Some(false))
-                .expect("benchmark data are valid");
-            fit_s.push(t.elapsed().as_secs_f64());
+            let (m, w, c) = timed(|| {
+                Kriging::fit_with(&x, &y, &cfg, &mut ChaCha8Rng::seed_from_u64(r as u64), Some(false))
+                    .expect("benchmark data are valid")
+            });
+            t[0].push(w);
+            t[1].push(c);
             evals = m.evaluations();
 
-            let t = Instant::now();
-            let mut acc = 0.0;
-            for p in &probes {
-                let pr = m.predict(p);
-                acc += pr.mean + pr.sd;
-            }
-            black_box(acc);
-            pred_s.push(t.elapsed().as_secs_f64());
+            let (_, w, c) = timed(|| {
+                let mut acc = 0.0;
+                for p in &probes {
+                    let pr = m.predict(p);
+                    acc += pr.mean + pr.sd;
+                }
+                black_box(acc)
+            });
+            t[2].push(w);
+            t[3].push(c);
 
-            let t = Instant::now();
-            let de_cfg = DeConfig::spot(K, 400 * K);
-            let best = optim::de(
-                &mut |p: &[f64]| m.infill(Target::Ei, p),
-                &lower,
-                &upper,
-                &de_cfg,
-                &mut ChaCha8Rng::seed_from_u64(100 + r as u64),
-            );
-            black_box(best);
-            ei_s.push(t.elapsed().as_secs_f64());
+            let (_, w, c) = timed(|| {
+                let de_cfg = DeConfig::spot(K, 400 * K);
+                black_box(optim::de(
+                    &mut |p: &[f64]| m.infill(Target::Ei, p),
+                    &lower,
+                    &upper,
+                    &de_cfg,
+                    &mut ChaCha8Rng::seed_from_u64(100 + r as u64),
+                ))
+            });
+            t[4].push(w);
+            t[5].push(c);
 
-            let t = Instant::now();
-            let mp = Kriging::fit_with(&x, &y, &cfg, &mut ChaCha8Rng::seed_from_u64(r as u64), Some(true))
-                .expect("benchmark data are valid");
-            par_s.push(t.elapsed().as_secs_f64());
+            let (mp, w, _) = timed(|| {
+                Kriging::fit_with(&x, &y, &cfg, &mut ChaCha8Rng::seed_from_u64(r as u64), Some(true))
+                    .expect("benchmark data are valid")
+            });
+            t[6].push(w);
             assert_eq!(mp.neg_ln_like().to_bits(), m.neg_ln_like().to_bits(), "parallel fit differs");
             model = Some(m);
         }
         let m = model.expect("at least one repetition");
-        let (f, p, e, q) = (median(fit_s), median(pred_s), median(ei_s), median(par_s));
+        let v: Vec<f64> = t.into_iter().map(median).collect();
+        let cell = |w: f64, c: f64| format!("{w:.4} [{c:.4}]");
         println!(
-            "{n:>5} {f:>10.4} {p:>12.4} {e:>12.5} {:>14.0} {q:>12.4} {:>8.2}x",
-            evals as f64 / f,
-            f / q
+            "{n:>5} {:>20} {:>20} {:>20} {:>12.0} {:>12.4} {:>8.2}x",
+            cell(v[0], v[1]),
+            cell(v[2], v[3]),
+            cell(v[4], v[5]),
+            evals as f64 / v[1],
+            v[6],
+            v[0] / v[6]
         );
         println!(
             "      (NegLnLike {:.4}, log10 θ {:?}, log10 λ {:.3}, {} likelihood evaluations)",

@@ -13,7 +13,8 @@
 //!
 //! Penalties, in the reference's order (`penval = n·ln var(y) + 1e4`):
 //! - θ = 0 or θ/λ infinite → 1e4;
-//! - rcond(Ψ) < 1e-10 → `penval − log10(rcond)`. **rcond is estimated** as
+//! - rcond(Ψ) < 1e-10 → `penval − log10(rcond)`. Where the nugget alone proves rcond ≥ 1e-10
+//!   ([`rcond_lower_bound`]) the test passes without estimating; otherwise **rcond is estimated** as
 //!   `1 / (‖Ψ‖₁ · est‖Ψ⁻¹‖₁)` with Hager–Higham's 1-norm estimator (LAPACK `dlacn2`) driven by
 //!   Cholesky solves: the quantity R's `rcond` (LAPACK `dgecon` on an LU factor) estimates,
 //!   by the same estimator, at O(n²) per evaluation instead of an SVD. The ratio of extreme
@@ -29,32 +30,40 @@
 use super::linalg;
 use crate::plan::VarType;
 
-/// Squared per-dimension distances of every pair i > j, in the order `(1,0), (2,0), (2,1), …`,
-/// `k` values per pair; Hamming (0/1) for factor dimensions. Built once per fit.
+/// Squared per-dimension distances of every pair i > j, pairs in the order
+/// `(1,0), (2,0), (2,1), (3,0), …` (row i's pairs start at i(i−1)/2), stored dimension-major
+/// (`d2[l·pairs + p]`) so that a row of Ψ is a vectorizable sum over dimensions; Hamming (0/1)
+/// for factor dimensions. Built once per fit.
 #[derive(Debug, Clone)]
 pub struct Distances {
     pub n: usize,
     pub k: usize,
+    pub pairs: usize,
     pub d2: Vec<f64>,
 }
 
 impl Distances {
     /// `xs`: n rows of k scaled coordinates (row-major).
     pub fn new(xs: &[f64], n: usize, k: usize, types: &[VarType]) -> Distances {
-        let mut d2 = Vec::with_capacity(n * n.saturating_sub(1) / 2 * k);
-        for i in 1..n {
-            for j in 0..i {
-                for l in 0..k {
+        let pairs = n * n.saturating_sub(1) / 2;
+        let mut d2 = vec![0.0; pairs * k];
+        for l in 0..k {
+            let factor = types.get(l) == Some(&VarType::Factor);
+            let col = &mut d2[l * pairs..(l + 1) * pairs];
+            let mut p = 0;
+            for i in 1..n {
+                for j in 0..i {
                     let (a, b) = (xs[i * k + l], xs[j * k + l]);
-                    d2.push(if types.get(l) == Some(&VarType::Factor) {
+                    col[p] = if factor {
                         if a != b { 1.0 } else { 0.0 }
                     } else {
                         (a - b) * (a - b)
-                    });
+                    };
+                    p += 1;
                 }
             }
         }
-        Distances { n, k, d2 }
+        Distances { n, k, pairs, d2 }
     }
 }
 
@@ -120,38 +129,64 @@ pub fn penalty_base(y: &[f64]) -> f64 {
     if lv.is_finite() { n * lv + 1e4 } else { 1e4 }
 }
 
-/// Fills `ws.psi` with Ψ (row-major, full) for linear-scale θ and λ; returns ‖Ψ‖₁.
+/// Fills `psi` with Ψ for linear-scale θ and λ: the lower triangle and diagonal, and the
+/// upper triangle too when `full` (the Cholesky factorization reads only the lower one).
+/// Returns ‖Ψ‖₁ (every entry is non-negative, so it is the largest column sum).
 pub fn build_psi(
     dist: &Distances,
     theta: &[f64],
     lambda: f64,
     psi: &mut [f64],
     colsum: &mut [f64],
+    full: bool,
 ) -> f64 {
-    let (n, k) = (dist.n, dist.k);
+    let (n, k, pairs) = (dist.n, dist.k, dist.pairs);
     colsum.fill(0.0);
-    let mut p = 0;
     for i in 0..n {
-        for j in 0..i {
-            let d = &dist.d2[p * k..p * k + k];
-            let mut s = 0.0;
-            for l in 0..k {
-                s += theta[l] * d[l];
+        let p0 = i * i.saturating_sub(1) / 2;
+        let row = &mut psi[i * n..i * n + i];
+        row.fill(0.0);
+        for l in 0..k {
+            let t = theta[l];
+            let d = &dist.d2[l * pairs + p0..l * pairs + p0 + i];
+            for (r, dv) in row.iter_mut().zip(d) {
+                *r += t * dv;
             }
-            let v = (-s).exp();
-            psi[i * n + j] = v;
-            psi[j * n + i] = v;
-            colsum[i] += v;
-            colsum[j] += v;
-            p += 1;
         }
+        linalg::exp_neg(row);
+        let mut s = 0.0;
+        for (c, v) in colsum[..i].iter_mut().zip(row.iter()) {
+            *c += v;
+            s += v;
+        }
+        colsum[i] += s;
         psi[i * n + i] = 1.0 + lambda;
+    }
+    if full {
+        for i in 0..n {
+            for j in 0..i {
+                psi[j * n + i] = psi[i * n + j];
+            }
+        }
     }
     let mut norm = 0.0f64;
     for c in colsum.iter() {
         norm = norm.max(c + 1.0 + lambda);
     }
     norm
+}
+
+/// A guaranteed lower bound of rcond₁(Ψ) = 1/(‖Ψ‖₁‖Ψ⁻¹‖₁), from the nugget alone: the kernel
+/// part of Ψ is positive semi-definite (Gaussian and Hamming kernels are), so every eigenvalue
+/// of Ψ is at least λ, less the round-off n·ε·‖Ψ‖₁ of the computed entries; and
+/// ‖Ψ⁻¹‖₁ ≤ √n·‖Ψ⁻¹‖₂. Where this bound is ≥ 1e-10, R's estimate (which never falls below
+/// the true rcond, the estimator under-estimating ‖Ψ⁻¹‖₁) passes the test too, so the
+/// estimator can be skipped without changing any decision. With SPOT's λ ≥ 1e-6 that holds
+/// up to n ≈ 450.
+pub fn rcond_lower_bound(n: usize, lambda: f64, norm1: f64) -> f64 {
+    let nf = n as f64;
+    let lmin = lambda - nf * f64::EPSILON * norm1;
+    if lmin > 0.0 { lmin / (nf.sqrt() * norm1) } else { 0.0 }
 }
 
 /// θ (linear) and λ from the parameter vector `[log10 θ_1..k, (log10 λ)]`.
@@ -199,10 +234,10 @@ pub fn evaluate(
     {
         return pen(1e4, Penalty::BadParameter, f64::NAN);
     }
-    let norm1 = build_psi(dist, theta, lambda, &mut ws.psi, &mut ws.colsum);
+    let norm1 = build_psi(dist, theta, lambda, &mut ws.psi, &mut ws.colsum, false);
     if !linalg::cholesky(&mut ws.psi, n) {
         // Rebuild Ψ (the failed factorization overwrote it) and follow R's order: rcond first.
-        build_psi(dist, theta, lambda, &mut ws.psi, &mut ws.colsum);
+        build_psi(dist, theta, lambda, &mut ws.psi, &mut ws.colsum, true);
         let m = nalgebra::DMatrix::from_row_slice(n, n, &ws.psi);
         let lu = m.clone().lu();
         let mut rcond = 0.0;
@@ -235,16 +270,19 @@ pub fn evaluate(
         return pen(penval - eig.log10(), Penalty::NotPositiveDefinite, rcond);
     }
     let l = &ws.psi;
-    let est = linalg::inv_norm1_estimate(
-        n,
-        &mut |b: &mut [f64]| linalg::chol_solve(l, n, b),
-        &mut ws.x,
-        &mut ws.xi,
-        &mut ws.z,
-    );
-    let mut rcond = 1.0 / (norm1 * est);
-    if rcond.is_nan() {
-        rcond = 0.0;
+    let mut rcond = rcond_lower_bound(n, lambda, norm1);
+    if rcond < 1e-10 {
+        let est = linalg::inv_norm1_estimate(
+            n,
+            &mut |b: &mut [f64]| linalg::chol_solve(l, n, b),
+            &mut ws.x,
+            &mut ws.xi,
+            &mut ws.z,
+        );
+        rcond = 1.0 / (norm1 * est);
+        if rcond.is_nan() {
+            rcond = 0.0;
+        }
     }
     if rcond < 1e-10 {
         return pen(penval - rcond.log10(), Penalty::IllConditioned, rcond);

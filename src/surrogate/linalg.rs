@@ -5,70 +5,275 @@
 //! Only the lower triangle of a factor is meaningful; the strict upper triangle of the buffer
 //! is never read.
 
-/// Dot product with four independent accumulators, so the compiler may vectorize it (a single
+// Every kernel exists twice: compiled for the baseline target and, on x86-64, for AVX2 + FMA,
+// chosen at run time. The results of the two differ in the last bits (FMA rounds once), but
+// on one machine every call takes the same path, so fits stay reproducible there.
+
+/// `c + a·b`, fused where the kernel was compiled for FMA.
+#[inline(always)]
+fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA { a.mul_add(b, c) } else { a * b + c }
+}
+
+/// Dot product with eight independent accumulators, so the compiler may vectorize it (a single
 /// accumulator fixes the summation order and forbids SIMD).
-#[inline]
-pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+#[inline(always)]
+fn dot_kernel<const FMA: bool>(a: &[f64], b: &[f64]) -> f64 {
     let n = a.len().min(b.len());
     let (a, b) = (&a[..n], &b[..n]);
     let mut acc = [0.0f64; 8];
-    let chunks = n / 8;
-    for c in 0..chunks {
-        let (pa, pb) = (&a[c * 8..c * 8 + 8], &b[c * 8..c * 8 + 8]);
+    let mut ca = a.chunks_exact(8);
+    let mut cb = b.chunks_exact(8);
+    for (pa, pb) in (&mut ca).zip(&mut cb) {
         for t in 0..8 {
-            acc[t] += pa[t] * pb[t];
+            acc[t] = madd::<FMA>(pa[t], pb[t], acc[t]);
         }
     }
     let mut tail = 0.0;
-    for t in chunks * 8..n {
-        tail += a[t] * b[t];
+    for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
+        tail = madd::<FMA>(*x, *y, tail);
     }
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }
 
-/// Cholesky factorization `A = L Lᵀ` in place (row-major, lower triangle read and written).
-/// Returns false, leaving the buffer partly overwritten, when a pivot is not positive (the
-/// matrix is not numerically positive definite) or not finite.
-///
-/// Row by row (Cholesky–Banachiewicz): every entry is one dot product of two contiguous rows,
-/// which is where the n³/3 flops go; at n ≤ a few hundred the whole matrix stays in cache.
-pub fn cholesky(a: &mut [f64], n: usize) -> bool {
-    for i in 0..n {
-        let (head, tail) = a.split_at_mut(i * n);
-        let row_i = &mut tail[..n];
-        for j in 0..i {
-            let row_j = &head[j * n..j * n + j + 1];
-            let s = row_i[j] - dot(&row_i[..j], &row_j[..j]);
-            row_i[j] = s / row_j[j];
+/// Four dot products of `r0..r3` with one `b` (length `len`), sharing the loads of `b`.
+#[inline(always)]
+fn dot4_kernel<const FMA: bool>(r: [&[f64]; 4], b: &[f64], len: usize) -> [f64; 4] {
+    let mut acc = [[0.0f64; 8]; 4];
+    let chunks = len / 8;
+    for c in 0..chunks {
+        let pb = &b[c * 8..c * 8 + 8];
+        for (q, row) in r.iter().enumerate() {
+            let pa = &row[c * 8..c * 8 + 8];
+            for t in 0..8 {
+                acc[q][t] = madd::<FMA>(pa[t], pb[t], acc[q][t]);
+            }
         }
-        let s = row_i[i] - dot(&row_i[..i], &row_i[..i]);
-        if s.is_nan() || s <= 0.0 || s.is_infinite() {
-            return false;
+    }
+    let mut out = [0.0; 4];
+    for (q, row) in r.iter().enumerate() {
+        let a = &acc[q];
+        let mut tail = 0.0;
+        for t in chunks * 8..len {
+            tail = madd::<FMA>(row[t], b[t], tail);
         }
-        row_i[i] = s.sqrt();
+        out[q] = ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7])) + tail;
+    }
+    out
+}
+
+/// Cholesky–Banachiewicz, four rows at a time: the entries `L[i..i+4][j]` for one column j
+/// are four dot products against the same row j, so row j is loaded once for four rows.
+#[inline(always)]
+fn cholesky_kernel<const FMA: bool>(a: &mut [f64], n: usize) -> bool {
+    let mut i0 = 0;
+    while i0 < n {
+        let g = (n - i0).min(4);
+        let (head, tail) = a.split_at_mut(i0 * n);
+        if g == 4 {
+            // Columns left of the group: four rows against row j at once.
+            for j in 0..i0 {
+                let row_j = &head[j * n..j * n + j + 1];
+                let d = {
+                    let r = [
+                        &tail[..j],
+                        &tail[n..n + j],
+                        &tail[2 * n..2 * n + j],
+                        &tail[3 * n..3 * n + j],
+                    ];
+                    dot4_kernel::<FMA>(r, row_j, j)
+                };
+                for (q, dq) in d.iter().enumerate() {
+                    let v = &mut tail[q * n + j];
+                    *v = (*v - dq) / row_j[j];
+                }
+            }
+        } else {
+            for q in 0..g {
+                for j in 0..i0 {
+                    let row_j = &head[j * n..j * n + j + 1];
+                    let row_q = &mut tail[q * n..q * n + n];
+                    let s = row_q[j] - dot_kernel::<FMA>(&row_q[..j], &row_j[..j]);
+                    row_q[j] = s / row_j[j];
+                }
+            }
+        }
+        // The small triangle inside the group.
+        for q in 0..g {
+            let i = i0 + q;
+            let (done, rest) = tail.split_at_mut(q * n);
+            let row_i = &mut rest[..n];
+            for p in 0..q {
+                let j = i0 + p;
+                let row_j = &done[p * n..p * n + j + 1];
+                let s = row_i[j] - dot_kernel::<FMA>(&row_i[..j], &row_j[..j]);
+                row_i[j] = s / row_j[j];
+            }
+            let s = row_i[i] - dot_kernel::<FMA>(&row_i[..i], &row_i[..i]);
+            if s.is_nan() || s <= 0.0 || s.is_infinite() {
+                return false;
+            }
+            row_i[i] = s.sqrt();
+        }
+        i0 += g;
     }
     true
 }
 
-/// Solves `L z = b` in place (forward substitution).
-pub fn forward(l: &[f64], n: usize, b: &mut [f64]) {
+#[inline(always)]
+fn forward_kernel<const FMA: bool>(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
         let row = &l[i * n..i * n + i + 1];
-        let s = b[i] - dot(&row[..i], &b[..i]);
+        let s = b[i] - dot_kernel::<FMA>(&row[..i], &b[..i]);
         b[i] = s / row[i];
     }
 }
 
-/// Solves `Lᵀ x = b` in place (backward substitution, column-oriented over the rows of L).
-pub fn backward(l: &[f64], n: usize, b: &mut [f64]) {
+#[inline(always)]
+fn backward_kernel<const FMA: bool>(l: &[f64], n: usize, b: &mut [f64]) {
     for i in (0..n).rev() {
         let row = &l[i * n..i * n + i + 1];
         let xi = b[i] / row[i];
         b[i] = xi;
         for (bp, lp) in b[..i].iter_mut().zip(&row[..i]) {
-            *bp -= lp * xi;
+            *bp = madd::<FMA>(-lp, xi, *bp);
         }
     }
+}
+
+/// `v ← exp(−v)` for every `v ≥ 0` (a correlation `exp(−Σθd²)`), branch-free so it
+/// vectorizes: `exp(x) = 2^m · e^r` with `m = round(x/ln 2)`, `|r| ≤ ln2/2`, `e^r` by its
+/// Taylor polynomial to degree 12 (truncation < 2e-17 relative), 2^m by building the
+/// exponent bits. Accurate to a few ulp (tested against `f64::exp`); arguments beyond 708
+/// give exp(−708) ≈ 3e-308 instead of a subnormal or 0, a difference far below any tolerance
+/// of a correlation matrix whose diagonal is 1. NaN stays NaN.
+#[inline(always)]
+fn exp_neg_kernel<const FMA: bool>(v: &mut [f64]) {
+    const LOG2E: f64 = std::f64::consts::LOG2_E;
+    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
+    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: rounds to an integer in the low bits
+    // 1/i! for i = 12 down to 0.
+    const C: [f64; 13] = [
+        1.0 / 479_001_600.0,
+        1.0 / 39_916_800.0,
+        1.0 / 3_628_800.0,
+        1.0 / 362_880.0,
+        1.0 / 40_320.0,
+        1.0 / 5_040.0,
+        1.0 / 720.0,
+        1.0 / 120.0,
+        1.0 / 24.0,
+        1.0 / 6.0,
+        0.5,
+        1.0,
+        1.0,
+    ];
+    for e in v.iter_mut() {
+        let nan = e.is_nan();
+        let x = -(e.min(708.0));
+        let t = madd::<FMA>(x, LOG2E, MAGIC);
+        let m = t - MAGIC;
+        let r = madd::<FMA>(-m, LN2_LO, madd::<FMA>(-m, LN2_HI, x));
+        let mut p = C[0];
+        for c in &C[1..] {
+            p = madd::<FMA>(p, r, *c);
+        }
+        let bits = (t.to_bits().wrapping_sub(MAGIC.to_bits()).wrapping_add(1023)) << 52;
+        let y = p * f64::from_bits(bits);
+        *e = if nan { f64::NAN } else { y };
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod fast {
+    #[target_feature(enable = "avx2,fma")]
+    pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+        super::dot_kernel::<true>(a, b)
+    }
+    #[target_feature(enable = "avx2,fma")]
+    pub fn cholesky(a: &mut [f64], n: usize) -> bool {
+        super::cholesky_kernel::<true>(a, n)
+    }
+    #[target_feature(enable = "avx2,fma")]
+    pub fn forward(l: &[f64], n: usize, b: &mut [f64]) {
+        super::forward_kernel::<true>(l, n, b)
+    }
+    #[target_feature(enable = "avx2,fma")]
+    pub fn exp_neg(v: &mut [f64]) {
+        super::exp_neg_kernel::<true>(v)
+    }
+    #[target_feature(enable = "avx2,fma")]
+    pub fn backward(l: &[f64], n: usize, b: &mut [f64]) {
+        super::backward_kernel::<true>(l, n, b)
+    }
+}
+
+/// Whether the AVX2 + FMA kernels run on this machine.
+#[inline]
+pub fn fast_kernels() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Dot product (vectorized; see the kernels' note on reproducibility).
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if fast_kernels() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
+        return unsafe { fast::dot(a, b) };
+    }
+    dot_kernel::<false>(a, b)
+}
+
+/// Cholesky factorization `A = L Lᵀ` in place (row-major, lower triangle read and written;
+/// the strict upper triangle is left as it was). Returns false, leaving the buffer partly
+/// overwritten, when a pivot is not positive (the matrix is not numerically positive definite)
+/// or not finite.
+pub fn cholesky(a: &mut [f64], n: usize) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if fast_kernels() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
+        return unsafe { fast::cholesky(a, n) };
+    }
+    cholesky_kernel::<false>(a, n)
+}
+
+/// Solves `L z = b` in place (forward substitution).
+pub fn forward(l: &[f64], n: usize, b: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if fast_kernels() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
+        return unsafe { fast::forward(l, n, b) };
+    }
+    forward_kernel::<false>(l, n, b)
+}
+
+/// Solves `Lᵀ x = b` in place (backward substitution, column-oriented over the rows of L).
+pub fn backward(l: &[f64], n: usize, b: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if fast_kernels() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
+        return unsafe { fast::backward(l, n, b) };
+    }
+    backward_kernel::<false>(l, n, b)
+}
+
+/// `v ← exp(−v)` elementwise for `v ≥ 0` (vectorized; see [`exp_neg_kernel`]).
+pub fn exp_neg(v: &mut [f64]) {
+    #[cfg(target_arch = "x86_64")]
+    if fast_kernels() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
+        return unsafe { fast::exp_neg(v) };
+    }
+    exp_neg_kernel::<false>(v)
 }
 
 /// Solves `(L Lᵀ) x = b` in place.
@@ -199,11 +404,60 @@ mod tests {
     }
 
     #[test]
+    fn exp_neg_is_accurate_to_a_few_ulp() {
+        let mut xs: Vec<f64> = (0..19_940).map(|i| i as f64 * 0.0355).collect();
+        xs.extend([0.0, 1e-300, 1e-12, 0.5 * std::f64::consts::LN_2, 700.0, 708.0]);
+        let mut v = xs.clone();
+        exp_neg(&mut v);
+        let mut w = xs.clone();
+        exp_neg_kernel::<false>(&mut w);
+        for ((x, a), b) in xs.iter().zip(&v).zip(&w) {
+            let want = (-x).exp();
+            for got in [a, b] {
+                assert!((got - want).abs() <= 4.0 * f64::EPSILON * want, "exp(-{x}): {got} vs {want}");
+            }
+        }
+        let mut big = vec![800.0, f64::INFINITY, f64::NAN];
+        exp_neg(&mut big);
+        assert!(big[0] < 1e-307 && big[1] < 1e-307 && big[2].is_nan());
+    }
+
+    #[test]
+    fn portable_and_fast_kernels_agree() {
+        for n in [3usize, 4, 9, 50] {
+            let a = spd(n);
+            let (mut l1, mut l2) = (a.clone(), a.clone());
+            assert!(cholesky_kernel::<false>(&mut l1, n));
+            assert!(cholesky(&mut l2, n));
+            for i in 0..n {
+                for j in 0..=i {
+                    let (x, y) = (l1[i * n + j], l2[i * n + j]);
+                    assert!((x - y).abs() <= 1e-11 * (1.0 + x.abs()), "{i},{j}: {x} vs {y}");
+                }
+            }
+            let b: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+            let (mut x1, mut x2) = (b.clone(), b.clone());
+            forward_kernel::<false>(&l1, n, &mut x1);
+            backward_kernel::<false>(&l1, n, &mut x1);
+            chol_solve(&l2, n, &mut x2);
+            for (p, q) in x1.iter().zip(&x2) {
+                assert!((p - q).abs() <= 1e-7 * (1.0 + p.abs()), "{p} vs {q}");
+            }
+        }
+    }
+
+    #[test]
     fn cholesky_refuses_indefinite_and_nan() {
         let mut a = vec![1.0, 2.0, 2.0, 1.0];
         assert!(!cholesky(&mut a, 2));
         let mut b = vec![f64::NAN, 0.0, 0.0, 1.0];
         assert!(!cholesky(&mut b, 2));
+        // Indefinite in the last row of a group of four and in a trailing partial group.
+        for n in [4usize, 6] {
+            let mut c = spd(n);
+            c[(n - 1) * n + (n - 1)] = -1.0;
+            assert!(!cholesky(&mut c, n));
+        }
     }
 
     #[test]

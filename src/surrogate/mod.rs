@@ -309,8 +309,9 @@ impl Kriging {
                 };
                 s += self.theta[l] * d2;
             }
-            *p = (-s).exp();
+            *p = s;
         }
+        linalg::exp_neg(psi);
         let mean = self.mu + linalg::dot(psi, &self.alpha);
         let s2 = match &self.reinterp {
             Some(ri) => {
@@ -620,7 +621,7 @@ fn reinterpolation(
     let n = dist.n;
     let mut psi_b = vec![0.0; n * n];
     let mut colsum = vec![0.0; n];
-    likelihood::build_psi(dist, theta, lambda, &mut psi_b, &mut colsum);
+    likelihood::build_psi(dist, theta, lambda, &mut psi_b, &mut colsum, true);
     for i in 0..n {
         psi_b[i * n + i] = (psi_b[i * n + i] - lambda) + f64::EPSILON;
     }
