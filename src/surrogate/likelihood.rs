@@ -146,8 +146,7 @@ pub fn build_psi(
         let p0 = i * i.saturating_sub(1) / 2;
         let row = &mut psi[i * n..i * n + i];
         row.fill(0.0);
-        for l in 0..k {
-            let t = theta[l];
+        for (l, &t) in theta.iter().enumerate().take(k) {
             let d = &dist.d2[l * pairs + p0..l * pairs + p0 + i];
             for (r, dv) in row.iter_mut().zip(d) {
                 *r += t * dv;

@@ -150,7 +150,7 @@ fn backward_kernel<const FMA: bool>(l: &[f64], n: usize, b: &mut [f64]) {
 #[inline(always)]
 fn exp_neg_kernel<const FMA: bool>(v: &mut [f64]) {
     const LOG2E: f64 = std::f64::consts::LOG2_E;
-    const LN2_HI: f64 = 6.931_471_803_691_238_2e-1;
+    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
     const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: rounds to an integer in the low bits
     // 1/i! for i = 12 down to 0.
