@@ -77,8 +77,14 @@ fn main() {
         let mut model = None;
         for r in 0..reps {
             let (m, w, c) = timed(|| {
-                Kriging::fit_with(&x, &y, &cfg, &mut ChaCha8Rng::seed_from_u64(r as u64), Some(false))
-                    .expect("benchmark data are valid")
+                Kriging::fit_with(
+                    &x,
+                    &y,
+                    &cfg,
+                    &mut ChaCha8Rng::seed_from_u64(r as u64),
+                    Some(false),
+                )
+                .expect("benchmark data are valid")
             });
             t[0].push(w);
             t[1].push(c);
@@ -109,11 +115,21 @@ fn main() {
             t[5].push(c);
 
             let (mp, w, _) = timed(|| {
-                Kriging::fit_with(&x, &y, &cfg, &mut ChaCha8Rng::seed_from_u64(r as u64), Some(true))
-                    .expect("benchmark data are valid")
+                Kriging::fit_with(
+                    &x,
+                    &y,
+                    &cfg,
+                    &mut ChaCha8Rng::seed_from_u64(r as u64),
+                    Some(true),
+                )
+                .expect("benchmark data are valid")
             });
             t[6].push(w);
-            assert_eq!(mp.neg_ln_like().to_bits(), m.neg_ln_like().to_bits(), "parallel fit differs");
+            assert_eq!(
+                mp.neg_ln_like().to_bits(),
+                m.neg_ln_like().to_bits(),
+                "parallel fit differs"
+            );
             model = Some(m);
         }
         let m = model.expect("at least one repetition");
@@ -131,10 +147,16 @@ fn main() {
         println!(
             "      (NegLnLike {:.4}, log10 θ {:?}, log10 λ {:.3}, {} likelihood evaluations)",
             m.neg_ln_like(),
-            m.log10_theta().iter().map(|t| (t * 100.0).round() / 100.0).collect::<Vec<_>>(),
+            m.log10_theta()
+                .iter()
+                .map(|t| (t * 100.0).round() / 100.0)
+                .collect::<Vec<_>>(),
             m.log10_lambda(),
             evals
         );
     }
-    println!("threads available to rayon: {}", rayon::current_num_threads());
+    println!(
+        "threads available to rayon: {}",
+        rayon::current_num_threads()
+    );
 }

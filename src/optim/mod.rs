@@ -8,8 +8,24 @@ mod lhd_search;
 pub use de::{de_batch, generations};
 pub use lhd_search::{SPOT_RETRIES, lhd_search, lhd_search_batch};
 
-use crate::plan::OptimizerControl;
+use crate::plan::{OptimizerControl, VarType};
 use rand::Rng;
+
+/// The box the surrogate search runs over (decision D4): integer and factor dimensions widened
+/// by ±0.5, so that after rounding (half to even) and clamping every level, the two edge
+/// levels included, owns a unit-wide share of the search space. SPOT searches `[lower, upper]`
+/// itself, which gives the edge levels half the share of the others (reference §4.7).
+pub fn search_bounds(lower: &[f64], upper: &[f64], types: &[VarType]) -> (Vec<f64>, Vec<f64>) {
+    lower
+        .iter()
+        .zip(upper)
+        .enumerate()
+        .map(|(j, (&l, &u))| match types.get(j) {
+            Some(VarType::Integer) | Some(VarType::Factor) => (l - 0.5, u + 0.5),
+            _ => (l, u),
+        })
+        .unzip()
+}
 
 /// A batch objective: `f(points, values)` fills `values[i]` with the value at `points[i]`,
 /// in any order (or in parallel); the searches draw all their random numbers before calling it.
@@ -81,4 +97,42 @@ pub fn de<R: Rng + ?Sized>(
         cfg,
         rng,
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn search_bounds_widen_only_integer_and_factor_dimensions() {
+        let (l, u) = search_bounds(
+            &[0.0, 1.0, 1.0],
+            &[1.0, 5.0, 3.0],
+            &[VarType::Numeric, VarType::Integer, VarType::Factor],
+        );
+        assert_eq!(l, vec![0.0, 0.5, 0.5]);
+        assert_eq!(u, vec![1.0, 5.5, 3.5]);
+    }
+
+    #[test]
+    fn optimizer_control_maps_to_de_settings() {
+        let opt = OptimizerControl {
+            kind: crate::plan::OptimizerKind::De,
+            fun_evals: 2400,
+            population: 0,
+            f: 0.7,
+            cr: 0.9,
+            restarts: 1,
+        };
+        let c = DeConfig::from_optimizer(&opt, 6);
+        assert_eq!((c.population, c.fun_evals, c.f, c.cr), (60, 2400, 0.7, 0.9));
+        let c = DeConfig::from_optimizer(
+            &OptimizerControl {
+                population: 2,
+                ..opt
+            },
+            6,
+        );
+        assert_eq!(c.population, 4);
+    }
 }

@@ -113,6 +113,8 @@ pub struct Likelihood {
     pub penalty: Option<Penalty>,
     pub mu: f64,
     pub sigma2: f64,
+    /// The rcond estimate, or the guaranteed lower bound where that sufficed (NaN where not
+    /// reached).
     pub rcond: f64,
 }
 
@@ -185,7 +187,11 @@ pub fn build_psi(
 pub fn rcond_lower_bound(n: usize, lambda: f64, norm1: f64) -> f64 {
     let nf = n as f64;
     let lmin = lambda - nf * f64::EPSILON * norm1;
-    if lmin > 0.0 { lmin / (nf.sqrt() * norm1) } else { 0.0 }
+    if lmin > 0.0 {
+        lmin / (nf.sqrt() * norm1)
+    } else {
+        0.0
+    }
 }
 
 /// θ (linear) and λ from the parameter vector `[log10 θ_1..k, (log10 λ)]`.

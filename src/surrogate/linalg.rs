@@ -406,7 +406,14 @@ mod tests {
     #[test]
     fn exp_neg_is_accurate_to_a_few_ulp() {
         let mut xs: Vec<f64> = (0..19_940).map(|i| i as f64 * 0.0355).collect();
-        xs.extend([0.0, 1e-300, 1e-12, 0.5 * std::f64::consts::LN_2, 700.0, 708.0]);
+        xs.extend([
+            0.0,
+            1e-300,
+            1e-12,
+            0.5 * std::f64::consts::LN_2,
+            700.0,
+            708.0,
+        ]);
         let mut v = xs.clone();
         exp_neg(&mut v);
         let mut w = xs.clone();
@@ -414,7 +421,10 @@ mod tests {
         for ((x, a), b) in xs.iter().zip(&v).zip(&w) {
             let want = (-x).exp();
             for got in [a, b] {
-                assert!((got - want).abs() <= 4.0 * f64::EPSILON * want, "exp(-{x}): {got} vs {want}");
+                assert!(
+                    (got - want).abs() <= 4.0 * f64::EPSILON * want,
+                    "exp(-{x}): {got} vs {want}"
+                );
             }
         }
         let mut big = vec![800.0, f64::INFINITY, f64::NAN];
@@ -432,7 +442,10 @@ mod tests {
             for i in 0..n {
                 for j in 0..=i {
                     let (x, y) = (l1[i * n + j], l2[i * n + j]);
-                    assert!((x - y).abs() <= 1e-11 * (1.0 + x.abs()), "{i},{j}: {x} vs {y}");
+                    assert!(
+                        (x - y).abs() <= 1e-11 * (1.0 + x.abs()),
+                        "{i},{j}: {x} vs {y}"
+                    );
                 }
             }
             let b: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
