@@ -34,6 +34,33 @@ fn thread_cpu() -> Option<f64> {
     Some(ns * 1e-9)
 }
 
+/// CPU seconds of every thread of the process, by thread id (Linux `schedstat`).
+fn threads_cpu() -> std::collections::HashMap<String, f64> {
+    let mut out = std::collections::HashMap::new();
+    if let Ok(dir) = std::fs::read_dir("/proc/self/task") {
+        for e in dir.flatten() {
+            let path = e.path().join("schedstat");
+            if let Some(ns) = std::fs::read_to_string(path).ok().and_then(|s| {
+                s.split_whitespace()
+                    .next()
+                    .and_then(|v| v.parse::<f64>().ok())
+            }) {
+                out.insert(e.file_name().to_string_lossy().into_owned(), ns * 1e-9);
+            }
+        }
+    }
+    out
+}
+
+/// The largest CPU time any one thread spent between two `threads_cpu` readings: on an idle
+/// machine with a core per thread, that is the wall time of a parallel section.
+fn critical_path(before: &std::collections::HashMap<String, f64>) -> f64 {
+    threads_cpu()
+        .iter()
+        .map(|(t, c)| c - before.get(t).copied().unwrap_or(0.0))
+        .fold(0.0, f64::max)
+}
+
 /// Runs `f`, returning its result, wall seconds and thread-CPU seconds (NaN if unknown).
 fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
     let c0 = thread_cpu();
@@ -64,15 +91,17 @@ fn main() {
     let probes = design::uniform(&mut rng, &lower, &upper, &types, 10_000);
 
     println!("Kriging speed, k = {K}, single-threaded unless noted; median of {reps} runs");
-    println!("wall seconds, and in brackets CPU seconds of the thread (steadier under load)");
+    println!("wall seconds, and in brackets CPU seconds of the thread (steadier under load);");
+    println!("for the parallel fit the bracket is the busiest thread's CPU seconds (its wall time");
+    println!("on an idle machine), and seq/par compares CPU seconds sequential vs that");
     println!(
-        "{:>5} {:>20} {:>20} {:>20} {:>12} {:>12} {:>9}",
-        "n", "fit s", "predict10k s", "EI-search s", "lik./CPU-s", "fit par. s", "par/seq"
+        "{:>5} {:>20} {:>20} {:>20} {:>12} {:>20} {:>9}",
+        "n", "fit s", "predict10k s", "EI-search s", "lik./CPU-s", "fit parallel s", "seq/par"
     );
     for n in [30usize, 60, 150, 300] {
         let x = design::lhd(&mut rng, &lower, &upper, &types, n, 10, &[]);
         let y: Vec<f64> = x.iter().map(|p| objective(p)).collect();
-        let mut t: [Vec<f64>; 7] = Default::default();
+        let mut t: [Vec<f64>; 8] = Default::default();
         let mut evals = 0;
         let mut model = None;
         for r in 0..reps {
@@ -114,6 +143,9 @@ fn main() {
             t[4].push(w);
             t[5].push(c);
 
+            // Warm the pool so its threads exist before the reading.
+            rayon::broadcast(|_| black_box(0));
+            let before = threads_cpu();
             let (mp, w, _) = timed(|| {
                 Kriging::fit_with(
                     &x,
@@ -125,6 +157,7 @@ fn main() {
                 .expect("benchmark data are valid")
             });
             t[6].push(w);
+            t[7].push(critical_path(&before));
             assert_eq!(
                 mp.neg_ln_like().to_bits(),
                 m.neg_ln_like().to_bits(),
@@ -136,13 +169,13 @@ fn main() {
         let v: Vec<f64> = t.into_iter().map(median).collect();
         let cell = |w: f64, c: f64| format!("{w:.4} [{c:.4}]");
         println!(
-            "{n:>5} {:>20} {:>20} {:>20} {:>12.0} {:>12.4} {:>8.2}x",
+            "{n:>5} {:>20} {:>20} {:>20} {:>12.0} {:>20} {:>8.2}x",
             cell(v[0], v[1]),
             cell(v[2], v[3]),
             cell(v[4], v[5]),
             evals as f64 / v[1],
-            v[6],
-            v[0] / v[6]
+            cell(v[6], v[7]),
+            v[1] / v[7]
         );
         println!(
             "      (NegLnLike {:.4}, log10 θ {:?}, log10 λ {:.3}, {} likelihood evaluations)",

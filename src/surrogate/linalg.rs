@@ -120,6 +120,110 @@ fn cholesky_kernel<const FMA: bool>(a: &mut [f64], n: usize) -> bool {
     true
 }
 
+/// Block width of the blocked Cholesky factorization.
+const NB: usize = 32;
+
+/// Right-looking blocked Cholesky for larger matrices: per block column of width NB, factor
+/// the diagonal block and solve the panel below it with dot-product kernels, then subtract
+/// the panel's outer product from the trailing matrix with `matrixmultiply`'s GEMM (which
+/// picks AVX/FMA/AVX-512 kernels at run time), where about 80% of the n³/3 flops go at
+/// n = 300 (NB = 32 measured best of 32, 64, 96). Only lower-triangle blocks are updated, plus the upper halves of the diagonal
+/// blocks, whose values are never read.
+#[inline(always)]
+fn cholesky_blocked_kernel<const FMA: bool>(a: &mut [f64], n: usize) -> bool {
+    let mut k0 = 0;
+    while k0 < n {
+        let b = NB.min(n - k0);
+        // 1. The diagonal block (earlier columns were already subtracted by step 3).
+        for i in k0..k0 + b {
+            for j in k0..=i {
+                let (head, tail) = a.split_at_mut(i * n);
+                let row_i = &mut tail[..n];
+                let s = if j < i {
+                    let row_j = &head[j * n..j * n + j + 1];
+                    let s = row_i[j] - dot_kernel::<FMA>(&row_i[k0..j], &row_j[k0..j]);
+                    s / row_j[j]
+                } else {
+                    let s = row_i[i] - dot_kernel::<FMA>(&row_i[k0..i], &row_i[k0..i]);
+                    if s.is_nan() || s <= 0.0 || s.is_infinite() {
+                        return false;
+                    }
+                    s.sqrt()
+                };
+                row_i[j] = s;
+            }
+        }
+        let r0 = k0 + b;
+        if r0 >= n {
+            break;
+        }
+        // 2. The panel below it: rows r0.., columns k0..k0+b, four rows at a time.
+        let (head, tail) = a.split_at_mut(r0 * n);
+        let mut i = 0;
+        let rows = n - r0;
+        while i < rows {
+            let g = (rows - i).min(4);
+            for j in k0..k0 + b {
+                let row_j = &head[j * n + k0..j * n + j + 1];
+                let len = j - k0;
+                if g == 4 {
+                    let d = {
+                        let base = i * n + k0;
+                        let r = [
+                            &tail[base..base + len],
+                            &tail[base + n..base + n + len],
+                            &tail[base + 2 * n..base + 2 * n + len],
+                            &tail[base + 3 * n..base + 3 * n + len],
+                        ];
+                        dot4_kernel::<FMA>(r, row_j, len)
+                    };
+                    for (q, dq) in d.iter().enumerate() {
+                        let v = &mut tail[(i + q) * n + j];
+                        *v = (*v - dq) / row_j[len];
+                    }
+                } else {
+                    for q in 0..g {
+                        let row = &mut tail[(i + q) * n..(i + q) * n + n];
+                        let s = row[j] - dot_kernel::<FMA>(&row[k0..j], &row_j[..len]);
+                        row[j] = s / row_j[len];
+                    }
+                }
+            }
+            i += g;
+        }
+        // 3. Trailing update, by row blocks: A[r, r0..=r] −= P[r] · P[r0..=r]ᵀ, P = panel.
+        let ptr = a.as_mut_ptr();
+        let mut rb = r0;
+        while rb < n {
+            let re = (rb + NB).min(n);
+            // SAFETY: every pointer stays inside `a` (rows < n, columns < n, row stride n).
+            // The product reads columns k0..r0 and writes columns r0..re, so no element is
+            // both read and written; matrixmultiply takes raw pointers for exactly this use.
+            unsafe {
+                matrixmultiply::dgemm(
+                    re - rb,
+                    b,
+                    re - r0,
+                    -1.0,
+                    ptr.add(rb * n + k0),
+                    n as isize,
+                    1,
+                    ptr.add(r0 * n + k0),
+                    1,
+                    n as isize,
+                    1.0,
+                    ptr.add(rb * n + r0),
+                    n as isize,
+                    1,
+                );
+            }
+            rb = re;
+        }
+        k0 += b;
+    }
+    true
+}
+
 #[inline(always)]
 fn forward_kernel<const FMA: bool>(l: &[f64], n: usize, b: &mut [f64]) {
     for i in 0..n {
@@ -196,6 +300,10 @@ mod fast {
         super::cholesky_kernel::<true>(a, n)
     }
     #[target_feature(enable = "avx2,fma")]
+    pub fn cholesky_blocked(a: &mut [f64], n: usize) -> bool {
+        super::cholesky_blocked_kernel::<true>(a, n)
+    }
+    #[target_feature(enable = "avx2,fma")]
     pub fn forward(l: &[f64], n: usize, b: &mut [f64]) {
         super::forward_kernel::<true>(l, n, b)
     }
@@ -233,17 +341,41 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     dot_kernel::<false>(a, b)
 }
 
+/// Below this order the unblocked kernel is faster than the blocked one.
+const BLOCKED_MIN_N: usize = 2 * NB;
+
 /// Cholesky factorization `A = L Lᵀ` in place (row-major, lower triangle read and written;
-/// the strict upper triangle is left as it was). Returns false, leaving the buffer partly
-/// overwritten, when a pivot is not positive (the matrix is not numerically positive definite)
-/// or not finite.
+/// the strict upper triangle may be overwritten and must not be relied on). Returns false,
+/// leaving the buffer partly overwritten, when a pivot is not positive (the matrix is not
+/// numerically positive definite) or not finite.
 pub fn cholesky(a: &mut [f64], n: usize) -> bool {
+    let blocked = n >= BLOCKED_MIN_N;
     #[cfg(target_arch = "x86_64")]
     if fast_kernels() {
         // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
-        return unsafe { fast::cholesky(a, n) };
+        return unsafe {
+            if blocked {
+                fast::cholesky_blocked(a, n)
+            } else {
+                fast::cholesky(a, n)
+            }
+        };
     }
-    cholesky_kernel::<false>(a, n)
+    if blocked {
+        cholesky_blocked_kernel::<false>(a, n)
+    } else {
+        cholesky_kernel::<false>(a, n)
+    }
+}
+
+/// The unblocked and the blocked kernel on the portable path, for tests.
+#[cfg(test)]
+fn cholesky_portable(a: &mut [f64], n: usize, blocked: bool) -> bool {
+    if blocked {
+        cholesky_blocked_kernel::<false>(a, n)
+    } else {
+        cholesky_kernel::<false>(a, n)
+    }
 }
 
 /// Solves `L z = b` in place (forward substitution).
@@ -457,6 +589,38 @@ mod tests {
                 assert!((p - q).abs() <= 1e-7 * (1.0 + p.abs()), "{p} vs {q}");
             }
         }
+    }
+
+    #[test]
+    fn blocked_and_unblocked_factorizations_agree() {
+        for n in [64usize, 65, 130, 200, 301] {
+            let a = spd(n);
+            let (mut l1, mut l2, mut l3) = (a.clone(), a.clone(), a.clone());
+            assert!(cholesky_portable(&mut l1, n, false));
+            assert!(cholesky_portable(&mut l2, n, true));
+            assert!(cholesky(&mut l3, n));
+            for i in 0..n {
+                for j in 0..=i {
+                    let x = l1[i * n + j];
+                    for y in [l2[i * n + j], l3[i * n + j]] {
+                        assert!(
+                            (x - y).abs() <= 1e-9 * (1.0 + x.abs()),
+                            "n={n} {i},{j}: {x} vs {y}"
+                        );
+                    }
+                }
+            }
+        }
+        // Failure is reported from inside a later block too.
+        let n = 200;
+        let mut c = spd(n);
+        c[150 * n + 150] = -1.0;
+        assert!(!cholesky(&mut c, n));
+        assert!(!cholesky_portable(
+            &mut spd(n).iter().map(|v| -v).collect::<Vec<_>>(),
+            n,
+            true
+        ));
     }
 
     #[test]

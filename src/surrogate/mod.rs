@@ -174,19 +174,28 @@ impl Kriging {
         let dist = &prep.dist;
         let use_lambda = cfg.use_lambda;
         let mut seq_ws = Workspace::new(n);
+        // One workspace per rayon thread, reused for the whole fit (a fresh n² buffer per
+        // task would cost more than it saves); each thread only ever locks its own slot.
+        let pool: Vec<std::sync::Mutex<Workspace>> = if parallel {
+            (0..rayon::current_num_threads().max(1))
+                .map(|_| std::sync::Mutex::new(Workspace::new(n)))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let res = optim::de_batch(
             &mut |pts: &[Vec<f64>], out: &mut [f64]| {
                 if parallel {
-                    pts.par_iter()
-                        .zip(out.par_iter_mut())
-                        .with_min_len(2)
-                        .for_each_init(
-                            || Workspace::new(n),
-                            |ws, (p, o)| {
-                                *o = likelihood::evaluate(dist, y, p, use_lambda, penval, ws)
-                                    .neg_ln_like
-                            },
-                        );
+                    pts.par_iter().zip(out.par_iter_mut()).for_each(|(p, o)| {
+                        let slot = rayon::current_thread_index().unwrap_or(0) % pool.len();
+                        let mut ws = match pool[slot].lock() {
+                            Ok(g) => g,
+                            // A panic elsewhere poisoned it; the buffers are overwritten anyway.
+                            Err(e) => e.into_inner(),
+                        };
+                        *o = likelihood::evaluate(dist, y, p, use_lambda, penval, &mut ws)
+                            .neg_ln_like;
+                    });
                 } else {
                     for (p, o) in pts.iter().zip(out.iter_mut()) {
                         *o = likelihood::evaluate(dist, y, p, use_lambda, penval, &mut seq_ws)
