@@ -122,6 +122,9 @@ fn cholesky_kernel<const FMA: bool>(a: &mut [f64], n: usize) -> bool {
 
 /// Block width of the blocked Cholesky factorization.
 const NB: usize = 32;
+/// Rows per GEMM call of the trailing update (fewer, larger calls; the few entries above the
+/// diagonal they also compute are never read).
+const TRAIL_ROWS: usize = 64;
 
 /// Right-looking blocked Cholesky for larger matrices: per block column of width NB, factor
 /// the diagonal block and solve the panel below it with dot-product kernels, then subtract
@@ -195,7 +198,7 @@ fn cholesky_blocked_kernel<const FMA: bool>(a: &mut [f64], n: usize) -> bool {
         let ptr = a.as_mut_ptr();
         let mut rb = r0;
         while rb < n {
-            let re = (rb + NB).min(n);
+            let re = (rb + TRAIL_ROWS).min(n);
             // SAFETY: every pointer stays inside `a` (rows < n, columns < n, row stride n).
             // The product reads columns k0..r0 and writes columns r0..re, so no element is
             // both read and written; matrixmultiply takes raw pointers for exactly this use.

@@ -25,8 +25,13 @@
 //!   off) until Ψ is well conditioned; [`Kriging::guard`] says so;
 //! - constant y (σ̂² = 0) yields a valid constant model with s = 0 (SPOT's likelihood is −∞);
 //! - EI guards, see [`ei`]; the likelihood's penalty base, see [`likelihood`].
-//! - The MLE's DE evaluates its population in parallel (rayon) for n ≥ 48: bit-identical to
-//!   the sequential order, because every evaluation is a pure function of its parameters.
+//!
+//! Performance (not a deviation): the MLE's DE evaluates its population in parallel (rayon)
+//! for n ≥ [`PARALLEL_MIN_N`]; bit-identical to the sequential order, because every evaluation
+//! is a pure function of its parameters and DE draws all random numbers before a generation
+//! is evaluated (tested). `RAYON_NUM_THREADS=1` turns it off. The kernels (blocked Cholesky,
+//! solves, exp) pick AVX2/FMA at run time, so the last bits of a fit may differ between
+//! machines with and without those instructions, never between runs on one machine.
 
 pub mod ei;
 pub mod likelihood;
@@ -38,8 +43,10 @@ use likelihood::{Distances, Workspace};
 use rand::Rng;
 use rayon::prelude::*;
 
-/// Below this many rows the MLE evaluates its population sequentially (threads cost more).
-pub const PARALLEL_MIN_N: usize = 48;
+/// Below this many rows the MLE evaluates its population sequentially: the benchmark's
+/// busiest-thread CPU time shows two threads gaining 1.8–2× from n = 150 on, but only
+/// 1.1–1.2× at n = 60, not worth a synchronization per generation.
+pub const PARALLEL_MIN_N: usize = 100;
 
 /// Settings of a Kriging fit, SPOT `modelControl`.
 #[derive(Debug, Clone, PartialEq)]
