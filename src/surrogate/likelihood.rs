@@ -8,7 +8,7 @@
 //! - one Cholesky factor `Ψ = L Lᵀ` and two forward solves, `u₁ = L⁻¹1`, `u_y = L⁻¹y`; then
 //!   `1ᵀΨ⁻¹1 = |u₁|²`, `1ᵀΨ⁻¹y = u₁·u_y`, `σ̂² = |u_y − μ̂u₁|²/n`. No n×n inverse is formed, and
 //!   σ̂² is a sum of squares, so SPOT's "σ̂² < 0" branch cannot occur;
-//! - the squared per-dimension distances of all pairs are computed once per fit
+//! - the scaled coordinates are laid out once per fit for vectorized distance sums
 //!   ([`Distances`]); a likelihood evaluation allocates nothing (it reuses a [`Workspace`]).
 //!
 //! Penalties, in the reference's order (`penval = n·ln var(y) + 1e4`):
@@ -30,40 +30,35 @@
 use super::linalg;
 use crate::plan::VarType;
 
-/// Squared per-dimension distances of every pair i > j, pairs in the order
-/// `(1,0), (2,0), (2,1), (3,0), …` (row i's pairs start at i(i−1)/2), stored dimension-major
-/// (`d2[l·pairs + p]`) so that a row of Ψ is a vectorizable sum over dimensions; Hamming (0/1)
-/// for factor dimensions. Built once per fit.
+/// What the kernel distances are computed from: the scaled coordinates, dimension-major
+/// (`cols[l·n + i]`), and which dimensions are factors (Hamming distance). Built once per fit.
+///
+/// The squared distances are recomputed in every likelihood evaluation rather than stored:
+/// the stored tensor (k·n(n−1)/2 doubles, 2.1 MB at n = 300, k = 6) has to stream from memory
+/// each time, while the coordinates stay in L1 and the recomputation vectorizes. Measured
+/// (thread CPU time, loaded machine) at n = 300: Ψ in about 0.14 ms instead of 0.16 ms. The
+/// values are bit-identical either way.
 #[derive(Debug, Clone)]
 pub struct Distances {
     pub n: usize,
     pub k: usize,
-    pub pairs: usize,
-    pub d2: Vec<f64>,
+    pub cols: Vec<f64>,
+    pub factor: Vec<bool>,
 }
 
 impl Distances {
     /// `xs`: n rows of k scaled coordinates (row-major).
     pub fn new(xs: &[f64], n: usize, k: usize, types: &[VarType]) -> Distances {
-        let pairs = n * n.saturating_sub(1) / 2;
-        let mut d2 = vec![0.0; pairs * k];
-        for l in 0..k {
-            let factor = types.get(l) == Some(&VarType::Factor);
-            let col = &mut d2[l * pairs..(l + 1) * pairs];
-            let mut p = 0;
-            for i in 1..n {
-                for j in 0..i {
-                    let (a, b) = (xs[i * k + l], xs[j * k + l]);
-                    col[p] = if factor {
-                        if a != b { 1.0 } else { 0.0 }
-                    } else {
-                        (a - b) * (a - b)
-                    };
-                    p += 1;
-                }
+        let mut cols = vec![0.0; n * k];
+        for i in 0..n {
+            for l in 0..k {
+                cols[l * n + i] = xs[i * k + l];
             }
         }
-        Distances { n, k, pairs, d2 }
+        let factor = (0..k)
+            .map(|l| types.get(l) == Some(&VarType::Factor))
+            .collect();
+        Distances { n, k, cols, factor }
     }
 }
 
@@ -142,16 +137,54 @@ pub fn build_psi(
     colsum: &mut [f64],
     full: bool,
 ) -> f64 {
-    let (n, k, pairs) = (dist.n, dist.k, dist.pairs);
+    #[cfg(target_arch = "x86_64")]
+    if linalg::fast_kernels() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
+        return unsafe { build_psi_avx2(dist, theta, lambda, psi, colsum, full) };
+    }
+    build_psi_kernel(dist, theta, lambda, psi, colsum, full)
+}
+
+/// [`build_psi`] compiled for AVX2 (no fused operations: the same bits as the portable path).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn build_psi_avx2(
+    dist: &Distances,
+    theta: &[f64],
+    lambda: f64,
+    psi: &mut [f64],
+    colsum: &mut [f64],
+    full: bool,
+) -> f64 {
+    build_psi_kernel(dist, theta, lambda, psi, colsum, full)
+}
+
+#[inline(always)]
+fn build_psi_kernel(
+    dist: &Distances,
+    theta: &[f64],
+    lambda: f64,
+    psi: &mut [f64],
+    colsum: &mut [f64],
+    full: bool,
+) -> f64 {
+    let (n, k) = (dist.n, dist.k);
     colsum.fill(0.0);
     for i in 0..n {
-        let p0 = i * i.saturating_sub(1) / 2;
         let row = &mut psi[i * n..i * n + i];
         row.fill(0.0);
         for (l, &t) in theta.iter().enumerate().take(k) {
-            let d = &dist.d2[l * pairs + p0..l * pairs + p0 + i];
-            for (r, dv) in row.iter_mut().zip(d) {
-                *r += t * dv;
+            let col = &dist.cols[l * n..l * n + i];
+            let xi = dist.cols[l * n + i];
+            if dist.factor[l] {
+                for (r, c) in row.iter_mut().zip(col) {
+                    *r += t * if *c != xi { 1.0 } else { 0.0 };
+                }
+            } else {
+                for (r, c) in row.iter_mut().zip(col) {
+                    let d = c - xi;
+                    *r += t * (d * d);
+                }
             }
         }
         linalg::exp_neg(row);
