@@ -432,3 +432,32 @@ fn de_reaches_the_optimum_of_rosenbrock_and_rastrigin() {
         assert!(median < bound, "Rastrigin d={d}: {rastrigin_values:?}");
     }
 }
+
+/// SPOT's documented contrast (predictKrigingReinterpolation's example): with a nugget, the
+/// regression variance stays of order σ̂²λ at the sample points, while re-interpolation
+/// brings the error estimate there close to zero; away from the data both are positive.
+#[test]
+fn reinterpolation_removes_the_error_at_sample_points() {
+    let (x, y) = branin_data(20, 7);
+    let noisy: Vec<f64> = y
+        .iter()
+        .enumerate()
+        .map(|(i, v)| v + if i % 2 == 0 { 0.5 } else { -0.5 })
+        .collect();
+    let mut cfg = KrigingConfig::spot(vec![VarType::Numeric; 2]);
+    cfg.reinterpolate = false;
+    let reg = Kriging::with_hyperparameters(&x, &noisy, &cfg, &[0.5, 0.3], -2.0).expect("fit");
+    cfg.reinterpolate = true;
+    let ri = Kriging::with_hyperparameters(&x, &noisy, &cfg, &[0.5, 0.3], -2.0).expect("fit");
+    let s_reg: f64 = x.iter().map(|p| reg.predict(p).sd).sum::<f64>() / 20.0;
+    let s_ri: f64 = x.iter().map(|p| ri.predict(p).sd).sum::<f64>() / 20.0;
+    assert!(
+        s_reg > 10.0 * s_ri,
+        "regression {s_reg} vs re-interpolated {s_ri}"
+    );
+    assert!(s_reg > 0.1 * (reg.sigma2() * reg.lambda()).sqrt());
+    let far = [2.5, 7.5];
+    assert!(reg.predict(&far).sd > 0.0 && ri.predict(&far).sd > 0.0);
+    // Both use the same mean.
+    assert_eq!(reg.predict(&far).mean, ri.predict(&far).mean);
+}

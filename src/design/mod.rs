@@ -4,10 +4,10 @@
 //! are not this module's business: the engine stacks the design block-wise.
 //!
 //! Faithful to SPOT's `designLHD` / `designUniformRandom` (reference §3):
-//! - one LHD in [0,1]^d: per column an independent random permutation of the strata, and a
+//! - one LHD in `[0,1]^d`: per column an independent random permutation of the strata, and a
 //!   uniform jitter inside each stratum of width 1/size;
 //! - maximin: the first LHD and `retries − 1` more, keeping the one with the largest minimum
-//!   pairwise Euclidean distance in [0,1]^d, the start points (normalized by the bounds)
+//!   pairwise Euclidean distance in `[0,1]^d`, the start points (normalized by the bounds)
 //!   included; ties keep the earlier design;
 //! - integer/factor columns are widened to `[l − 0.5, u + 0.4999999999999]` before scaling and
 //!   then rounded by `floor(v + 0.5)`, so every level gets the same probability mass.
@@ -91,7 +91,7 @@ pub fn uniform<R: Rng + ?Sized>(
         .collect()
 }
 
-/// One random jittered Latin hypercube of `size` points in [0,1]^d (SPOT `designLHDNorm`).
+/// One random jittered Latin hypercube of `size` points in `[0,1]^d` (SPOT `designLHDNorm`).
 pub fn unit_lhd<R: Rng + ?Sized>(rng: &mut R, d: usize, size: usize) -> Vec<Vec<f64>> {
     let h = 1.0 / size as f64;
     let mut pts = vec![vec![0.0; d]; size];

@@ -401,7 +401,9 @@ pub fn backward(l: &[f64], n: usize, b: &mut [f64]) {
     backward_kernel::<false>(l, n, b)
 }
 
-/// `v ← exp(−v)` elementwise for `v ≥ 0` (vectorized; see [`exp_neg_kernel`]).
+/// `v ← exp(−v)` elementwise for `v ≥ 0`, vectorized: `exp(x) = 2^m · e^r` with
+/// `m = round(x/ln 2)`, `|r| ≤ ln2/2` and `e^r` by its degree-12 Taylor polynomial; accurate to
+/// a few ulp (tested against `f64::exp`). Arguments beyond 708 give exp(−708) ≈ 3e-308.
 pub fn exp_neg(v: &mut [f64]) {
     #[cfg(target_arch = "x86_64")]
     if fast_kernels() {

@@ -23,8 +23,15 @@
 //! - where the best hyperparameters give no usable Ψ (SPOT: "buildKriging failed to produce a
 //!   valid correlation matrix"), λ is raised a decade at a time (from 1e-12 when the nugget is
 //!   off) until Ψ is well conditioned; [`Kriging::guard`] says so;
-//! - constant y (σ̂² = 0) yields a valid constant model with s = 0 (SPOT's likelihood is −∞);
-//! - EI guards, see [`ei`]; the likelihood's penalty base, see [`likelihood`].
+//!   should even λ = 1e6 not help (never seen), the model is the constant mean;
+//! - constant y (σ̂² = 0) yields a valid constant model with s = 0 (SPOT's likelihood is
+//!   n·ln 0 = −∞, penalized to 1e4 everywhere, and the final fit stops with that error);
+//! - y or x with NaN/Inf is refused ([`FitError::NonFinite`]): failures are imputed first (D5);
+//! - a non-finite variance (only from non-finite input) is reported as sd = 0;
+//! - EI guards, see [`ei`]; the likelihood's penalty base, rcond estimate and its exact
+//!   short-cut, see [`likelihood`];
+//! - Ψ's entries come from a vectorized exp accurate to a few ulp ([`linalg::exp_neg`]);
+//!   arguments beyond 708 give 3e-308 instead of a subnormal or 0.
 //!
 //! Performance (not a deviation): the MLE's DE evaluates its population in parallel (rayon)
 //! for n ≥ [`PARALLEL_MIN_N`]; bit-identical to the sequential order, because every evaluation
