@@ -3,5 +3,6 @@
 mod cli_front;
 mod diagnostics;
 mod fuzz_parsers;
+mod numerics;
 mod smoke;
 mod specs;
