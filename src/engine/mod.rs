@@ -1,1 +1,466 @@
 //! The SPOT loop over a plan: design, evaluate, fit, infill, repeat (issue 3).
+//!
+//! [`tune`] follows SPOT's `spot` → `spotLoop` (reference §2) with the fixes D1–D10:
+//!
+//! 1. One ChaCha8 generator seeded with `seed_spot` drives every decision of the tuner
+//!    (design, likelihood DE, infill DE, duplicate replacement); objectives never touch it.
+//! 2. The initial design (the defaults first when `include_defaults`) is stacked block-wise
+//!    `design.replicates` times and truncated to the budget.
+//! 3. While `count < fun_evals` (and `max_time` is not reached, D6): fit Kriging on all rows
+//!    with failures imputed (D5), search the infill criterion over the widened box (D4),
+//!    repair, handle duplicates (noise off: replaced, D9; noise on: a re-proposed point is
+//!    evaluated once more, a new one `replicates` times), truncate the batch to the budget
+//!    keeping the new points first, evaluate.
+//! 4. The r-th evaluation of a configuration gets seed `seed_fun + r − 1`, counted over the
+//!    archive and the batch in the tuning scale (D2); with noise off every seed is `seed_fun`.
+//!
+//! **Resume by replay.** Every evaluation is journalled (and flushed) as soon as it finishes.
+//! A rerun into the same folder runs the same loop from the start, but every evaluation the
+//! journal already holds is taken from it instead of calling the objective. Because the
+//! tuner's generator is touched only by the tuner, re-running its decisions against the same
+//! results brings it to the same state, so the resumed run proposes exactly what the
+//! uninterrupted one did; the journal then differs only in `seconds` and line order. The
+//! journalled `x` and `seed` of each replayed evaluation are checked against the replay.
+
+mod archive;
+mod box_plan;
+mod infill;
+pub mod progress;
+pub mod run_dir;
+
+pub use archive::{Archive, BestMean};
+pub use box_plan::{box_plan, refresh_budget};
+pub use infill::search_bounds;
+pub use run_dir::{Prepared, RunDirError, RunStatus, State, Termination};
+
+use crate::design;
+use crate::exec::{self, Outcome as ExecOutcome, Task};
+use crate::journal::{self, Phase, Record, Status};
+use crate::objective::{EvalError, Objective};
+use crate::plan::{DesignKind, Plan, VarType};
+use crate::value::Params;
+use progress::{Progress, Quiet, Update};
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use std::collections::HashMap;
+use std::path::Path;
+use std::time::Instant;
+
+/// How to run the loop (nothing here changes a result).
+pub struct Options {
+    /// Parallel evaluations (at least 1).
+    pub jobs: usize,
+    /// Stop (as if killed) once this many *new* evaluations finished in this session; with
+    /// several jobs, the ones already running still finish. For testing resume.
+    pub stop_after: Option<usize>,
+    pub progress: Box<dyn Progress>,
+}
+
+impl Default for Options {
+    fn default() -> Options {
+        Options {
+            jobs: 1,
+            stop_after: None,
+            progress: Box::new(Quiet),
+        }
+    }
+}
+
+/// What a tuning session ended with.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Outcome {
+    /// `None` when the session was stopped by [`Options::stop_after`].
+    pub termination: Option<Termination>,
+    pub evaluations: usize,
+    /// Sequential iterations (the initial design not counted).
+    pub iterations: usize,
+    /// Evaluations taken from the journal rather than run.
+    pub replayed: usize,
+    /// SPOT's best single evaluation: tuning-scale x and y.
+    pub best: Option<(Vec<f64>, f64)>,
+    /// The best configuration by mean over its replicates (D7).
+    pub best_mean: Option<BestMean>,
+    pub archive: Archive,
+}
+
+#[derive(Debug, thiserror::Error)]
+pub enum EngineError {
+    #[error(transparent)]
+    RunDir(#[from] RunDirError),
+    #[error("{path}: {source}")]
+    Journal {
+        path: std::path::PathBuf,
+        source: std::io::Error,
+    },
+    #[error(
+        "the journal does not match this plan at evaluation {eval}: {what}. The folder was \
+         written by a different spotlang version or edited by hand; use a new --out folder"
+    )]
+    Mismatch { eval: usize, what: String },
+}
+
+/// The rows of one batch, in evaluation order.
+struct Row {
+    x: Vec<f64>,
+    seed: u64,
+}
+
+/// One session of the loop: the archive and everything needed to extend it.
+struct Session<'a> {
+    plan: &'a Plan,
+    dir: &'a Path,
+    objective: &'a dyn Objective,
+    opts: Options,
+    previous: HashMap<usize, Record>,
+    writer: journal::Writer,
+    archive: Archive,
+    replayed: usize,
+    fresh: usize,
+}
+
+impl Session<'_> {
+    fn update(&self, iteration: usize) -> Update {
+        Update {
+            done: self.archive.len(),
+            budget: self.plan.control.fun_evals,
+            iteration,
+            best: self.archive.best_single().map(|(_, y)| y),
+        }
+    }
+
+    /// Seeds for the batch `points` (D2): seed_fun plus the number of earlier evaluations of
+    /// the same point, counted over the archive and the earlier rows of the batch.
+    fn rows(&self, points: Vec<Vec<f64>>) -> Vec<Row> {
+        let c = &self.plan.control;
+        let mut out: Vec<Row> = Vec::with_capacity(points.len());
+        for x in points {
+            let seed = if c.noise {
+                let earlier =
+                    self.archive.count(&x) + out.iter().filter(|r| archive::same(&r.x, &x)).count();
+                c.seed_fun + earlier as u64
+            } else {
+                c.seed_fun
+            };
+            out.push(Row { x, seed });
+        }
+        out
+    }
+
+    /// Evaluates (or replays) a batch and appends it to the archive. Returns false when the
+    /// session was asked to stop before the batch completed (nothing of it is archived then;
+    /// what finished is in the journal).
+    fn run_batch(&mut self, points: Vec<Vec<f64>>, iteration: usize) -> Result<bool, EngineError> {
+        let rows = self.rows(points);
+        let base = self.archive.len();
+        let mut results: Vec<Option<Option<f64>>> = vec![None; rows.len()];
+        let mut tasks: Vec<(usize, Task)> = Vec::new();
+        let mut broken: Vec<(usize, Params, String)> = Vec::new();
+        for (i, row) in rows.iter().enumerate() {
+            let eval = base + i;
+            if let Some(rec) = self.previous.get(&eval) {
+                let replay_x: Vec<f64> = row.x.iter().map(|v| roundtrip(*v)).collect();
+                if !archive::same(&rec.x, &replay_x) {
+                    return Err(EngineError::Mismatch {
+                        eval,
+                        what: format!("x is {:?} in the journal, {:?} in the replay", rec.x, row.x),
+                    });
+                }
+                if rec.seed != row.seed {
+                    return Err(EngineError::Mismatch {
+                        eval,
+                        what: format!(
+                            "seed is {} in the journal, {} in the replay",
+                            rec.seed, row.seed
+                        ),
+                    });
+                }
+                results[i] = Some(match rec.status {
+                    Status::Ok => rec.y,
+                    Status::Failed => None,
+                });
+                self.replayed += 1;
+                continue;
+            }
+            match self.plan.params(&row.x, None) {
+                Ok(params) => tasks.push((
+                    i,
+                    Task {
+                        params,
+                        seed: row.seed,
+                    },
+                )),
+                Err(e) => {
+                    broken.push((i, Params::new(), format!("cannot compute parameters: {e}")))
+                }
+            }
+        }
+        let mut stop = self.stop_reached();
+        // Parameters that cannot be computed are failed evaluations, journalled like any other.
+        for (i, params, error) in broken {
+            if stop {
+                break;
+            }
+            let outcome = ExecOutcome {
+                result: Err(EvalError::Invalid(error)),
+                seconds: 0.0,
+            };
+            results[i] = Some(self.record(base + i, iteration, &rows[i], params, &outcome)?);
+            stop = self.stop_reached();
+        }
+        if !stop && !tasks.is_empty() {
+            let just_tasks: Vec<Task> = tasks.iter().map(|(_, t)| t.clone()).collect();
+            let mut failure: Option<EngineError> = None;
+            let mut finished: Vec<(usize, Option<f64>)> = Vec::new();
+            let (objective, jobs) = (self.objective, self.opts.jobs);
+            exec::evaluate_all(objective, &just_tasks, jobs, |j, outcome| {
+                let (i, task) = &tasks[j];
+                match self.record(base + i, iteration, &rows[*i], task.params.clone(), outcome) {
+                    Ok(y) => finished.push((*i, y)),
+                    Err(e) => {
+                        failure.get_or_insert(e);
+                        return false;
+                    }
+                }
+                !self.stop_reached()
+            });
+            if let Some(e) = failure {
+                return Err(e);
+            }
+            for (i, y) in finished {
+                results[i] = Some(y);
+            }
+        }
+        if results.iter().any(Option::is_none) {
+            return Ok(false);
+        }
+        for (row, y) in rows.into_iter().zip(results) {
+            self.archive
+                .push(row.x, y.expect("checked above: every row has a result"));
+        }
+        Ok(true)
+    }
+
+    fn stop_reached(&self) -> bool {
+        self.opts.stop_after.is_some_and(|n| self.fresh >= n)
+    }
+
+    /// Journals one finished evaluation (flushed before anything else happens) and returns
+    /// its value for the archive.
+    fn record(
+        &mut self,
+        eval: usize,
+        iteration: usize,
+        row: &Row,
+        params: Params,
+        outcome: &ExecOutcome,
+    ) -> Result<Option<f64>, EngineError> {
+        let (y, status, error, info) = match &outcome.result {
+            Ok(ev) => (Some(ev.y), Status::Ok, None, ev.info.clone()),
+            Err(e) => (None, Status::Failed, Some(e.to_string()), None),
+        };
+        let rec = Record {
+            eval,
+            phase: Phase::Tune,
+            iteration,
+            config: None,
+            x: row.x.clone(),
+            params,
+            seed: row.seed,
+            y,
+            status,
+            error,
+            seconds: outcome.seconds,
+            info,
+        };
+        self.writer
+            .append(&rec)
+            .map_err(|source| EngineError::Journal {
+                path: self.dir.join(run_dir::JOURNAL_FILE),
+                source,
+            })?;
+        self.fresh += 1;
+        // The archive holds the value as it reads back from the journal, so a replay sees
+        // bit for bit what this session saw.
+        let y = y.map(roundtrip);
+        let mut u = self.update(iteration);
+        u.done += 1;
+        if let Some(v) = y {
+            u.best = Some(u.best.map_or(v, |b| b.min(v)));
+        }
+        self.opts.progress.evaluation(&u);
+        Ok(y)
+    }
+}
+
+/// A value as it reads back from its JSON text (identity with serde_json's exact float
+/// parsing; kept so the guarantee does not depend on a crate feature).
+fn roundtrip(y: f64) -> f64 {
+    serde_json::to_string(&y)
+        .ok()
+        .and_then(|s| serde_json::from_str(&s).ok())
+        .unwrap_or(y)
+}
+
+/// The initial design, repaired (D3), before replication: SPOT's `designLHD` (or uniform
+/// random points) with the default configuration first when the plan asks for it.
+pub fn initial_design(plan: &Plan, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
+    let d = &plan.control.design;
+    let (lower, upper) = plan.bounds();
+    let types: Vec<VarType> = plan.dimensions.iter().map(|d| d.var_type).collect();
+    let start: Vec<Vec<f64>> = if d.include_defaults {
+        plan.default_x().into_iter().collect()
+    } else {
+        Vec::new()
+    };
+    let mut pts = match d.kind {
+        DesignKind::Lhd => design::lhd(rng, &lower, &upper, &types, d.size, d.retries, &start),
+        DesignKind::Uniform => {
+            let mut v = start;
+            v.extend(design::uniform(rng, &lower, &upper, &types, d.size));
+            v
+        }
+    };
+    for p in &mut pts {
+        plan.repair(p);
+    }
+    pts
+}
+
+/// The rows of one iteration in SPOT's order: every proposal once, then the replicate copies
+/// of the new ones (noise on: a proposal already evaluated, or repeated within the batch, is
+/// evaluated once more and gets no copies).
+fn expand(plan: &Plan, archive: &Archive, points: Vec<Vec<f64>>) -> Vec<Vec<f64>> {
+    let c = &plan.control;
+    if !c.noise {
+        return points;
+    }
+    let mut copies = Vec::new();
+    for (i, p) in points.iter().enumerate() {
+        let repeated = archive.contains(p) || points[..i].iter().any(|q| archive::same(q, p));
+        if !repeated {
+            copies.extend(std::iter::repeat_n(p.clone(), c.replicates.max(1) - 1));
+        }
+    }
+    let mut rows = points;
+    rows.extend(copies);
+    rows
+}
+
+/// Runs (or resumes) the tuning phase of `plan` in the prepared run folder `dir`
+/// ([`run_dir::prepare`]), appending every evaluation to its journal.
+pub fn tune(
+    plan: &Plan,
+    dir: &Path,
+    objective: &dyn Objective,
+    opts: Options,
+) -> Result<Outcome, EngineError> {
+    let journal_path = dir.join(run_dir::JOURNAL_FILE);
+    let jerr = |source| EngineError::Journal {
+        path: journal_path.clone(),
+        source,
+    };
+    let previous: HashMap<usize, Record> = journal::read(&journal_path)
+        .map_err(jerr)?
+        .into_iter()
+        .filter(|r| r.phase == Phase::Tune)
+        .map(|r| (r.eval, r))
+        .collect();
+    let state = State::read(dir)?;
+    let fingerprint = run_dir::fingerprint(plan);
+    let writer = journal::Writer::open(&journal_path).map_err(jerr)?;
+    let mut s = Session {
+        plan,
+        dir,
+        objective,
+        opts,
+        previous,
+        writer,
+        archive: Archive::default(),
+        replayed: 0,
+        fresh: 0,
+    };
+    let c = &plan.control;
+    let mut rng = ChaCha8Rng::seed_from_u64(c.seed_spot);
+    let mut sequential_seconds = 0.0;
+    let mut iterations = 0;
+    let save = |s: &Session, status, termination, iterations, seconds| {
+        State {
+            fingerprint: fingerprint.clone(),
+            status,
+            termination,
+            evaluations: s.archive.len(),
+            iterations,
+            sequential_seconds: seconds,
+        }
+        .write(dir)
+    };
+
+    let design = initial_design(plan, &mut rng);
+    let mut rows: Vec<Vec<f64>> = Vec::with_capacity(design.len() * c.design.replicates);
+    for _ in 0..c.design.replicates.max(1) {
+        rows.extend(design.iter().cloned());
+    }
+    rows.truncate(c.fun_evals);
+    let mut completed = s.run_batch(rows, 0)?;
+    let termination = loop {
+        if !completed {
+            break None;
+        }
+        s.opts.progress.iteration(&s.update(iterations));
+        save(&s, RunStatus::Running, None, iterations, sequential_seconds)?;
+        if s.archive.len() >= c.fun_evals {
+            break Some(Termination::Budget);
+        }
+        // A journalled continuation was run before, whatever the clock says now; otherwise
+        // the time limit, counted over every session, decides.
+        if !s.previous.contains_key(&s.archive.len()) {
+            if let Some(st) = &state {
+                if st.termination == Some(Termination::TimeLimit) {
+                    sequential_seconds = sequential_seconds.max(st.sequential_seconds);
+                    break Some(Termination::TimeLimit);
+                }
+                sequential_seconds = sequential_seconds.max(st.sequential_seconds);
+            }
+            if c.max_time.is_some_and(|m| sequential_seconds >= m * 60.0) {
+                break Some(Termination::TimeLimit);
+            }
+        }
+        iterations += 1;
+        let live_before = s.fresh;
+        let t0 = Instant::now();
+        let points = infill::propose(plan, &s.archive, &mut rng);
+        let points = if c.noise {
+            points
+        } else {
+            infill::replace_duplicates(plan, &s.archive, points, &mut rng)
+        };
+        let mut batch = expand(plan, &s.archive, points);
+        batch.truncate(c.fun_evals - s.archive.len());
+        completed = s.run_batch(batch, iterations)?;
+        if s.fresh > live_before {
+            sequential_seconds += t0.elapsed().as_secs_f64();
+        }
+    };
+    let status = if termination.is_some() {
+        RunStatus::Finished
+    } else {
+        RunStatus::Interrupted
+    };
+    save(&s, status, termination, iterations, sequential_seconds)?;
+    let last = s.update(iterations);
+    let reason = termination.map_or("interrupted", Termination::describe);
+    s.opts.progress.finish(&last, reason);
+    let best = s
+        .archive
+        .best_single()
+        .map(|(i, y)| (s.archive.x[i].clone(), y));
+    Ok(Outcome {
+        termination,
+        evaluations: s.archive.len(),
+        iterations,
+        replayed: s.replayed,
+        best,
+        best_mean: s.archive.best_mean(),
+        archive: s.archive,
+    })
+}

@@ -1,0 +1,190 @@
+//! Everything evaluated so far, in the tuning scale: the data the surrogate is fitted on, the
+//! source of per-evaluation seeds and of the duplicate test, and the best configurations.
+
+use crate::plan::{Imputation, ImputeMethod};
+
+/// The evaluated rows in evaluation order (replicates included, as SPOT's `x`/`y`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Archive {
+    pub x: Vec<Vec<f64>>,
+    /// `None` for a failed evaluation.
+    pub y: Vec<Option<f64>>,
+}
+
+/// The best configuration by its mean over replicates (D7).
+#[derive(Debug, Clone, PartialEq)]
+pub struct BestMean {
+    pub x: Vec<f64>,
+    pub n: usize,
+    pub mean: f64,
+    /// Sample standard deviation (n − 1); 0 for a single evaluation.
+    pub sd: f64,
+}
+
+/// Exact equality of tuning-scale points (SPOT's `identical`; points are repaired before they
+/// are compared, D3, so integer coordinates are already rounded).
+pub fn same(a: &[f64], b: &[f64]) -> bool {
+    a.len() == b.len()
+        && a.iter()
+            .zip(b)
+            .all(|(p, q)| p.to_bits() == q.to_bits() || p == q)
+}
+
+impl Archive {
+    pub fn len(&self) -> usize {
+        self.x.len()
+    }
+
+    pub fn is_empty(&self) -> bool {
+        self.x.is_empty()
+    }
+
+    pub fn push(&mut self, x: Vec<f64>, y: Option<f64>) {
+        self.x.push(x);
+        self.y.push(y);
+    }
+
+    /// How many archived rows equal `x`.
+    pub fn count(&self, x: &[f64]) -> usize {
+        self.x.iter().filter(|r| same(r, x)).count()
+    }
+
+    pub fn contains(&self, x: &[f64]) -> bool {
+        self.x.iter().any(|r| same(r, x))
+    }
+
+    /// The values the surrogate sees: failures imputed as SPOT's handleNAsMax / handleNAsMean
+    /// (D5), recomputed over the whole archive on every call, without SPOT's jitter. `None`
+    /// when nothing succeeded yet (there is nothing to impute from).
+    pub fn model_y(&self, imputation: &Imputation) -> Option<Vec<f64>> {
+        let ok: Vec<f64> = self.y.iter().flatten().copied().collect();
+        if ok.is_empty() {
+            return None;
+        }
+        let (mean, sd) = mean_sd(&ok);
+        let base = match imputation.method {
+            ImputeMethod::Max => ok.iter().copied().fold(f64::NEG_INFINITY, f64::max),
+            ImputeMethod::Mean => mean,
+        };
+        let fill = base + imputation.penalty * sd;
+        Some(self.y.iter().map(|v| v.unwrap_or(fill)).collect())
+    }
+
+    /// SPOT's `xbest`/`ybest`: the best single successful evaluation (the first on ties).
+    pub fn best_single(&self) -> Option<(usize, f64)> {
+        let mut best: Option<(usize, f64)> = None;
+        for (i, y) in self.y.iter().enumerate() {
+            if let Some(y) = *y
+                && best.is_none_or(|(_, b)| y < b)
+            {
+                best = Some((i, y));
+            }
+        }
+        best
+    }
+
+    /// The unique points with the mean and count of their successful evaluations, in order of
+    /// first appearance; points with no successful evaluation are left out.
+    pub fn groups(&self) -> Vec<BestMean> {
+        let mut keys: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+        for (x, y) in self.x.iter().zip(&self.y) {
+            let pos = keys.iter().position(|(k, _)| same(k, x));
+            let i = match pos {
+                Some(i) => i,
+                None => {
+                    keys.push((x.clone(), Vec::new()));
+                    keys.len() - 1
+                }
+            };
+            if let Some(y) = y {
+                keys[i].1.push(*y);
+            }
+        }
+        keys.into_iter()
+            .filter(|(_, ys)| !ys.is_empty())
+            .map(|(x, ys)| {
+                let (mean, sd) = mean_sd(&ys);
+                BestMean {
+                    x,
+                    n: ys.len(),
+                    mean,
+                    sd,
+                }
+            })
+            .collect()
+    }
+
+    /// The configuration with the smallest mean over its successful replicates (first on ties).
+    pub fn best_mean(&self) -> Option<BestMean> {
+        let mut best: Option<BestMean> = None;
+        for g in self.groups() {
+            if best.as_ref().is_none_or(|b| g.mean < b.mean) {
+                best = Some(g);
+            }
+        }
+        best
+    }
+}
+
+/// Mean and sample standard deviation (R's `sd`, n − 1); the sd of one value is 0 (R: NA).
+pub fn mean_sd(v: &[f64]) -> (f64, f64) {
+    let n = v.len() as f64;
+    let mean = v.iter().sum::<f64>() / n;
+    if v.len() < 2 {
+        return (mean, 0.0);
+    }
+    let ss: f64 = v.iter().map(|y| (y - mean).powi(2)).sum();
+    (mean, (ss / (n - 1.0)).sqrt())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn archive() -> Archive {
+        let mut a = Archive::default();
+        a.push(vec![1.0, 2.0], Some(3.0));
+        a.push(vec![0.0, 1.0], None);
+        a.push(vec![1.0, 2.0], Some(5.0));
+        a.push(vec![2.0, 2.0], Some(3.5));
+        a
+    }
+
+    #[test]
+    fn imputes_max_plus_three_sd() {
+        let a = archive();
+        let imp = Imputation {
+            method: ImputeMethod::Max,
+            penalty: 3.0,
+        };
+        let y = a.model_y(&imp).unwrap();
+        // ok = 3, 5, 3.5: mean 3.8333, sd (n-1) = 1.040833
+        let sd = ((0.8333333333333333f64.powi(2)
+            + 1.1666666666666667f64.powi(2)
+            + 0.3333333333333333f64.powi(2))
+            / 2.0)
+            .sqrt();
+        assert!((y[1] - (5.0 + 3.0 * sd)).abs() < 1e-12);
+        assert_eq!((y[0], y[2], y[3]), (3.0, 5.0, 3.5));
+        let mean = Imputation {
+            method: ImputeMethod::Mean,
+            penalty: 3.0,
+        };
+        assert!((a.model_y(&mean).unwrap()[1] - (11.5 / 3.0 + 3.0 * sd)).abs() < 1e-12);
+        assert!(Archive::default().model_y(&imp).is_none());
+    }
+
+    #[test]
+    fn best_single_and_best_mean_differ() {
+        let a = archive();
+        assert_eq!(a.best_single(), Some((0, 3.0)));
+        let b = a.best_mean().unwrap();
+        assert_eq!(b.x, vec![2.0, 2.0]);
+        assert_eq!((b.n, b.mean, b.sd), (1, 3.5, 0.0));
+        assert_eq!(a.count(&[1.0, 2.0]), 2);
+        let g = a.groups();
+        assert_eq!(g.len(), 2);
+        assert_eq!((g[0].n, g[0].mean), (2, 4.0));
+        assert!((g[0].sd - 2f64.sqrt()).abs() < 1e-15);
+    }
+}

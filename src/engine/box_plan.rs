@@ -1,0 +1,117 @@
+//! Plans built in code rather than compiled from a spec: a box-constrained objective over
+//! numeric variables `x1..xk`, for the quality benchmark, the engine's tests and programmatic
+//! use. Every control starts at the values of the book's Chapter 11 call (EI with a nugget,
+//! no re-interpolation, DE with 400·k evaluations, maximin LHD); callers change fields freely
+//! and then call [`refresh_budget`].
+
+use crate::plan::{
+    Budget, Control, DesignControl, DesignKind, Dimension, Experiment, Imputation, ImputeMethod,
+    ModelControl, ModelKind, OptimizerControl, OptimizerKind, PLAN_VERSION, Plan, Target, VarType,
+};
+use crate::transform::Transform;
+use indexmap::IndexMap;
+
+/// A plan for `objective` over the box `[lower, upper]` (variables `x1..xk`), noise off,
+/// seeds 1, design of 10 points.
+pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize) -> Plan {
+    let k = lower.len();
+    let dimensions = lower
+        .iter()
+        .zip(upper)
+        .enumerate()
+        .map(|(i, (&l, &u))| Dimension {
+            index: i,
+            name: format!("x{}", i + 1),
+            var_type: VarType::Numeric,
+            transform: Transform::Id,
+            lower: l,
+            upper: u,
+            natural_lower: l,
+            natural_upper: u,
+            levels: Vec::new(),
+            default: None,
+        })
+        .collect();
+    let mut plan = Plan {
+        version: PLAN_VERSION,
+        experiment: Experiment {
+            name: objective.to_string(),
+            objective: objective.to_string(),
+            command: None,
+        },
+        dimensions,
+        fixed: IndexMap::new(),
+        relative: Vec::new(),
+        control: Control {
+            fun_evals,
+            noise: false,
+            replicates: 1,
+            seed_spot: 1,
+            seed_fun: 1,
+            max_time: None,
+            plots: false,
+            jobs: None,
+            batch: 1,
+            design: DesignControl {
+                kind: DesignKind::Lhd,
+                size: 10,
+                replicates: 1,
+                retries: 10,
+                include_defaults: false,
+            },
+            model: ModelControl {
+                kind: ModelKind::Kriging,
+                target: Target::Ei,
+                use_lambda: true,
+                reinterpolate: false,
+                log10_theta: (-4.0, 2.0),
+                log10_lambda: (-6.0, 0.0),
+                budget_per_parameter: 200,
+            },
+            optimizer: OptimizerControl {
+                kind: OptimizerKind::De,
+                fun_evals: 400 * k.max(1),
+                population: (10 * k).max(4),
+                f: 0.8,
+                cr: 0.5,
+                restarts: 1,
+            },
+            imputation: Imputation {
+                method: ImputeMethod::Max,
+                penalty: 3.0,
+            },
+        },
+        budget: Budget {
+            fun_evals,
+            initial_configs: 0,
+            initial_replicates: 0,
+            initial_evaluations: 0,
+            sequential_evaluations: 0,
+            max_iterations: 0,
+            validation_evaluations: 0,
+        },
+        validation: None,
+        deviations: Vec::new(),
+    };
+    refresh_budget(&mut plan);
+    plan
+}
+
+/// Recomputes `plan.budget` from the controls, as the front end does for compiled plans.
+pub fn refresh_budget(plan: &mut Plan) {
+    let c = &plan.control;
+    let defaults = usize::from(c.design.include_defaults && plan.default_x().is_some());
+    let initial_configs = c.design.size + defaults;
+    let initial_evaluations = (initial_configs * c.design.replicates).min(c.fun_evals);
+    let sequential = c.fun_evals - initial_evaluations;
+    let per_iteration = if c.noise { c.replicates.max(1) } else { 1 } * c.batch.max(1);
+    plan.budget = Budget {
+        fun_evals: c.fun_evals,
+        initial_configs,
+        initial_replicates: c.design.replicates,
+        initial_evaluations,
+        sequential_evaluations: sequential,
+        max_iterations: sequential.div_ceil(per_iteration),
+        validation_evaluations: plan.validation.as_ref().map_or(0, |v| 2 * v.replicates),
+    };
+}

@@ -1,0 +1,151 @@
+//! One SPOT iteration's proposal: fit the surrogate, search its infill criterion, repair.
+//!
+//! Every random draw comes from the tuner's generator, in a fixed order, so re-running these
+//! decisions against the journalled results reproduces them exactly (that is how a run
+//! resumes). Several points per iteration (`control.batch` > 1) use the constant liar: after
+//! each proposal the model is refitted with the proposal added at the best mean observed so
+//! far, which pushes the next search away from it.
+
+use super::archive::{Archive, same};
+use crate::design;
+use crate::optim::{DeConfig, de};
+use crate::plan::{OptimizerKind, Plan, VarType};
+use crate::surrogate::{Kriging, KrigingConfig};
+use rand::Rng;
+
+/// Proposals tried before giving up on finding a non-duplicate random replacement (D9).
+const REPLACEMENT_TRIES: usize = 100;
+
+/// The search box of the surrogate optimizer: the tuning bounds, widened by ±0.5 on integer
+/// and factor dimensions so the edge levels get a full level's share of the box (D4).
+pub fn search_bounds(plan: &Plan) -> (Vec<f64>, Vec<f64>) {
+    plan.dimensions
+        .iter()
+        .map(|d| {
+            if d.var_type == VarType::Numeric {
+                (d.lower, d.upper)
+            } else {
+                (d.lower - 0.5, d.upper + 0.5)
+            }
+        })
+        .unzip()
+}
+
+/// A point, repaired (rounded and clamped, D3/D4), as the plan stores and compares them.
+fn repaired(plan: &Plan, x: &[f64]) -> Vec<f64> {
+    let mut v = x.to_vec();
+    plan.repair(&mut v);
+    v
+}
+
+/// One uniform random point of the tuning box, repaired.
+pub fn random_point<R: Rng + ?Sized>(plan: &Plan, rng: &mut R) -> Vec<f64> {
+    let (lower, upper) = plan.bounds();
+    let types: Vec<VarType> = plan.dimensions.iter().map(|d| d.var_type).collect();
+    let p = design::uniform(rng, &lower, &upper, &types, 1)
+        .pop()
+        .expect("design::uniform returns `size` points and size is 1");
+    repaired(plan, &p)
+}
+
+/// The minimizer of the model's infill criterion over the search box: the best of
+/// `restarts` (at least one) independent searches; ties keep the earlier search.
+fn search<R: Rng + ?Sized>(plan: &Plan, model: &Kriging, rng: &mut R) -> Vec<f64> {
+    let target = plan.control.model.target;
+    let oc = &plan.control.optimizer;
+    let (lower, upper) = search_bounds(plan);
+    let mut f = |x: &[f64]| {
+        let v = model.infill(target, &repaired(plan, x));
+        if v.is_nan() { f64::INFINITY } else { v }
+    };
+    let mut best: Option<(Vec<f64>, f64)> = None;
+    for _ in 0..oc.restarts.max(1) {
+        let (x, y) = match oc.kind {
+            OptimizerKind::De => {
+                let cfg = DeConfig {
+                    population: oc.population.max(4),
+                    fun_evals: oc.fun_evals.max(1),
+                    f: oc.f,
+                    cr: oc.cr,
+                };
+                let r = de(&mut f, &lower, &upper, &cfg, rng);
+                (r.x, r.y)
+            }
+            OptimizerKind::Lhd => {
+                // SPOT's optimLHD: the best point of one Latin hypercube of `fun_evals` points.
+                // One hypercube, not the best of 100 maximin ones: spacing does not help a
+                // search for the minimum, and the retries cost O(n²) each (a noted deviation).
+                let (l, u) = plan.bounds();
+                let types: Vec<VarType> = plan.dimensions.iter().map(|d| d.var_type).collect();
+                let pts = design::lhd(rng, &l, &u, &types, oc.fun_evals.max(1), 1, &[]);
+                let mut b: Option<(Vec<f64>, f64)> = None;
+                for p in pts {
+                    let y = f(&p);
+                    if b.as_ref().is_none_or(|(_, by)| y < *by) {
+                        b = Some((p, y));
+                    }
+                }
+                b.unwrap_or((l, f64::INFINITY))
+            }
+        };
+        if best.as_ref().is_none_or(|(_, b)| y < *b) {
+            best = Some((x, y));
+        }
+    }
+    let (x, _) = best.expect("at least one search runs");
+    repaired(plan, &x)
+}
+
+/// The `plan.control.batch` points of one iteration (at least one), repaired, before the
+/// duplicate and replicate handling. Without successful data (every evaluation failed) the
+/// points are uniform random.
+pub fn propose<R: Rng + ?Sized>(plan: &Plan, archive: &Archive, rng: &mut R) -> Vec<Vec<f64>> {
+    let q = plan.control.batch.max(1);
+    let Some(mut y) = archive.model_y(&plan.control.imputation) else {
+        return (0..q).map(|_| random_point(plan, rng)).collect();
+    };
+    let mut x = archive.x.clone();
+    let cfg = KrigingConfig::from_plan(plan);
+    // The constant liar's lie: the best mean over unique points of the model data.
+    let lie = {
+        let mut lied = archive.clone();
+        lied.y = y.iter().map(|v| Some(*v)).collect();
+        lied.best_mean().map(|b| b.mean)
+    };
+    let mut out = Vec::with_capacity(q);
+    for k in 0..q {
+        let p = match Kriging::fit(&x, &y, &cfg, rng) {
+            Ok(model) => search(plan, &model, rng),
+            Err(_) => random_point(plan, rng),
+        };
+        if k + 1 < q {
+            x.push(p.clone());
+            y.push(lie.unwrap_or(0.0));
+        }
+        out.push(p);
+    }
+    out
+}
+
+/// With noise off, a proposal equal to an archived point or an earlier point of the same
+/// batch is replaced by a uniform random point, redrawn until it is new (D9; SPOT draws once
+/// and does not check). After [`REPLACEMENT_TRIES`] draws the last one is kept.
+pub fn replace_duplicates<R: Rng + ?Sized>(
+    plan: &Plan,
+    archive: &Archive,
+    points: Vec<Vec<f64>>,
+    rng: &mut R,
+) -> Vec<Vec<f64>> {
+    let mut out: Vec<Vec<f64>> = Vec::with_capacity(points.len());
+    let seen = |p: &[f64], out: &[Vec<f64>]| archive.contains(p) || out.iter().any(|o| same(o, p));
+    for p in points {
+        let mut p = p;
+        let mut tries = 0;
+        while seen(&p, &out) && tries < REPLACEMENT_TRIES {
+            p = random_point(plan, rng);
+            tries += 1;
+        }
+        out.push(p);
+    }
+    out
+}

@@ -1,0 +1,262 @@
+//! The run folder (D10): what the engine writes into it, how a rerun recognises its own
+//! folder, and the small `state.json` that records how tuning ended.
+//!
+//! A folder belongs to one plan. Its fingerprint is the SHA-256 of the plan's JSON with
+//! `control.jobs` left out (the number of parallel jobs never changes a result). Running a
+//! spec into a folder whose `plan.json` differs is refused with the list of keys that differ,
+//! since continuing would mix two experiments in one journal.
+
+use crate::plan::Plan;
+use serde::{Deserialize, Serialize};
+use sha2::{Digest, Sha256};
+use std::fs;
+use std::io;
+use std::path::{Path, PathBuf};
+
+pub const PLAN_FILE: &str = "plan.json";
+pub const JOURNAL_FILE: &str = "journal.jsonl";
+/// Not one of D10's files: the engine's own record of how tuning ended (see [`State`]).
+pub const STATE_FILE: &str = "state.json";
+pub const LOGS_DIR: &str = "logs";
+
+#[derive(Debug, thiserror::Error)]
+pub enum RunDirError {
+    #[error("{path}: {source}")]
+    Io { path: PathBuf, source: io::Error },
+    #[error(
+        "{dir} holds a run of a different plan; refusing to mix them in one journal.\n\
+         What changed (run folder → this spec):\n{}\n\
+         Use another --out folder, or restore the spec.",
+        .differences.iter().map(|d| format!("  - {d}")).collect::<Vec<_>>().join("\n")
+    )]
+    Changed {
+        dir: PathBuf,
+        differences: Vec<String>,
+    },
+    #[error("{path}: {reason}")]
+    Corrupt { path: PathBuf, reason: String },
+}
+
+fn io_err(path: &Path) -> impl FnOnce(io::Error) -> RunDirError + '_ {
+    move |source| RunDirError::Io {
+        path: path.to_path_buf(),
+        source,
+    }
+}
+
+/// The plan as JSON, without the keys that may differ between a run and its resumption.
+fn comparable(plan: &Plan) -> serde_json::Value {
+    let mut v = serde_json::to_value(plan).expect("a Plan always serializes (plain data)");
+    if let Some(c) = v.get_mut("control").and_then(|c| c.as_object_mut()) {
+        c.remove("jobs");
+    }
+    v
+}
+
+fn comparable_json(mut v: serde_json::Value) -> serde_json::Value {
+    if let Some(c) = v.get_mut("control").and_then(|c| c.as_object_mut()) {
+        c.remove("jobs");
+    }
+    v
+}
+
+/// Hex SHA-256 of the plan's JSON, `control.jobs` left out.
+pub fn fingerprint(plan: &Plan) -> String {
+    let json = serde_json::to_string(&comparable(plan)).expect("a Plan always serializes");
+    Sha256::digest(json.as_bytes())
+        .iter()
+        .map(|b| format!("{b:02x}"))
+        .collect()
+}
+
+/// Every leaf where two JSON documents differ, as `path: old → new` lines, sorted by path.
+pub fn differences(old: &serde_json::Value, new: &serde_json::Value) -> Vec<String> {
+    use serde_json::Value as J;
+    fn walk(path: &str, a: Option<&J>, b: Option<&J>, out: &mut Vec<String>) {
+        let show = |v: Option<&J>| v.map_or_else(|| "(absent)".to_string(), |v| v.to_string());
+        match (a, b) {
+            (Some(J::Object(x)), Some(J::Object(y))) => {
+                let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
+                keys.sort();
+                keys.dedup();
+                for k in keys {
+                    let p = if path.is_empty() {
+                        k.clone()
+                    } else {
+                        format!("{path}.{k}")
+                    };
+                    walk(&p, x.get(k), y.get(k), out);
+                }
+            }
+            (Some(J::Array(x)), Some(J::Array(y))) if x.len() == y.len() => {
+                for (i, (p, q)) in x.iter().zip(y).enumerate() {
+                    walk(&format!("{path}[{i}]"), Some(p), Some(q), out);
+                }
+            }
+            (a, b) if a != b => out.push(format!("{path}: {} → {}", show(a), show(b))),
+            _ => {}
+        }
+    }
+    let mut out = Vec::new();
+    walk("", Some(old), Some(new), &mut out);
+    out
+}
+
+/// What [`prepare`] found.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Prepared {
+    /// A new folder: spec copy, plan.json and logs/ written.
+    Fresh,
+    /// The folder already held this plan: the run continues from its journal.
+    Resumed,
+}
+
+/// Makes `dir` ready for `plan`: creates it with the spec copy (`spec.<ext>`, D10),
+/// `plan.json` and `logs/`, or checks that an existing folder holds the same plan.
+pub fn prepare(
+    dir: &Path,
+    plan: &Plan,
+    source: Option<(&str, &str)>,
+) -> Result<Prepared, RunDirError> {
+    let plan_path = dir.join(PLAN_FILE);
+    match fs::read_to_string(&plan_path) {
+        Ok(text) => {
+            let old: serde_json::Value =
+                serde_json::from_str(&text).map_err(|e| RunDirError::Corrupt {
+                    path: plan_path.clone(),
+                    reason: format!("not a plan: {e}"),
+                })?;
+            let diffs = differences(&comparable_json(old), &comparable(plan));
+            if !diffs.is_empty() {
+                return Err(RunDirError::Changed {
+                    dir: dir.to_path_buf(),
+                    differences: diffs,
+                });
+            }
+            fs::create_dir_all(dir.join(LOGS_DIR)).map_err(io_err(dir))?;
+            Ok(Prepared::Resumed)
+        }
+        Err(e) if e.kind() == io::ErrorKind::NotFound => {
+            let journal = dir.join(JOURNAL_FILE);
+            if journal.exists() {
+                return Err(RunDirError::Corrupt {
+                    path: journal,
+                    reason: format!("a journal without {PLAN_FILE}; not a spotlang run folder"),
+                });
+            }
+            fs::create_dir_all(dir.join(LOGS_DIR)).map_err(io_err(dir))?;
+            if let Some((text, ext)) = source {
+                let p = dir.join(format!("spec.{ext}"));
+                fs::write(&p, text).map_err(io_err(&p))?;
+            }
+            let json = serde_json::to_string_pretty(plan).expect("a Plan always serializes");
+            write_atomic(&plan_path, &(json + "\n"))?;
+            Ok(Prepared::Fresh)
+        }
+        Err(e) => Err(RunDirError::Io {
+            path: plan_path,
+            source: e,
+        }),
+    }
+}
+
+/// Writes through a temporary file and a rename, so a kill leaves the old or the new
+/// content, never half of it.
+fn write_atomic(path: &Path, text: &str) -> Result<(), RunDirError> {
+    let tmp = path.with_extension("tmp");
+    fs::write(&tmp, text).map_err(io_err(&tmp))?;
+    fs::rename(&tmp, path).map_err(io_err(path))
+}
+
+/// How tuning stands, rewritten after the initial design and after every iteration.
+///
+/// The journal alone decides what a resumed run replays; this file adds what the journal
+/// cannot say: why tuning stopped, and the sequential phase's elapsed time, so `max_time`
+/// (D6) keeps counting across a resume and a run that ended on its time limit is not
+/// extended by rerunning it.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct State {
+    pub fingerprint: String,
+    pub status: RunStatus,
+    /// Why tuning ended; `None` while running or after an interruption.
+    pub termination: Option<Termination>,
+    pub evaluations: usize,
+    pub iterations: usize,
+    /// Wall-clock seconds of the sequential phase, summed over sessions (approximate: an
+    /// iteration cut short by a kill is not counted).
+    pub sequential_seconds: f64,
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum RunStatus {
+    Running,
+    /// Stopped before the end on request (the engine's `stop_after`).
+    Interrupted,
+    Finished,
+}
+
+/// Why the tuning phase ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Termination {
+    /// `fun_evals` evaluations done.
+    Budget,
+    /// `max_time` reached (checked between iterations, D6).
+    TimeLimit,
+}
+
+impl Termination {
+    pub fn describe(self) -> &'static str {
+        match self {
+            Termination::Budget => "budget exhausted",
+            Termination::TimeLimit => "time limit reached",
+        }
+    }
+}
+
+impl State {
+    /// The folder's state, `None` if it has none yet.
+    pub fn read(dir: &Path) -> Result<Option<State>, RunDirError> {
+        let path = dir.join(STATE_FILE);
+        match fs::read_to_string(&path) {
+            Ok(t) => serde_json::from_str(&t)
+                .map(Some)
+                .map_err(|e| RunDirError::Corrupt {
+                    path,
+                    reason: e.to_string(),
+                }),
+            Err(e) if e.kind() == io::ErrorKind::NotFound => Ok(None),
+            Err(e) => Err(RunDirError::Io { path, source: e }),
+        }
+    }
+
+    pub fn write(&self, dir: &Path) -> Result<(), RunDirError> {
+        let json = serde_json::to_string_pretty(self).expect("a State always serializes");
+        write_atomic(&dir.join(STATE_FILE), &(json + "\n"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use serde_json::json;
+
+    #[test]
+    fn differences_name_the_changed_keys() {
+        let a = json!({"control": {"fun_evals": 50, "design": {"size": 10}}, "name": "x"});
+        let b =
+            json!({"control": {"fun_evals": 60, "design": {"size": 10}, "batch": 2}, "name": "x"});
+        assert_eq!(
+            differences(&a, &b),
+            vec![
+                "control.batch: (absent) → 2".to_string(),
+                "control.fun_evals: 50 → 60".to_string()
+            ]
+        );
+        assert!(differences(&a, &a).is_empty());
+        let c = json!({"dims": [1, 2]});
+        let d = json!({"dims": [1, 3]});
+        assert_eq!(differences(&c, &d), vec!["dims[1]: 2 → 3".to_string()]);
+    }
+}
