@@ -1,14 +1,249 @@
-//! `spotlang run`.
+//! `spotlang run SPEC [--out DIR] [--jobs N] [--seed N] [--seed-fun N]`.
+//!
+//! Tuning, then validation (when the spec has a `[validation]`), then the report, all in one
+//! run folder. Running into a folder that already holds this experiment resumes it: finished
+//! evaluations are taken from its journal and the result equals an uninterrupted run.
+//!
+//! `--seed` overrides `control.seed_spot` (the tuner's stream) and `--seed-fun` overrides
+//! `control.seed_fun` (the objective's seeds); the validation seeds move with `--seed-fun` by
+//! the same amount, so they stay above every tuning seed (D8). Both overrides are part of the
+//! plan written to `plan.json`, so resuming with other seeds is refused like any other change.
+//! `--jobs` is not: it never changes a result.
 
+use super::{EXIT_ERRORS, EXIT_OK, EXIT_USAGE};
+use crate::engine::{self, Options, progress};
+use crate::objective::{self, Context};
+use crate::plan::Plan;
+use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// Arguments (placeholder until the subcommand is built).
-    #[arg(trailing_var_arg = true, allow_hyphen_values = true)]
-    pub rest: Vec<String>,
+    /// The spec file (`.toml` or `.spot`).
+    pub spec: PathBuf,
+    /// Run folder; default `runs/<experiment name>`. An existing folder of the same
+    /// experiment is resumed.
+    #[arg(long)]
+    pub out: Option<PathBuf>,
+    /// Parallel evaluations (default: `control.jobs`, else 1). Results do not depend on it.
+    #[arg(long, short)]
+    pub jobs: Option<usize>,
+    /// Overrides `control.seed_spot`, the seed of the tuner.
+    #[arg(long)]
+    pub seed: Option<u64>,
+    /// Overrides `control.seed_fun`, the base seed of the objective's evaluations.
+    #[arg(long)]
+    pub seed_fun: Option<u64>,
+    /// No progress output.
+    #[arg(long, short)]
+    pub quiet: bool,
 }
 
-pub fn run(_args: Args) -> ExitCode {
-    super::not_yet("run")
+/// Why a run stopped early, with the exit code it maps to.
+#[derive(Debug, thiserror::Error)]
+pub enum RunError {
+    #[error("{0}")]
+    Usage(String),
+    #[error("{0}")]
+    Failed(String),
+}
+
+impl RunError {
+    fn code(&self) -> u8 {
+        match self {
+            RunError::Usage(_) => EXIT_USAGE,
+            RunError::Failed(_) => EXIT_ERRORS,
+        }
+    }
+}
+
+/// Applies the command-line seed overrides to a compiled plan.
+pub fn apply_seeds(plan: &mut Plan, seed: Option<u64>, seed_fun: Option<u64>) {
+    if let Some(s) = seed {
+        plan.control.seed_spot = s;
+    }
+    if let Some(s) = seed_fun {
+        let old = plan.control.seed_fun;
+        plan.control.seed_fun = s;
+        if let Some(v) = &mut plan.validation {
+            v.seed_start = v.seed_start.wrapping_sub(old).wrapping_add(s);
+        }
+    }
+}
+
+/// Everything `spotlang run` does after the spec compiled: prepare the folder, tune,
+/// validate, report. `source` is the spec text and its extension, copied into a new folder.
+pub fn execute(
+    plan: &Plan,
+    source: Option<(&str, &str)>,
+    spec_dir: &Path,
+    dir: &Path,
+    jobs: usize,
+    progress: Box<dyn progress::Progress>,
+) -> Result<engine::Outcome, RunError> {
+    let prepared = engine::run_dir::prepare(dir, plan, source).map_err(|e| match e {
+        engine::RunDirError::Io { .. } => RunError::Usage(e.to_string()),
+        _ => RunError::Failed(e.to_string()),
+    })?;
+    if prepared == engine::Prepared::Resumed {
+        eprintln!("spotlang: resuming {}", dir.display());
+    }
+    let ctx = Context {
+        spec_dir: spec_dir.to_path_buf(),
+        log_dir: Some(dir.join(engine::run_dir::LOGS_DIR)),
+        jobs,
+    };
+    let objective = objective::build(plan, &ctx).map_err(|e| RunError::Failed(e.to_string()))?;
+    let opts = Options {
+        jobs,
+        stop_after: None,
+        progress,
+    };
+    let outcome = engine::tune(plan, dir, objective.as_ref(), opts).map_err(|e| match e {
+        engine::EngineError::Journal { .. } => RunError::Usage(e.to_string()),
+        _ => RunError::Failed(e.to_string()),
+    })?;
+    if plan.validation.is_some() {
+        crate::analysis::validate(plan, dir, objective.as_ref(), jobs)
+            .map_err(|e| RunError::Failed(format!("validation: {e}")))?;
+    }
+    crate::report::write_all(dir).map_err(|e| RunError::Failed(format!("report: {e}")))?;
+    Ok(outcome)
+}
+
+/// The tuned variables of a tuning-scale point, natural scale, as `name = value` pairs.
+fn natural(plan: &Plan, x: &[f64]) -> String {
+    plan.dimensions
+        .iter()
+        .zip(x)
+        .map(|(d, v)| format!("{} = {}", d.name, d.decode(*v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+/// The default run folder of an experiment: `runs/<name>`, with path separators and other
+/// characters that do not belong in a folder name replaced.
+pub fn default_dir(plan: &Plan) -> PathBuf {
+    let name: String = plan
+        .experiment
+        .name
+        .chars()
+        .map(|c| {
+            if c.is_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
+        .collect();
+    let name = if name.is_empty() || name.chars().all(|c| c == '.') {
+        "experiment".to_string()
+    } else {
+        name
+    };
+    Path::new("runs").join(name)
+}
+
+pub fn run(args: Args) -> ExitCode {
+    let loaded = match crate::plan::compile::load(&args.spec) {
+        Ok(l) => l,
+        Err(f) => {
+            eprintln!("{}", f.rendered);
+            return ExitCode::from(if f.io { EXIT_USAGE } else { EXIT_ERRORS });
+        }
+    };
+    if !loaded.warnings.is_empty() {
+        eprintln!("{}", loaded.warnings);
+    }
+    let mut plan = loaded.plan;
+    apply_seeds(&mut plan, args.seed, args.seed_fun);
+    if args.jobs == Some(0) {
+        eprintln!("spotlang run: --jobs must be at least 1");
+        return ExitCode::from(EXIT_USAGE);
+    }
+    let jobs = args.jobs.or(plan.control.jobs).unwrap_or(1).max(1);
+    let dir = args.out.clone().unwrap_or_else(|| default_dir(&plan));
+    let ext = match args.spec.extension().and_then(|e| e.to_str()) {
+        Some("spot") => "spot",
+        _ => "toml",
+    };
+    let spec_dir = args
+        .spec
+        .parent()
+        .map(Path::to_path_buf)
+        .unwrap_or_default();
+    let progress: Box<dyn progress::Progress> = if args.quiet {
+        Box::new(progress::Quiet)
+    } else {
+        progress::for_stderr(plan.control.fun_evals)
+    };
+    match execute(
+        &plan,
+        Some((&loaded.source, ext)),
+        &spec_dir,
+        &dir,
+        jobs,
+        progress,
+    ) {
+        Ok(out) => {
+            let reason = out
+                .termination
+                .map_or("interrupted", engine::Termination::describe);
+            println!("run folder: {}", dir.display());
+            println!(
+                "evaluations: {} ({} iterations, {reason})",
+                out.evaluations, out.iterations
+            );
+            if let Some((x, y)) = &out.best {
+                println!("best evaluation: y = {y} at {}", natural(&plan, x));
+            }
+            if let Some(b) = &out.best_mean {
+                println!(
+                    "best by mean: {} (n = {}, sd = {}) at {}",
+                    b.mean,
+                    b.n,
+                    b.sd,
+                    natural(&plan, &b.x)
+                );
+            }
+            ExitCode::from(EXIT_OK)
+        }
+        Err(e) => {
+            eprintln!("spotlang run: {e}");
+            ExitCode::from(e.code())
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn seed_overrides_move_validation_seeds() {
+        let mut p = engine::box_plan("sphere", &[0.0], &[1.0], 10);
+        p.validation = Some(crate::plan::Validation {
+            replicates: 3,
+            fixed: Default::default(),
+            seed_start: 11,
+            severity: crate::plan::Severity {
+                alpha: 0.05,
+                beta: 0.2,
+                delta: None,
+            },
+        });
+        apply_seeds(&mut p, Some(7), Some(100));
+        assert_eq!(p.control.seed_spot, 7);
+        assert_eq!(p.control.seed_fun, 100);
+        assert_eq!(p.validation.as_ref().map(|v| v.seed_start), Some(110));
+    }
+
+    #[test]
+    fn default_dir_is_a_safe_name() {
+        let mut p = engine::box_plan("sphere", &[0.0], &[1.0], 10);
+        p.experiment.name = "../a b/c".into();
+        assert_eq!(default_dir(&p), Path::new("runs").join(".._a_b_c"));
+        p.experiment.name = "..".into();
+        assert_eq!(default_dir(&p), Path::new("runs").join("experiment"));
+    }
 }

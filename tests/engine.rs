@@ -1,0 +1,447 @@
+//! The SPOT loop: budget, seeds, duplicates, failures, resume, parallel jobs, batches.
+//!
+//! Plans are built in code ([`spotlang::engine::box_plan`]), so these tests need no spec
+//! front end. Budgets are small and the surrogate searches short, to keep the suite fast.
+
+use spotlang::engine::{self, Options, Prepared, RunDirError, RunStatus, State, Termination};
+use spotlang::journal::{self, Phase, Record, Status};
+use spotlang::objective::{EvalError, Evaluation, Objective, functions};
+use spotlang::plan::{Plan, VarType};
+use spotlang::value::Params;
+use std::path::Path;
+
+/// A small, fast plan: short MLE and infill searches.
+fn small(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize) -> Plan {
+    let mut p = engine::box_plan(objective, lower, upper, fun_evals);
+    p.control.design.size = 6;
+    p.control.model.budget_per_parameter = 40;
+    p.control.optimizer.fun_evals = 300;
+    engine::refresh_budget(&mut p);
+    p
+}
+
+/// A noisy plan over a tiny integer grid, so the surrogate search re-proposes points.
+fn noisy_grid(fun_evals: usize, replicates: usize) -> Plan {
+    let mut p = small("sphere_noisy", &[-1.0, -1.0], &[1.0, 1.0], fun_evals);
+    for d in &mut p.dimensions {
+        d.var_type = VarType::Integer;
+    }
+    p.control.noise = true;
+    p.control.replicates = replicates;
+    p.control.design.size = 3;
+    p.control.design.replicates = 2;
+    p.control.seed_fun = 11;
+    engine::refresh_budget(&mut p);
+    p
+}
+
+fn run(plan: &Plan, dir: &Path, objective: &dyn Objective, opts: Options) -> engine::Outcome {
+    assert!(engine::run_dir::prepare(dir, plan, None).is_ok());
+    engine::tune(plan, dir, objective, opts).expect("tuning runs")
+}
+
+fn builtin(plan: &Plan) -> Box<dyn Objective> {
+    functions::build(&plan.experiment.objective).expect("built-in objective")
+}
+
+/// The tune records sorted by eval, `seconds` zeroed (the one field that may differ).
+fn journal_of(dir: &Path) -> Vec<Record> {
+    let mut v: Vec<Record> = journal::read(&dir.join("journal.jsonl"))
+        .expect("journal reads")
+        .into_iter()
+        .filter(|r| r.phase == Phase::Tune)
+        .collect();
+    for r in &mut v {
+        r.seconds = 0.0;
+    }
+    v
+}
+
+fn opts_jobs(jobs: usize) -> Options {
+    Options {
+        jobs,
+        ..Options::default()
+    }
+}
+
+#[test]
+fn budget_is_spent_exactly_and_never_exceeded() {
+    for (fun_evals, replicates, batch) in [(17, 3, 1), (20, 4, 2), (13, 5, 1), (9, 2, 3)] {
+        let mut plan = noisy_grid(fun_evals, replicates);
+        plan.control.batch = batch;
+        let dir = tempfile::tempdir().unwrap();
+        let out = run(
+            &plan,
+            dir.path(),
+            builtin(&plan).as_ref(),
+            Options::default(),
+        );
+        assert_eq!(out.evaluations, fun_evals);
+        assert_eq!(out.termination, Some(Termination::Budget));
+        let j = journal_of(dir.path());
+        assert_eq!(
+            j.iter().map(|r| r.eval).collect::<Vec<_>>(),
+            (0..fun_evals).collect::<Vec<_>>()
+        );
+    }
+}
+
+#[test]
+fn seeds_follow_the_replicate_count_in_the_tuning_scale() {
+    let plan = noisy_grid(40, 3);
+    let dir = tempfile::tempdir().unwrap();
+    run(
+        &plan,
+        dir.path(),
+        builtin(&plan).as_ref(),
+        Options::default(),
+    );
+    let j = journal_of(dir.path());
+    // Initial design: 3 points stacked twice, block r gets seed_fun + r − 1.
+    let design: Vec<&Record> = j.iter().filter(|r| r.iteration == 0).collect();
+    assert_eq!(design.len(), 6);
+    for (i, r) in design.iter().enumerate() {
+        assert_eq!(r.x, design[i % 3].x);
+    }
+    // Every evaluation: seed_fun + the number of earlier evaluations of the same point.
+    let mut re_proposed = 0;
+    for (i, r) in j.iter().enumerate() {
+        let earlier = j[..i].iter().filter(|q| q.x == r.x).count() as u64;
+        assert_eq!(r.seed, 11 + earlier, "eval {i}");
+    }
+    // Per iteration: a new point gets `replicates` evaluations (unless the budget ends), a
+    // re-proposed one exactly one.
+    let last_iter = j.last().unwrap().iteration;
+    for it in 1..=last_iter {
+        let rows: Vec<&Record> = j.iter().filter(|r| r.iteration == it).collect();
+        let first = rows[0].eval;
+        let seen_before = j[..first].iter().any(|q| q.x == rows[0].x);
+        assert!(rows.iter().all(|r| r.x == rows[0].x));
+        if seen_before {
+            re_proposed += 1;
+            assert_eq!(rows.len(), 1, "iteration {it}");
+        } else if it < last_iter {
+            assert_eq!(rows.len(), 3, "iteration {it}");
+        }
+    }
+    // A 3 × 3 grid is exhausted quickly: re-proposals must have happened.
+    assert!(re_proposed > 0);
+}
+
+#[test]
+fn without_noise_duplicates_are_replaced_and_every_seed_is_seed_fun() {
+    let mut plan = small("sphere", &[-2.0, -2.0], &[2.0, 2.0], 20);
+    for d in &mut plan.dimensions {
+        d.var_type = VarType::Integer;
+    }
+    plan.control.seed_fun = 5;
+    let dir = tempfile::tempdir().unwrap();
+    run(
+        &plan,
+        dir.path(),
+        builtin(&plan).as_ref(),
+        Options::default(),
+    );
+    let j = journal_of(dir.path());
+    assert_eq!(j.len(), 20);
+    for (i, r) in j.iter().enumerate() {
+        assert_eq!(r.seed, 5);
+        // Integer coordinates are rounded before anything else (D3).
+        assert!(
+            r.x.iter()
+                .all(|v| v.fract() == 0.0 && (-2.0..=2.0).contains(v))
+        );
+        // Design points can coincide after rounding; infill points never repeat (D9).
+        if r.iteration > 0 {
+            assert!(j[..i].iter().all(|q| q.x != r.x), "eval {i} repeats");
+        }
+    }
+}
+
+/// Values of `sphere` except: panics for x1 > 1.5, NaN for x1 < −1.5, an error for x2 > 1.5.
+struct Flaky;
+impl Objective for Flaky {
+    fn evaluate(&self, p: &Params, _seed: u64) -> Result<Evaluation, EvalError> {
+        let x1 = p["x1"].as_f64().unwrap_or(0.0);
+        let x2 = p["x2"].as_f64().unwrap_or(0.0);
+        if x1 > 1.5 {
+            panic!("flaky objective at x1 = {x1}");
+        }
+        if x1 < -1.5 {
+            return Ok(Evaluation::value(f64::NAN));
+        }
+        if x2 > 1.5 {
+            return Err(EvalError::Failed("refused".into()));
+        }
+        Ok(Evaluation::value(x1 * x1 + x2 * x2))
+    }
+}
+
+#[test]
+fn failures_are_journalled_and_the_run_goes_on() {
+    let mut plan = small("flaky", &[-2.0, -2.0], &[2.0, 2.0], 30);
+    plan.control.design.size = 12;
+    engine::refresh_budget(&mut plan);
+    let dir = tempfile::tempdir().unwrap();
+    let out = run(&plan, dir.path(), &Flaky, Options::default());
+    assert_eq!(out.evaluations, 30);
+    let j = journal_of(dir.path());
+    let failed: Vec<&Record> = j.iter().filter(|r| r.status == Status::Failed).collect();
+    assert!(
+        !failed.is_empty(),
+        "a 12-point LHD on [-2,2]² hits the failing regions"
+    );
+    for r in &failed {
+        assert_eq!(r.y, None);
+        let e = r.error.as_deref().unwrap_or("");
+        assert!(
+            e.contains("panicked") || e.contains("non-finite") || e.contains("refused"),
+            "{e}"
+        );
+    }
+    for r in j.iter().filter(|r| r.status == Status::Ok) {
+        assert!(r.y.is_some_and(f64::is_finite));
+    }
+    // The best is a successful evaluation.
+    let (_, best) = out.best.expect("some evaluation succeeded");
+    assert!(j.iter().any(|r| r.y == Some(best)));
+}
+
+#[test]
+fn jobs_do_not_change_the_journal() {
+    for plan in [
+        noisy_grid(30, 3),
+        small("branin", &[-5.0, 0.0], &[10.0, 15.0], 16),
+    ] {
+        let a = tempfile::tempdir().unwrap();
+        let b = tempfile::tempdir().unwrap();
+        run(&plan, a.path(), builtin(&plan).as_ref(), opts_jobs(1));
+        run(&plan, b.path(), builtin(&plan).as_ref(), opts_jobs(2));
+        assert_eq!(journal_of(a.path()), journal_of(b.path()));
+    }
+}
+
+#[test]
+fn a_killed_run_resumes_to_the_uninterrupted_result() {
+    let plan = noisy_grid(30, 3);
+    let f = builtin(&plan);
+    let full = tempfile::tempdir().unwrap();
+    let reference = run(&plan, full.path(), f.as_ref(), Options::default());
+    let want = journal_of(full.path());
+    for (stops, jobs) in [(vec![1usize], 1usize), (vec![4, 5, 9], 1), (vec![7, 3], 2)] {
+        let dir = tempfile::tempdir().unwrap();
+        for n in stops {
+            let opts = Options {
+                jobs,
+                stop_after: Some(n),
+                ..Options::default()
+            };
+            let out = run(&plan, dir.path(), f.as_ref(), opts);
+            assert_eq!(out.termination, None);
+            let st = State::read(dir.path()).unwrap().unwrap();
+            assert_eq!(st.status, RunStatus::Interrupted);
+            assert!(journal_of(dir.path()).len() < want.len());
+        }
+        let out = run(&plan, dir.path(), f.as_ref(), opts_jobs(jobs));
+        assert!(out.replayed > 0);
+        assert_eq!(journal_of(dir.path()), want);
+        assert_eq!(out.best, reference.best);
+        assert_eq!(out.best_mean, reference.best_mean);
+    }
+}
+
+#[test]
+fn a_truncated_or_torn_journal_resumes_to_the_same_result() {
+    let plan = small("branin", &[-5.0, 0.0], &[10.0, 15.0], 14);
+    let f = builtin(&plan);
+    let full = tempfile::tempdir().unwrap();
+    run(&plan, full.path(), f.as_ref(), Options::default());
+    let want = journal_of(full.path());
+    let text = std::fs::read_to_string(full.path().join("journal.jsonl")).unwrap();
+    let lines: Vec<&str> = text.lines().collect();
+    for keep in [0, 3, 6, 7, 11, 13] {
+        let dir = tempfile::tempdir().unwrap();
+        engine::run_dir::prepare(dir.path(), &plan, None).unwrap();
+        let mut cut = lines[..keep].join("\n");
+        if keep > 0 {
+            cut.push('\n');
+        }
+        // A kill in the middle of writing the next line.
+        cut.push_str(&lines[keep][..lines[keep].len() / 2]);
+        std::fs::write(dir.path().join("journal.jsonl"), cut).unwrap();
+        let out = engine::tune(&plan, dir.path(), f.as_ref(), Options::default()).unwrap();
+        assert_eq!(out.replayed, keep);
+        assert_eq!(journal_of(dir.path()), want, "kept {keep} lines");
+    }
+}
+
+#[test]
+fn rerunning_a_finished_run_evaluates_nothing() {
+    let plan = small("sphere", &[-1.0, -1.0], &[1.0, 1.0], 10);
+    let dir = tempfile::tempdir().unwrap();
+    let a = run(
+        &plan,
+        dir.path(),
+        builtin(&plan).as_ref(),
+        Options::default(),
+    );
+    let b = run(
+        &plan,
+        dir.path(),
+        builtin(&plan).as_ref(),
+        Options::default(),
+    );
+    assert_eq!(b.replayed, 10);
+    assert_eq!(a.best, b.best);
+    assert_eq!(journal_of(dir.path()).len(), 10);
+}
+
+#[test]
+fn a_changed_plan_is_refused_with_what_changed() {
+    let plan = small("sphere", &[-1.0, -1.0], &[1.0, 1.0], 10);
+    let dir = tempfile::tempdir().unwrap();
+    assert_eq!(
+        engine::run_dir::prepare(dir.path(), &plan, Some(("x = 1\n", "toml"))).unwrap(),
+        Prepared::Fresh
+    );
+    assert!(dir.path().join("spec.toml").exists());
+    assert!(dir.path().join("plan.json").exists());
+    assert!(dir.path().join("logs").is_dir());
+    // The number of jobs is not part of the experiment.
+    let mut jobs = plan.clone();
+    jobs.control.jobs = Some(4);
+    assert_eq!(
+        engine::run_dir::prepare(dir.path(), &jobs, None).unwrap(),
+        Prepared::Resumed
+    );
+    let mut changed = plan.clone();
+    changed.control.fun_evals = 12;
+    changed.dimensions[1].upper = 2.0;
+    match engine::run_dir::prepare(dir.path(), &changed, None) {
+        Err(RunDirError::Changed { differences, .. }) => {
+            assert_eq!(
+                differences,
+                vec![
+                    "control.fun_evals: 10 → 12".to_string(),
+                    "dimensions[1].upper: 1.0 → 2.0".to_string()
+                ]
+            );
+        }
+        other => panic!("expected a refusal, got {other:?}"),
+    }
+    let msg = engine::run_dir::prepare(dir.path(), &changed, None)
+        .unwrap_err()
+        .to_string();
+    assert!(msg.contains("control.fun_evals"), "{msg}");
+}
+
+#[test]
+fn batches_propose_several_distinct_points_deterministically() {
+    let mut plan = small("branin", &[-5.0, 0.0], &[10.0, 15.0], 18);
+    plan.control.batch = 3;
+    engine::refresh_budget(&mut plan);
+    let a = tempfile::tempdir().unwrap();
+    let b = tempfile::tempdir().unwrap();
+    run(&plan, a.path(), builtin(&plan).as_ref(), opts_jobs(1));
+    run(&plan, b.path(), builtin(&plan).as_ref(), opts_jobs(3));
+    let j = journal_of(a.path());
+    assert_eq!(j, journal_of(b.path()));
+    for it in 1..=4 {
+        let rows: Vec<&Record> = j.iter().filter(|r| r.iteration == it).collect();
+        assert_eq!(rows.len(), 3, "iteration {it}");
+        assert!(rows[0].x != rows[1].x && rows[1].x != rows[2].x && rows[0].x != rows[2].x);
+    }
+}
+
+#[test]
+fn the_time_limit_stops_after_the_initial_design_and_stays_stopped() {
+    let mut plan = small("sphere", &[-1.0, -1.0], &[1.0, 1.0], 30);
+    plan.control.max_time = Some(0.0);
+    let dir = tempfile::tempdir().unwrap();
+    let out = run(
+        &plan,
+        dir.path(),
+        builtin(&plan).as_ref(),
+        Options::default(),
+    );
+    assert_eq!(out.termination, Some(Termination::TimeLimit));
+    assert_eq!(out.evaluations, 6);
+    let st = State::read(dir.path()).unwrap().unwrap();
+    assert_eq!(st.termination, Some(Termination::TimeLimit));
+    let again = run(
+        &plan,
+        dir.path(),
+        builtin(&plan).as_ref(),
+        Options::default(),
+    );
+    assert_eq!(again.evaluations, 6);
+    assert_eq!(again.termination, Some(Termination::TimeLimit));
+}
+
+#[test]
+fn defaults_come_first_in_the_design() {
+    let mut plan = small("sphere", &[-1.0, -1.0], &[1.0, 1.0], 12);
+    for d in &mut plan.dimensions {
+        d.default = Some(spotlang::plan::DefaultValue {
+            tuning: 0.25,
+            natural: spotlang::value::Value::Num(0.25),
+        });
+    }
+    plan.control.design.include_defaults = true;
+    plan.control.design.replicates = 1;
+    engine::refresh_budget(&mut plan);
+    let dir = tempfile::tempdir().unwrap();
+    run(
+        &plan,
+        dir.path(),
+        builtin(&plan).as_ref(),
+        Options::default(),
+    );
+    let j = journal_of(dir.path());
+    assert_eq!(j[0].x, vec![0.25, 0.25]);
+    assert_eq!(j.iter().filter(|r| r.iteration == 0).count(), 7);
+}
+
+#[test]
+fn spotlang_run_fills_a_run_folder_and_resumes_it() {
+    use spotlang::cli::run::execute;
+    use spotlang::engine::progress::Quiet;
+    let plan = small("sphere", &[-1.0, -1.0], &[1.0, 1.0], 12);
+    let root = tempfile::tempdir().unwrap();
+    let dir = root.path().join("runs").join("sphere");
+    let src = "[experiment]\nname = \"sphere\"\n";
+    let a = execute(
+        &plan,
+        Some((src, "spot")),
+        root.path(),
+        &dir,
+        2,
+        Box::new(Quiet),
+    )
+    .unwrap();
+    assert_eq!(a.evaluations, 12);
+    assert_eq!(std::fs::read_to_string(dir.join("spec.spot")).unwrap(), src);
+    let stored: Plan =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).unwrap()).unwrap();
+    assert_eq!(stored, plan);
+    let st = State::read(&dir).unwrap().unwrap();
+    assert_eq!((st.status, st.evaluations), (RunStatus::Finished, 12));
+    assert_eq!(st.fingerprint, engine::run_dir::fingerprint(&plan));
+    let b = execute(
+        &plan,
+        Some((src, "spot")),
+        root.path(),
+        &dir,
+        1,
+        Box::new(Quiet),
+    )
+    .unwrap();
+    assert_eq!((b.replayed, b.best), (12, a.best));
+    let mut other = plan.clone();
+    other.control.seed_spot = 2;
+    let err = execute(&other, None, root.path(), &dir, 1, Box::new(Quiet)).unwrap_err();
+    assert!(
+        err.to_string().contains("control.seed_spot: 1 → 2"),
+        "{err}"
+    );
+}
