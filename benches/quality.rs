@@ -1,0 +1,141 @@
+//! Quality benchmark of the whole SPOT loop (issue 3), against the figures of
+//! `perf-baselines.md` (c) and (b):
+//!
+//! - Branin, 50 evaluations, initial design 10, seeds 1–10;
+//! - Hartmann-6, 100 evaluations, initial design 20, seeds 1–10;
+//! - 6-D Rosenbrock + N(0, 1) noise, 300 evaluations, 30 initial points × 5 replicates,
+//!   5 replicates per infill point (60 distinct points), seeds 1–5 (the baseline used 1–3).
+//!
+//! The score of a run is the noise-free value at the recommended point: the best evaluation
+//! without noise, the best configuration by mean over its replicates with noise (D7).
+//! Run with `cargo bench --bench quality`; `QUALITY_SEEDS=N` caps the seeds per problem,
+//! `QUALITY_ONLY=branin|hartmann6|rosenbrock` runs one problem.
+
+use spotlang::engine::{self, Options};
+use spotlang::objective::functions;
+use spotlang::plan::Plan;
+use std::time::Instant;
+
+struct Problem {
+    name: &'static str,
+    plan: Plan,
+    seeds: u64,
+    truth: fn(&[f64]) -> f64,
+    /// Best tool of the baseline table: (tool, median, worst).
+    baseline: (&'static str, f64, f64),
+    optimum: f64,
+}
+
+fn branin_truth(x: &[f64]) -> f64 {
+    functions::branin(x[0], x[1])
+}
+
+fn hartmann_truth(x: &[f64]) -> f64 {
+    let x: [f64; 6] = x.try_into().expect("Hartmann-6 points have 6 coordinates");
+    functions::hartmann6(&x)
+}
+
+fn problems() -> Vec<Problem> {
+    let mut branin = engine::box_plan("branin", &[-5.0, 0.0], &[10.0, 15.0], 50);
+    branin.control.design.size = 10;
+    engine::refresh_budget(&mut branin);
+
+    let mut hartmann = engine::box_plan("hartmann6", &[0.0; 6], &[1.0; 6], 100);
+    hartmann.control.design.size = 20;
+    engine::refresh_budget(&mut hartmann);
+
+    // Bounds are not stated by the baseline; [-2, 2]^6 is assumed (a common Rosenbrock box).
+    let mut rosen = engine::box_plan("rosenbrock_noisy", &[-2.0; 6], &[2.0; 6], 300);
+    rosen.control.noise = true;
+    rosen.control.replicates = 5;
+    rosen.control.design.size = 30;
+    rosen.control.design.replicates = 5;
+    engine::refresh_budget(&mut rosen);
+
+    vec![
+        Problem {
+            name: "branin",
+            plan: branin,
+            seeds: 10,
+            truth: branin_truth,
+            baseline: ("Optuna GP", 0.39792, 0.39808),
+            optimum: functions::BRANIN_MIN,
+        },
+        Problem {
+            name: "hartmann6",
+            plan: hartmann,
+            seeds: 10,
+            truth: hartmann_truth,
+            baseline: ("Optuna GP", -3.32231, -3.31985),
+            optimum: functions::HARTMANN6_MIN,
+        },
+        Problem {
+            name: "rosenbrock",
+            plan: rosen,
+            seeds: 5,
+            truth: functions::rosenbrock,
+            baseline: ("Optuna GP", 0.61, 1.03),
+            optimum: 0.0,
+        },
+    ]
+}
+
+fn median(v: &mut [f64]) -> f64 {
+    v.sort_by(f64::total_cmp);
+    let n = v.len();
+    if n % 2 == 1 {
+        v[n / 2]
+    } else {
+        (v[n / 2 - 1] + v[n / 2]) / 2.0
+    }
+}
+
+fn main() {
+    let cap: Option<u64> = std::env::var("QUALITY_SEEDS")
+        .ok()
+        .and_then(|s| s.parse().ok());
+    let only = std::env::var("QUALITY_ONLY").ok();
+    println!("spotlang quality benchmark (noise-free value at the recommended point)");
+    for p in problems() {
+        if only.as_deref().is_some_and(|o| o != p.name) {
+            continue;
+        }
+        let objective = functions::build(&p.plan.experiment.objective).expect("built-in");
+        let seeds = cap.map_or(p.seeds, |c| c.min(p.seeds));
+        let mut scores = Vec::new();
+        let mut walls = Vec::new();
+        for seed in 1..=seeds {
+            let mut plan = p.plan.clone();
+            plan.control.seed_spot = seed;
+            plan.control.seed_fun = seed;
+            let dir = tempfile::tempdir().expect("temporary folder");
+            engine::run_dir::prepare(dir.path(), &plan, None).expect("fresh run folder");
+            let t0 = Instant::now();
+            let out = engine::tune(&plan, dir.path(), objective.as_ref(), Options::default())
+                .expect("tuning runs");
+            let wall = t0.elapsed().as_secs_f64();
+            let x = if plan.control.noise {
+                out.best_mean.map(|b| b.x)
+            } else {
+                out.best.map(|b| b.0)
+            }
+            .expect("some evaluation succeeded");
+            let score = (p.truth)(&x);
+            println!(
+                "  {:<10} seed {seed:>2}: {score:>12.6}  ({} evals, {wall:.2} s)",
+                p.name, out.evaluations
+            );
+            scores.push(score);
+            walls.push(wall);
+        }
+        let worst = scores.iter().copied().fold(f64::NEG_INFINITY, f64::max);
+        let med = median(&mut scores);
+        let wall_med = median(&mut walls);
+        let (tool, bm, bw) = p.baseline;
+        println!(
+            "{:<10} median {med:.6}  worst {worst:.6}  (optimum {:.6}; {tool}: median {bm}, \
+             worst {bw}); wall median {wall_med:.2} s per run, {} seeds",
+            p.name, p.optimum, seeds
+        );
+    }
+}
