@@ -244,7 +244,15 @@ mod tests {
         for _ in 0..30 {
             single += min_distance(&unit_lhd(&mut rng, 3, 10), &[]);
             maximin += min_distance(
-                &lhd(&mut rng, &[0.0; 3], &[1.0; 3], &[VarType::Numeric; 3], 10, 10, &[]),
+                &lhd(
+                    &mut rng,
+                    &[0.0; 3],
+                    &[1.0; 3],
+                    &[VarType::Numeric; 3],
+                    10,
+                    10,
+                    &[],
+                ),
                 &[],
             );
         }

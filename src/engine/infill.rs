@@ -8,7 +8,7 @@
 
 use super::archive::{Archive, same};
 use crate::design;
-use crate::optim::{DeConfig, de};
+use crate::optim::{self, DeConfig, SPOT_RETRIES, de};
 use crate::plan::{OptimizerKind, Plan, VarType};
 use crate::surrogate::{Kriging, KrigingConfig};
 use rand::Rng;
@@ -60,34 +60,20 @@ fn search<R: Rng + ?Sized>(plan: &Plan, model: &Kriging, rng: &mut R) -> Vec<f64
     };
     let mut best: Option<(Vec<f64>, f64)> = None;
     for _ in 0..oc.restarts.max(1) {
-        let (x, y) = match oc.kind {
-            OptimizerKind::De => {
-                let cfg = DeConfig {
-                    population: oc.population.max(4),
-                    fun_evals: oc.fun_evals.max(1),
-                    f: oc.f,
-                    cr: oc.cr,
-                };
-                let r = de(&mut f, &lower, &upper, &cfg, rng);
-                (r.x, r.y)
-            }
+        let r = match oc.kind {
+            OptimizerKind::De => de(
+                &mut f,
+                &lower,
+                &upper,
+                &DeConfig::from_optimizer(oc, plan.dim()),
+                rng,
+            ),
+            // SPOT's optimLHD: the best point of one maximin LHD of `fun_evals` points.
             OptimizerKind::Lhd => {
-                // SPOT's optimLHD: the best point of one Latin hypercube of `fun_evals` points.
-                // One hypercube, not the best of 100 maximin ones: spacing does not help a
-                // search for the minimum, and the retries cost O(n²) each (a noted deviation).
-                let (l, u) = plan.bounds();
-                let types: Vec<VarType> = plan.dimensions.iter().map(|d| d.var_type).collect();
-                let pts = design::lhd(rng, &l, &u, &types, oc.fun_evals.max(1), 1, &[]);
-                let mut b: Option<(Vec<f64>, f64)> = None;
-                for p in pts {
-                    let y = f(&p);
-                    if b.as_ref().is_none_or(|(_, by)| y < *by) {
-                        b = Some((p, y));
-                    }
-                }
-                b.unwrap_or((l, f64::INFINITY))
+                optim::lhd_search(&mut f, &lower, &upper, oc.fun_evals, SPOT_RETRIES, rng)
             }
         };
+        let (x, y) = (r.x, r.y);
         if best.as_ref().is_none_or(|(_, b)| y < *b) {
             best = Some((x, y));
         }

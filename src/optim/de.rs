@@ -90,7 +90,9 @@ pub fn de_batch<R: Rng + ?Sized>(
             let mut j = rng.random_range(0..d);
             let mut k = 0;
             loop {
-                t[j] = pop[i][j] + cfg.f * (best_prev[j] - pop[i][j]) + cfg.f * (pop[r2][j] - pop[r3][j]);
+                t[j] = pop[i][j]
+                    + cfg.f * (best_prev[j] - pop[i][j])
+                    + cfg.f * (pop[r2][j] - pop[r3][j]);
                 j = (j + 1) % d;
                 k += 1;
                 if !(rng.random::<f64>() < cfg.cr && k < d) {
@@ -189,7 +191,11 @@ mod tests {
         let r = de(
             &mut |x: &[f64]| {
                 assert!(x.iter().all(|v| (-2.0..=3.0).contains(v)), "{x:?}");
-                if x[0] > 0.0 { f64::NAN } else { x[0] * x[0] + x[1] }
+                if x[0] > 0.0 {
+                    f64::NAN
+                } else {
+                    x[0] * x[0] + x[1]
+                }
             },
             &[-2.0; 2],
             &[3.0; 2],
@@ -205,16 +211,31 @@ mod tests {
         // 2-D: NP 20, budget 4000 → 199 generations.
         let mut rng = ChaCha8Rng::seed_from_u64(11);
         let cfg = DeConfig::spot(2, 4000);
-        let r = de(&mut |x: &[f64]| rosenbrock(x), &[-5.0; 2], &[10.0; 2], &cfg, &mut rng);
+        let r = de(
+            &mut |x: &[f64]| rosenbrock(x),
+            &[-5.0; 2],
+            &[10.0; 2],
+            &cfg,
+            &mut rng,
+        );
         assert!(r.y < 1e-6, "{r:?}");
-        assert!((r.x[0] - 1.0).abs() < 1e-2 && (r.x[1] - 1.0).abs() < 1e-2, "{r:?}");
+        assert!(
+            (r.x[0] - 1.0).abs() < 1e-2 && (r.x[1] - 1.0).abs() < 1e-2,
+            "{r:?}"
+        );
     }
 
     #[test]
     fn rastrigin_2d_reaches_the_optimum() {
         let mut rng = ChaCha8Rng::seed_from_u64(2);
         let cfg = DeConfig::spot(2, 4000);
-        let r = de(&mut |x: &[f64]| rastrigin(x), &[-5.12; 2], &[5.12; 2], &cfg, &mut rng);
+        let r = de(
+            &mut |x: &[f64]| rastrigin(x),
+            &[-5.12; 2],
+            &[5.12; 2],
+            &cfg,
+            &mut rng,
+        );
         assert!(r.y < 1e-6, "{r:?}");
     }
 
