@@ -93,11 +93,13 @@ pub fn propose<R: Rng + ?Sized>(plan: &Plan, archive: &Archive, rng: &mut R) -> 
     let mut x = archive.x.clone();
     let cfg = KrigingConfig::from_plan(plan);
     // The constant liar's lie: the best mean over unique points of the model data.
-    let lie = {
-        let mut lied = archive.clone();
-        lied.y = y.iter().map(|v| Some(*v)).collect();
-        lied.best_mean().map(|b| b.mean)
-    };
+    let lie = (q > 1)
+        .then(|| {
+            let mut lied = archive.clone();
+            lied.y = y.iter().map(|v| Some(*v)).collect();
+            lied.best_mean().map(|b| b.mean)
+        })
+        .flatten();
     let mut out = Vec::with_capacity(q);
     for k in 0..q {
         let p = match Kriging::fit(&x, &y, &cfg, rng) {
