@@ -3,7 +3,8 @@
 //!
 //! Faithful parts:
 //! - uniform random initial population of NP members (no LHS), evaluated in order; the best is
-//!   the first member with the smallest value;
+//!   found with `≤`, so among equal values the last member (as in `de4_0.c`; the reference
+//!   note says "first", the code says otherwise);
 //! - per generation and member i: three distinct random indices r1, r2, r3 ≠ i (r1 is drawn
 //!   but unused by strategy 2, as in DEoptim); a random start component j; then the cyclic
 //!   run `trial_j = x_ij + F·(best_j − x_ij) + F·(x_r2,j − x_r3,j)`, continued while
@@ -25,7 +26,7 @@
 //! evaluate it in parallel: every random draw happens before the batch is handed over, hence
 //! the result depends only on the values returned, never on the order of evaluation.
 
-use super::{DeConfig, DeResult};
+use super::{BatchObjective, DeConfig, DeResult};
 use rand::{Rng, RngExt};
 
 /// `a` is at least as good as `b`: `a ≤ b`, NaN worst.
@@ -43,7 +44,7 @@ pub fn generations(fun_evals: usize, population: usize) -> usize {
 /// DE with a batch objective: `f(points, values)` must fill `values[i]` with the objective
 /// value of `points[i]`. See the module docs for the algorithm.
 pub fn de_batch<R: Rng + ?Sized>(
-    f: &mut dyn FnMut(&[Vec<f64>], &mut [f64]),
+    f: &mut BatchObjective<'_>,
     lower: &[f64],
     upper: &[f64],
     cfg: &DeConfig,
@@ -64,9 +65,10 @@ pub fn de_batch<R: Rng + ?Sized>(
     let mut val = vec![f64::NAN; np];
     f(&pop, &mut val);
     let mut evaluations = np;
+    // DEoptim scans with `≤`: among equal values the last member is the best.
     let mut ibest = 0;
     for i in 1..np {
-        if val[i] < val[ibest] || (val[ibest].is_nan() && !val[i].is_nan()) {
+        if no_worse(val[i], val[ibest]) {
             ibest = i;
         }
     }
