@@ -445,3 +445,27 @@ fn spotlang_run_fills_a_run_folder_and_resumes_it() {
         "{err}"
     );
 }
+
+#[test]
+fn short_seeded_runs_find_the_optimum_region() {
+    let mut branin = engine::box_plan("branin", &[-5.0, 0.0], &[10.0, 15.0], 30);
+    branin.control.model.reinterpolate = true;
+    let mut sphere = engine::box_plan("sphere", &[-5.0; 3], &[5.0; 3], 25);
+    sphere.control.model.reinterpolate = true;
+    for (plan, within) in [(branin, 0.45), (sphere, 0.25)] {
+        let dir = tempfile::tempdir().unwrap();
+        let out = run(
+            &plan,
+            dir.path(),
+            builtin(&plan).as_ref(),
+            Options::default(),
+        );
+        let (x, y) = out.best.expect("evaluations succeeded");
+        eprintln!("{}: best {y} at {x:?}", plan.experiment.objective);
+        assert!(
+            y < within,
+            "{}: best {y} at {x:?}",
+            plan.experiment.objective
+        );
+    }
+}
