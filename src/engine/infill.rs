@@ -8,7 +8,7 @@
 
 use super::archive::{Archive, same};
 use crate::design;
-use crate::optim::{self, DeConfig, SPOT_RETRIES, de};
+use crate::optim::{self, DeConfig, SPOT_RETRIES};
 use crate::plan::{OptimizerKind, Plan, VarType};
 use crate::surrogate::{Kriging, KrigingConfig};
 use rand::Rng;
@@ -54,14 +54,18 @@ fn search<R: Rng + ?Sized>(plan: &Plan, model: &Kriging, rng: &mut R) -> Vec<f64
     let target = plan.control.model.target;
     let oc = &plan.control.optimizer;
     let (lower, upper) = search_bounds(plan);
-    let mut f = |x: &[f64]| {
-        let v = model.infill(target, &repaired(plan, x));
-        if v.is_nan() { f64::INFINITY } else { v }
+    // Batch evaluation lets the model predict a whole DE generation at once (in parallel
+    // for large ones); points are repaired first, as the candidate will be.
+    let mut f = |pts: &[Vec<f64>], out: &mut [f64]| {
+        let fixed: Vec<Vec<f64>> = pts.iter().map(|p| repaired(plan, p)).collect();
+        for (o, v) in out.iter_mut().zip(model.infill_many(target, &fixed)) {
+            *o = if v.is_nan() { f64::INFINITY } else { v };
+        }
     };
     let mut best: Option<(Vec<f64>, f64)> = None;
     for _ in 0..oc.restarts.max(1) {
         let r = match oc.kind {
-            OptimizerKind::De => de(
+            OptimizerKind::De => optim::de_batch(
                 &mut f,
                 &lower,
                 &upper,
@@ -70,7 +74,7 @@ fn search<R: Rng + ?Sized>(plan: &Plan, model: &Kriging, rng: &mut R) -> Vec<f64
             ),
             // SPOT's optimLHD: the best point of one maximin LHD of `fun_evals` points.
             OptimizerKind::Lhd => {
-                optim::lhd_search(&mut f, &lower, &upper, oc.fun_evals, SPOT_RETRIES, rng)
+                optim::lhd_search_batch(&mut f, &lower, &upper, oc.fun_evals, SPOT_RETRIES, rng)
             }
         };
         let (x, y) = (r.x, r.y);
