@@ -13,7 +13,7 @@
 
 use spotlang::engine::{self, Options};
 use spotlang::objective::functions;
-use spotlang::plan::Plan;
+use spotlang::plan::{Plan, Target};
 use std::time::Instant;
 
 struct Problem {
@@ -38,10 +38,14 @@ fn hartmann_truth(x: &[f64]) -> f64 {
 fn problems() -> Vec<Problem> {
     let mut branin = engine::box_plan("branin", &[-5.0, 0.0], &[10.0, 15.0], 50);
     branin.control.design.size = 10;
+    // SPOT's buildKriging default for a deterministic objective (Chapter 11 turns it off
+    // for the noisy DDPG runs).
+    branin.control.model.reinterpolate = true;
     engine::refresh_budget(&mut branin);
 
     let mut hartmann = engine::box_plan("hartmann6", &[0.0; 6], &[1.0; 6], 100);
     hartmann.control.design.size = 20;
+    hartmann.control.model.reinterpolate = true;
     engine::refresh_budget(&mut hartmann);
 
     // Bounds are not stated by the baseline; [-2, 2]^6 is assumed (a common Rosenbrock box).
@@ -80,6 +84,31 @@ fn problems() -> Vec<Problem> {
     ]
 }
 
+/// Optional overrides from the environment, applied to every problem, for trying settings:
+/// `QUALITY_RESTARTS`, `QUALITY_INFILL_EVALS` (per dimension), `QUALITY_TARGET` (y|s|ei),
+/// `QUALITY_LAMBDA` (true|false), `QUALITY_REINTERPOLATE` (true|false).
+fn overrides(plan: &mut Plan) {
+    let get = |k: &str| std::env::var(k).ok();
+    if let Some(r) = get("QUALITY_RESTARTS").and_then(|v| v.parse().ok()) {
+        plan.control.optimizer.restarts = r;
+    }
+    if let Some(e) = get("QUALITY_INFILL_EVALS").and_then(|v| v.parse::<usize>().ok()) {
+        plan.control.optimizer.fun_evals = e * plan.dim();
+    }
+    match get("QUALITY_TARGET").as_deref() {
+        Some("y") => plan.control.model.target = Target::Y,
+        Some("s") => plan.control.model.target = Target::S,
+        Some("ei") => plan.control.model.target = Target::Ei,
+        _ => {}
+    }
+    if let Some(b) = get("QUALITY_LAMBDA").and_then(|v| v.parse().ok()) {
+        plan.control.model.use_lambda = b;
+    }
+    if let Some(b) = get("QUALITY_REINTERPOLATE").and_then(|v| v.parse().ok()) {
+        plan.control.model.reinterpolate = b;
+    }
+}
+
 fn median(v: &mut [f64]) -> f64 {
     v.sort_by(f64::total_cmp);
     let n = v.len();
@@ -106,6 +135,7 @@ fn main() {
         let mut walls = Vec::new();
         for seed in 1..=seeds {
             let mut plan = p.plan.clone();
+            overrides(&mut plan);
             plan.control.seed_spot = seed;
             plan.control.seed_fun = seed;
             let dir = tempfile::tempdir().expect("temporary folder");

@@ -469,3 +469,78 @@ fn short_seeded_runs_find_the_optimum_region() {
         );
     }
 }
+
+/// `spotlang run` killed with SIGKILL at several points, then rerun, ends with the journal of
+/// an uninterrupted run (a real process kill, not a simulated one).
+#[test]
+fn spotlang_run_killed_by_signal_resumes_identically() {
+    use std::process::{Command, Stdio};
+    let root = tempfile::tempdir().unwrap();
+    let spec = root.path().join("kill.toml");
+    std::fs::write(
+        &spec,
+        "[experiment]\nname = \"kill\"\nobjective = \"branin\"\n\n\
+         [tunevars.x1]\ntype = \"numeric\"\nlower = -5\nupper = 10\n\n\
+         [tunevars.x2]\ntype = \"numeric\"\nlower = 0\nupper = 15\n\n\
+         [control]\nfun_evals = 40\nseed_spot = 3\n\
+         design = { type = \"lhd\", size = 8 }\n",
+    )
+    .unwrap();
+    let bin = env!("CARGO_BIN_EXE_spotlang");
+    let run_to = |dir: &Path| {
+        Command::new(bin)
+            .arg("run")
+            .arg(&spec)
+            .arg("--out")
+            .arg(dir)
+            .arg("--quiet")
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .expect("spotlang starts")
+    };
+    let full = root.path().join("full");
+    let out = run_to(&full).wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let want = journal_of(&full);
+    assert_eq!(want.len(), 40);
+    let dir = root.path().join("killed");
+    let mut killed_early = 0;
+    for lines in [3usize, 12, 25] {
+        let mut child = run_to(&dir);
+        let t0 = std::time::Instant::now();
+        loop {
+            let n = std::fs::read_to_string(dir.join("journal.jsonl"))
+                .map(|t| t.lines().count())
+                .unwrap_or(0);
+            if n >= lines || t0.elapsed().as_secs() > 60 {
+                break;
+            }
+            if child.try_wait().unwrap().is_some() {
+                break;
+            }
+            std::thread::sleep(std::time::Duration::from_micros(200));
+        }
+        let finished_already = child.try_wait().unwrap().is_some();
+        let _ = child.kill();
+        let _ = child.wait();
+        let n = journal_of(&dir).len();
+        eprintln!(
+            "asked to kill at {lines} lines: {n} in the journal, exited first: {finished_already}"
+        );
+        killed_early += usize::from(!finished_already && n < want.len());
+    }
+    // The run takes long enough (30 Kriging fits) for the kills to land mid-run.
+    assert!(killed_early > 0, "no kill landed before the run finished");
+    let out = run_to(&dir).wait_with_output().unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert_eq!(journal_of(&dir), want);
+}
