@@ -1,3 +1,5 @@
 //! Integration tests: one module per area (see `Cargo.toml`: `autotests = false`).
 
+mod analysis;
+mod run_folder;
 mod smoke;

@@ -1,0 +1,220 @@
+//! Validation (best vs. default) and the comparison statistics against scipy.
+
+use crate::run_folder::{self, Toy};
+use spotlang::analysis::best::{best_by_mean, best_single, configurations};
+use spotlang::analysis::stats::{self, Dist, Options};
+use spotlang::analysis::validate;
+use spotlang::journal::{self, Phase, Status};
+use spotlang::value::Value;
+
+fn fixture() -> serde_json::Value {
+    let text = include_str!("fixtures/stats/stats.json");
+    serde_json::from_str(text).expect("the fixture is valid JSON")
+}
+
+fn close(got: f64, want: f64, rel: f64, what: &str) {
+    let tol = rel * want.abs().max(1e-12);
+    assert!((got - want).abs() <= tol, "{what}: got {got}, want {want}");
+}
+
+#[test]
+fn compare_agrees_with_scipy_on_every_fixture() {
+    let fx = fixture();
+    let cases = fx["cases"].as_array().expect("cases");
+    assert!(cases.len() >= 10);
+    for c in cases {
+        let name = c["name"].as_str().expect("name");
+        let nums = |k: &str| -> Vec<f64> {
+            c[k].as_array()
+                .expect("array")
+                .iter()
+                .map(|v| v.as_f64().expect("number"))
+                .collect()
+        };
+        let opts = Options {
+            alpha: c["alpha"].as_f64().expect("alpha"),
+            beta: c["beta"].as_f64().expect("beta"),
+            delta: c["delta"].as_f64(),
+            dist: if c["dist"] == "t" { Dist::T } else { Dist::Z },
+            paired: c["paired"].as_bool().expect("paired"),
+        };
+        let got = stats::compare(&nums("baseline"), &nums("candidate"), &opts)
+            .unwrap_or_else(|e| panic!("{name}: {e}"));
+        let json = serde_json::to_value(&got).expect("serializes");
+        let want = &c["expect"];
+        for key in [
+            "mean_diff",
+            "sd_diff",
+            "std_error",
+            "statistic",
+            "critical",
+            "cutoff",
+            "p_value",
+            "power",
+            "cohens_d",
+            "hedges_g",
+            "severity",
+            "sample_size",
+        ] {
+            let w = want[key].as_f64().expect("expected number");
+            let g = json[key]
+                .as_f64()
+                .unwrap_or_else(|| panic!("{name}: {key} missing"));
+            // p-values and powers near 0 are compared absolutely.
+            if w.abs() < 1e-6 {
+                assert!((g - w).abs() < 1e-12, "{name} {key}: {g} vs {w}");
+            } else {
+                close(g, w, 1e-8, &format!("{name} {key}"));
+            }
+        }
+        assert_eq!(json["decision"], want["decision"], "{name}");
+        assert!(json["n"].is_number(), "{name}: n");
+    }
+}
+
+#[test]
+fn noncentral_t_agrees_with_scipy() {
+    let fx = fixture();
+    for p in fx["noncentral_t"].as_array().expect("grid") {
+        let f = |k: &str| p[k].as_f64().expect("number");
+        let got = stats::noncentral_t_cdf(f("x"), f("df"), f("ncp"));
+        assert!(
+            (got - f("cdf")).abs() < 1e-10,
+            "nct({}, {}) at {}: {got} vs {}",
+            f("df"),
+            f("ncp"),
+            f("x"),
+            f("cdf")
+        );
+    }
+}
+
+#[test]
+fn best_single_and_best_by_mean() {
+    let plan = run_folder::plan(true);
+    let records = run_folder::tune_records(&plan);
+    let configs = configurations(&records);
+    // 4 design points + one new sequential point + one more; the re-proposed point is merged.
+    assert_eq!(configs.len(), 6);
+    let reproposed = configs
+        .iter()
+        .find(|c| c.x[0] == 1.0)
+        .expect("configuration 2");
+    assert_eq!(reproposed.evals, vec![1, 5, 10]);
+    let sigmoid = &configs[0];
+    assert_eq!((sigmoid.ys.len(), sigmoid.n_failed), (1, 1));
+
+    let single = best_single(&records).expect("some success");
+    let min = records
+        .iter()
+        .filter_map(|r| r.y)
+        .fold(f64::INFINITY, f64::min);
+    assert_eq!(single.y, min);
+
+    let best = best_by_mean(&records).expect("some success");
+    // (2.2 − 2)² with two replicates beats 1.9 with one? Compare with the means by hand.
+    let mean_of = |x0: f64| {
+        let ys: Vec<f64> = records
+            .iter()
+            .filter(|r| r.x[0] == x0)
+            .filter_map(|r| r.y)
+            .collect();
+        ys.iter().sum::<f64>() / ys.len() as f64
+    };
+    let expected = [1.0, 6.0, 2.2, 1.9]
+        .into_iter()
+        .min_by(|a, b| mean_of(*a).total_cmp(&mean_of(*b)))
+        .expect("non-empty");
+    assert_eq!(best.x[0], expected);
+    close(best.mean, mean_of(expected), 1e-15, "best mean");
+    assert_eq!(best.n_failed, 0);
+}
+
+#[test]
+fn validation_runs_pairs_seeds_and_resumes() {
+    let plan = run_folder::plan(true);
+    let tune = run_folder::tune_records(&plan);
+    let dir = tempfile::tempdir().expect("tempdir");
+    run_folder::write(dir.path(), &plan, &tune);
+    validate(&plan, dir.path(), &Toy, 3).expect("validation runs");
+
+    let path = dir.path().join("journal.jsonl");
+    let all = journal::read(&path).expect("journal");
+    let val: Vec<_> = all.iter().filter(|r| r.phase == Phase::Validate).collect();
+    assert_eq!(val.len(), 12);
+    let best = best_by_mean(&tune).expect("best");
+    let default_x = plan.default_x().expect("defaults");
+    for (i, r) in val.iter().enumerate() {
+        assert_eq!(r.eval, i);
+        assert_eq!(r.iteration, 0);
+        assert_eq!(r.seed, 13 + (i / 2) as u64, "common random numbers");
+        let (config, x) = if i % 2 == 0 {
+            ("tuned", &best.x)
+        } else {
+            ("default", &default_x)
+        };
+        assert_eq!(r.config.as_deref(), Some(config));
+        assert_eq!(&r.x, x);
+        assert_eq!(r.params["episodes"], Value::Int(100), "validation override");
+        assert_eq!(r.status, Status::Ok);
+    }
+    // Paired replicates differ only by the configuration: same seed → same noise term.
+    let noise = |r: &journal::Record| {
+        r.y.expect("ok") - (r.params["x1"].as_f64().expect("num") - 2.0).powi(2)
+    };
+    assert!((noise(val[0]) - noise(val[1])).abs() < 1e-12);
+
+    // Resume: cut the journal after the tuning records and three validation records.
+    let text = std::fs::read_to_string(&path).expect("journal");
+    let keep: Vec<&str> = text.lines().take(tune.len() + 3).collect();
+    let dir2 = tempfile::tempdir().expect("tempdir");
+    std::fs::write(dir2.path().join("journal.jsonl"), keep.join("\n") + "\n").expect("write");
+    validate(&plan, dir2.path(), &Toy, 1).expect("resumes");
+    let resumed = journal::read(&dir2.path().join("journal.jsonl")).expect("journal");
+    let strip = |v: &[journal::Record]| {
+        v.iter()
+            .map(|r| (r.phase, r.eval, r.seed, r.x.clone(), r.y, r.config.clone()))
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(strip(&resumed), strip(&all));
+    // A finished validation runs nothing more.
+    validate(&plan, dir2.path(), &Toy, 1).expect("no-op");
+    assert_eq!(
+        journal::read(&dir2.path().join("journal.jsonl"))
+            .expect("journal")
+            .len(),
+        all.len()
+    );
+}
+
+#[test]
+fn validation_refuses_missing_defaults_and_foreign_records() {
+    let mut plan = run_folder::plan(true);
+    let tune = run_folder::tune_records(&plan);
+    let dir = tempfile::tempdir().expect("tempdir");
+    run_folder::write(dir.path(), &plan, &tune);
+    validate(&plan, dir.path(), &Toy, 1).expect("runs");
+    // The same journal under another seed_start: records do not belong.
+    plan.validation.as_mut().expect("block").seed_start = 99;
+    let err = validate(&plan, dir.path(), &Toy, 1).expect_err("foreign records");
+    assert!(err.to_string().contains("does not belong"), "{err}");
+
+    let mut plan = run_folder::plan(true);
+    plan.dimensions[1].default = None;
+    let dir = tempfile::tempdir().expect("tempdir");
+    run_folder::write(dir.path(), &plan, &tune);
+    let err = validate(&plan, dir.path(), &Toy, 1).expect_err("no default");
+    assert!(err.to_string().contains("lr has no default"), "{err}");
+
+    // No validation block: nothing to do, nothing written.
+    let plan = run_folder::plan(false);
+    let dir = tempfile::tempdir().expect("tempdir");
+    run_folder::write(dir.path(), &plan, &tune);
+    validate(&plan, dir.path(), &Toy, 1).expect("no-op");
+    assert_eq!(
+        journal::read(&dir.path().join("journal.jsonl"))
+            .expect("journal")
+            .len(),
+        tune.len()
+    );
+}
