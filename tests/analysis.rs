@@ -158,11 +158,13 @@ fn validation_runs_pairs_seeds_and_resumes() {
         assert_eq!(r.params["episodes"], Value::Int(100), "validation override");
         assert_eq!(r.status, Status::Ok);
     }
-    // Paired replicates differ only by the configuration: same seed → same noise term.
-    let noise = |r: &journal::Record| {
-        r.y.expect("ok") - (r.params["x1"].as_f64().expect("num") - 2.0).powi(2)
-    };
-    assert!((noise(val[0]) - noise(val[1])).abs() < 1e-12);
+    // Each record's value is what the objective gives for its own params and seed.
+    for r in &val {
+        let y = spotlang::objective::Objective::evaluate(&Toy, &r.params, r.seed)
+            .expect("ok")
+            .y;
+        assert_eq!(r.y, Some(y));
+    }
 
     // Resume: cut the journal after the tuning records and three validation records.
     let text = std::fs::read_to_string(&path).expect("journal");

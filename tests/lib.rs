@@ -1,5 +1,6 @@
 //! Integration tests: one module per area (see `Cargo.toml`: `autotests = false`).
 
 mod analysis;
+mod report;
 mod run_folder;
 mod smoke;

@@ -171,7 +171,7 @@ pub fn plan(with_validation: bool) -> Plan {
     }
 }
 
-/// Deterministic and cheap: (x1 − 2)² + a seed- and episode-dependent term; fails for
+/// Deterministic and cheap: (x1 − 2)² + seed- and episode-dependent terms; fails for
 /// `act = sigmoid` with seed 2, panics never.
 pub struct Toy;
 
@@ -182,7 +182,10 @@ impl Objective for Toy {
         if p["act"].as_str() == Some("sigmoid") && seed == 2 {
             return Err(EvalError::Failed("sigmoid diverged".to_string()));
         }
-        let noise = ((seed * 7919) % 13) as f64 / 13.0 - 0.5;
+        // Shared by all configurations with the same seed, plus a configuration-specific part,
+        // so paired differences vary.
+        let noise =
+            ((seed * 7919) % 13) as f64 / 13.0 - 0.5 + 0.8 * (seed as f64 * (x1 + 1.3)).sin();
         Ok(Evaluation::value(
             (x1 - 2.0).powi(2) + noise + episodes / 1000.0,
         ))

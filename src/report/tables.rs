@@ -1,0 +1,211 @@
+//! The text report (`report.txt`, also what `spotlang run` prints at the end): the tuning
+//! result, the book's Table 11.2 (default vs. tuned) and Table 11.3 (the statistics).
+
+use super::summary::{Summary, ValidationSummary};
+use crate::analysis::stats::{fmt_g, fmt_p};
+use crate::value::{Params, Value};
+
+fn fmt_value(v: &Value) -> String {
+    match v {
+        Value::Num(x) => fmt_g(*x),
+        other => other.to_string(),
+    }
+}
+
+fn params_line(p: &Params) -> String {
+    p.iter()
+        .map(|(k, v)| format!("{k} = {}", fmt_value(v)))
+        .collect::<Vec<_>>()
+        .join(", ")
+}
+
+fn opt(v: Option<f64>) -> String {
+    v.map(fmt_g).unwrap_or_else(|| "–".to_string())
+}
+
+/// Left-aligned columns separated by two spaces, with a rule under the header.
+pub fn columns(rows: &[Vec<String>]) -> String {
+    let ncol = rows.iter().map(Vec::len).max().unwrap_or(0);
+    let widths: Vec<usize> = (0..ncol)
+        .map(|c| {
+            rows.iter()
+                .filter_map(|r| r.get(c))
+                .map(|s| s.chars().count())
+                .max()
+                .unwrap_or(0)
+        })
+        .collect();
+    let mut out = String::new();
+    for (i, r) in rows.iter().enumerate() {
+        let line: Vec<String> = r
+            .iter()
+            .enumerate()
+            .map(|(c, s)| format!("{s}{}", " ".repeat(widths[c] - s.chars().count())))
+            .collect();
+        out.push_str("  ");
+        out.push_str(line.join("  ").trim_end());
+        out.push('\n');
+        if i == 0 {
+            let total: usize = widths.iter().sum::<usize>() + 2 * ncol.saturating_sub(1);
+            out.push_str(&format!("  {}\n", "─".repeat(total)));
+        }
+    }
+    out
+}
+
+/// Table 11.2 rows: header, one row per variable, then mean and sd of the validation results.
+pub fn table_11_2_rows(v: &ValidationSummary) -> Vec<Vec<String>> {
+    let t = &v.table_11_2;
+    let mut rows = vec![vec![
+        "variable".to_string(),
+        "type".to_string(),
+        "transform".to_string(),
+        "default".to_string(),
+        "tuned".to_string(),
+    ]];
+    for r in &t.rows {
+        rows.push(vec![
+            r.variable.clone(),
+            r.var_type.clone(),
+            r.transform.clone(),
+            r.default.as_ref().map(fmt_value).unwrap_or("–".into()),
+            fmt_value(&r.tuned),
+        ]);
+    }
+    let blank = || vec![String::new(), String::new()];
+    let mut mean = vec!["validation mean".to_string()];
+    mean.extend(blank());
+    mean.push(opt(t.default.mean));
+    mean.push(opt(t.tuned.mean));
+    let mut sd = vec!["validation sd".to_string()];
+    sd.extend(blank());
+    sd.push(opt(t.default.sd));
+    sd.push(opt(t.tuned.sd));
+    let mut n = vec!["successful runs".to_string()];
+    n.extend(blank());
+    n.push(format!("{} (failed {})", t.default.n, t.default.failed));
+    n.push(format!("{} (failed {})", t.tuned.n, t.tuned.failed));
+    rows.extend([mean, sd, n]);
+    rows
+}
+
+/// Table 11.3 rows: statistic and value.
+pub fn table_11_3_rows(v: &ValidationSummary) -> Option<Vec<Vec<String>>> {
+    let t = v.table_11_3.as_ref()?;
+    let c = &t.comparison;
+    let row = |k: &str, v: String| vec![k.to_string(), v];
+    Some(vec![
+        row("statistic", "value".to_string()),
+        row("pairs n", fmt_g(c.n)),
+        row("mean difference x̄ (default − tuned)", fmt_g(c.mean_diff)),
+        row("sd of differences s_d", fmt_g(c.sd_diff)),
+        row("cut-off c = z₁₋α·s_d/√n", fmt_g(c.cutoff)),
+        row("p-value (H0: μ ≤ 0)", fmt_p(c.p_value)),
+        row(
+            "decision",
+            format!("{} at α = {}", c.decision.label(), fmt_g(c.alpha)),
+        ),
+        row(
+            "power at Δ",
+            match (c.delta, c.power) {
+                (Some(d), Some(p)) => format!("{} (Δ = {})", fmt_g(p), fmt_g(d)),
+                _ => "–".to_string(),
+            },
+        ),
+        row("Cohen's d", opt(c.cohens_d)),
+        row("Hedges' g", opt(c.hedges_g)),
+        row("severity at Δ", opt(c.severity)),
+        row(
+            &format!("sample size for β = {}", fmt_g(c.beta)),
+            c.sample_size
+                .map(|n| format!("{} per configuration", n.ceil()))
+                .unwrap_or("–".to_string()),
+        ),
+    ])
+}
+
+/// The whole text report.
+pub fn report_text(s: &Summary) -> String {
+    let mut out = format!(
+        "spotlang report: {} (objective {})\n\n",
+        s.experiment, s.objective
+    );
+    out.push_str(&format!(
+        "Tuning: {} of {} evaluations ({} failed), {} configurations, initial design {} \
+         evaluations; seed_spot {}, seed_fun {}\n",
+        s.evaluations,
+        s.budget,
+        s.failures,
+        s.configurations,
+        s.initial_evaluations,
+        s.seed_spot,
+        s.seed_fun
+    ));
+    match (&s.best_single, &s.best_x) {
+        (Some(b), Some(x)) => out.push_str(&format!(
+            "Best single evaluation: y = {} (evaluation {}, seed {})\n  {}\n",
+            fmt_g(b.y),
+            b.eval,
+            b.seed,
+            params_line(x)
+        )),
+        _ => out.push_str("Best single evaluation: none (no successful evaluation)\n"),
+    }
+    if let Some(b) = &s.best_mean {
+        out.push_str(&format!(
+            "Best configuration by mean: mean = {}, sd = {}, n = {}{}\n  {}\n",
+            fmt_g(b.mean),
+            opt(b.sd),
+            b.n,
+            if b.n_failed > 0 {
+                format!(" ({} failed)", b.n_failed)
+            } else {
+                String::new()
+            },
+            params_line(&b.x)
+        ));
+    }
+    match &s.validation {
+        None => out.push_str("\nNo validation block: no comparison with the defaults.\n"),
+        Some(v) => {
+            let overrides: Params = v.fixed.clone();
+            out.push_str(&format!(
+                "\nValidation: {} replicates each of the tuned and the default configuration, \
+                 seeds {}…{} (paired){}{}\n",
+                v.replicates,
+                v.seed_start,
+                v.seed_start + v.replicates.saturating_sub(1) as u64,
+                if overrides.is_empty() {
+                    String::new()
+                } else {
+                    format!(", with {}", params_line(&overrides))
+                },
+                if v.complete { "" } else { " — INCOMPLETE" }
+            ));
+            out.push_str("\nTable 11.2: default and tuned configuration\n");
+            out.push_str(&columns(&table_11_2_rows(v)));
+            match table_11_3_rows(v) {
+                Some(rows) => {
+                    out.push_str(
+                        "\nTable 11.3: default (baseline) vs. tuned (candidate), paired z test\n",
+                    );
+                    out.push_str(&columns(&rows));
+                    if let Some(t) = &v.table_11_3 {
+                        out.push_str(&format!("  {}\n", t.severity_statement));
+                    }
+                }
+                None => out.push_str(&format!(
+                    "\nTable 11.3: {}\n",
+                    v.note.as_deref().unwrap_or("not available")
+                )),
+            }
+        }
+    }
+    if !s.deviations.is_empty() {
+        out.push_str("\nDeviations from R's SPOT:\n");
+        for d in &s.deviations {
+            out.push_str(&format!("  - {d}\n"));
+        }
+    }
+    out
+}

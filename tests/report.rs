@@ -1,0 +1,262 @@
+//! The report of a hand-built run folder: every file, every table, every plot.
+
+use crate::run_folder::{self, Toy};
+use spotlang::analysis::validate;
+use spotlang::report::write_all;
+use std::path::Path;
+
+/// A run folder with tuning records (some failed) and, if asked, a finished validation.
+fn folder(with_validation: bool) -> tempfile::TempDir {
+    let plan = run_folder::plan(with_validation);
+    let dir = tempfile::tempdir().expect("tempdir");
+    run_folder::write(dir.path(), &plan, &run_folder::tune_records(&plan));
+    validate(&plan, dir.path(), &Toy, 2).expect("validation runs");
+    write_all(dir.path()).expect("report");
+    // `SPOTLANG_KEEP_REPORT=DIR cargo test report::` keeps the folders to look at.
+    if let Ok(keep) = std::env::var("SPOTLANG_KEEP_REPORT") {
+        let to = Path::new(&keep).join(if with_validation { "with" } else { "without" });
+        std::fs::create_dir_all(to.join("plots")).expect("keep dir");
+        for f in [
+            "results.csv",
+            "summary.json",
+            "report.txt",
+            "report.html",
+            "plan.json",
+        ] {
+            std::fs::copy(dir.path().join(f), to.join(f)).expect("copy");
+        }
+        for e in std::fs::read_dir(dir.path().join("plots")).expect("plots") {
+            let e = e.expect("entry");
+            std::fs::copy(e.path(), to.join("plots").join(e.file_name())).expect("copy");
+        }
+    }
+    dir
+}
+
+fn read(dir: &Path, name: &str) -> String {
+    std::fs::read_to_string(dir.join(name)).unwrap_or_else(|e| panic!("{name}: {e}"))
+}
+
+/// A minimal well-formedness check: every tag closes in order, attributes quoted.
+fn assert_well_formed_xml(text: &str, what: &str) {
+    let mut stack: Vec<String> = Vec::new();
+    let mut rest = text;
+    while let Some(i) = rest.find('<') {
+        rest = &rest[i + 1..];
+        let end = rest
+            .find('>')
+            .unwrap_or_else(|| panic!("{what}: unclosed tag"));
+        let tag = &rest[..end];
+        rest = &rest[end + 1..];
+        if tag.starts_with('?') || tag.starts_with('!') {
+            continue;
+        }
+        assert_eq!(
+            tag.matches('"').count() % 2,
+            0,
+            "{what}: unbalanced quotes in <{tag}>"
+        );
+        let name: String = tag
+            .trim_start_matches('/')
+            .chars()
+            .take_while(|c| !c.is_whitespace() && *c != '/')
+            .collect();
+        if tag.starts_with('/') {
+            assert_eq!(
+                stack.pop().as_deref(),
+                Some(name.as_str()),
+                "{what}: </{name}>"
+            );
+        } else if !tag.ends_with('/') {
+            stack.push(name);
+        }
+    }
+    assert!(stack.is_empty(), "{what}: unclosed {stack:?}");
+}
+
+/// Whether an SVG has a `<text>` element holding exactly `label` (plotters writes the content
+/// on its own line).
+fn has_text(svg: &str, label: &str) -> bool {
+    svg.contains(&format!(">\n{label}\n</text>")) || svg.contains(&format!(">{label}</text>"))
+}
+
+fn count(text: &str, needle: &str) -> usize {
+    text.matches(needle).count()
+}
+
+#[test]
+fn every_file_table_and_plot_of_a_validated_run() {
+    let dir = folder(true);
+    let d = dir.path();
+    for f in [
+        "results.csv",
+        "summary.json",
+        "report.txt",
+        "report.html",
+        "plots/progress.svg",
+        "plots/validation_boxplot.svg",
+        "plots/parallel_coordinates.svg",
+        "plots/severity.svg",
+    ] {
+        assert!(d.join(f).is_file(), "{f} missing");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(d, "summary.json")).expect("summary.json parses");
+    assert_eq!(summary["evaluations"], 12);
+    assert_eq!(summary["failures"], 2);
+    assert_eq!(summary["seed_spot"], 7);
+    assert!(summary["best_y"].is_number());
+    assert!(summary["best_x"]["act"].is_string(), "factor by level name");
+    assert!(
+        summary["best_x"]["lr"].as_f64().expect("lr") < 0.1,
+        "natural scale"
+    );
+    assert!(summary["best_mean"]["n"].as_u64().expect("n") >= 1);
+    let v = &summary["validation"];
+    assert_eq!(v["tuned"].as_array().expect("tuned").len(), 6);
+    assert_eq!(v["default"].as_array().expect("default").len(), 6);
+    let rows = v["table_11_2"]["rows"].as_array().expect("rows");
+    assert_eq!(rows.len(), 5);
+    assert_eq!(rows[2]["variable"], "gamma");
+    assert!((rows[2]["default"].as_f64().expect("gamma") - 0.99).abs() < 1e-12);
+    let t = &v["table_11_3"];
+    for key in [
+        "n",
+        "mean_diff",
+        "sd_diff",
+        "p_value",
+        "decision",
+        "cutoff",
+        "power",
+        "cohens_d",
+        "hedges_g",
+        "severity",
+        "sample_size",
+    ] {
+        assert!(!t[key].is_null(), "table_11_3.{key}");
+    }
+    // Default x1 = 0 vs tuned x1 near 2: the tuned configuration wins clearly.
+    assert!(t["mean_diff"].as_f64().expect("x̄") > 1.0);
+    assert_eq!(t["decision"], "reject");
+
+    let text = read(d, "report.txt");
+    for needle in [
+        "Table 11.2",
+        "Table 11.3",
+        "Best configuration by mean",
+        "severity",
+    ] {
+        assert!(text.contains(needle), "report.txt lacks {needle}:\n{text}");
+    }
+
+    let csv = read(d, "results.csv");
+    let lines: Vec<&str> = csv.lines().collect();
+    assert_eq!(lines.len(), 1 + 12 + 12);
+    let head: Vec<&str> = lines[0].split(',').collect();
+    assert_eq!(
+        &head[..8],
+        [
+            "phase",
+            "eval",
+            "iteration",
+            "config",
+            "seed",
+            "status",
+            "y",
+            "seconds"
+        ]
+    );
+    for name in ["x1", "lr", "gamma", "units", "act", "episodes", "error"] {
+        assert!(head.contains(&name), "column {name}");
+    }
+    let y = head.iter().position(|h| *h == "y").expect("y");
+    let failed: Vec<&&str> = lines.iter().filter(|l| l.contains(",failed,")).collect();
+    assert_eq!(failed.len(), 2);
+    for l in failed {
+        assert_eq!(l.split(',').nth(y), Some(""), "a failure has no value: {l}");
+    }
+
+    let progress = read(d, "plots/progress.svg");
+    let boxplot = read(d, "plots/validation_boxplot.svg");
+    let parallel = read(d, "plots/parallel_coordinates.svg");
+    let severity = read(d, "plots/severity.svg");
+    for (name, svg) in [
+        ("progress", &progress),
+        ("boxplot", &boxplot),
+        ("parallel", &parallel),
+        ("severity", &severity),
+    ] {
+        assert!(svg.contains("<svg"), "{name}");
+        assert_well_formed_xml(svg, name);
+    }
+    // Progress: one dot per successful evaluation, a cross per failure, labelled axes.
+    assert!(count(&progress, "<circle") >= 10);
+    assert!(progress.contains("evaluation (every replicate counted)"));
+    assert!(progress.contains("best so far"));
+    assert!(progress.contains("failed evaluation (2"));
+    // Boxplot: two filled boxes (plus outlines), both labels.
+    assert!(count(&boxplot, "<rect") >= 4);
+    assert!(boxplot.contains("default (n = 6)") && boxplot.contains("tuned (n = 6)"));
+    // Parallel coordinates: one polyline per configuration (6), plus best and default,
+    // axes labelled with natural values and factor levels.
+    assert!(
+        count(&parallel, "<polyline") >= 6 + 2,
+        "{}",
+        count(&parallel, "<polyline")
+    );
+    for label in [
+        "x1", "lr", "gamma", "units", "act", "swish", "sigmoid", "1e-5", "0.99", "mean y",
+    ] {
+        assert!(has_text(&parallel, label), "parallel axis label {label}");
+    }
+    assert!(parallel.contains("best by mean") && parallel.contains("rank by mean y"));
+    // Severity: both panels, labelled.
+    assert!(severity.contains("density of x̄") && severity.contains("discrepancy μ"));
+    assert!(severity.contains("power at Δ") && severity.contains("severity at Δ"));
+
+    let html = read(d, "report.html");
+    assert_eq!(count(&html, "<svg"), 4, "all four plots inlined");
+    assert!(
+        !html.contains("http://") || !html.contains("<script"),
+        "self-contained"
+    );
+    assert!(!html.contains("<script") && !html.contains("<link"));
+    assert!(html.contains("Table 11.2") && html.contains("Table 11.3"));
+    assert_well_formed_xml(html.trim_start_matches("<!DOCTYPE html>"), "report.html");
+}
+
+#[test]
+fn a_run_without_validation_has_no_validation_tables_or_plots() {
+    let dir = folder(false);
+    let d = dir.path();
+    assert!(d.join("plots/progress.svg").is_file());
+    assert!(d.join("plots/parallel_coordinates.svg").is_file());
+    assert!(!d.join("plots/validation_boxplot.svg").exists());
+    assert!(!d.join("plots/severity.svg").exists());
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(d, "summary.json")).expect("parses");
+    assert!(summary["validation"].is_null());
+    let text = read(d, "report.txt");
+    assert!(!text.contains("Table 11.3") && text.contains("No validation block"));
+    let html = read(d, "report.html");
+    assert_eq!(count(&html, "<svg"), 2);
+}
+
+#[test]
+fn report_is_a_pure_function_of_plan_and_journal() {
+    let dir = folder(true);
+    let d = dir.path();
+    let before: Vec<String> = ["summary.json", "report.html", "results.csv"]
+        .iter()
+        .map(|f| read(d, f))
+        .collect();
+    write_all(d).expect("again");
+    let after: Vec<String> = ["summary.json", "report.html", "results.csv"]
+        .iter()
+        .map(|f| read(d, f))
+        .collect();
+    assert_eq!(before, after);
+    // A missing plan is an error, not a panic.
+    let empty = tempfile::tempdir().expect("tempdir");
+    assert!(write_all(empty.path()).is_err());
+}
