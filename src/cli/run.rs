@@ -103,11 +103,14 @@ pub fn execute(
         engine::EngineError::Journal { .. } => RunError::Usage(e.to_string()),
         _ => RunError::Failed(e.to_string()),
     })?;
-    if plan.validation.is_some() {
-        crate::analysis::validate(plan, dir, objective.as_ref(), jobs)
-            .map_err(|e| RunError::Failed(format!("validation: {e}")))?;
-    }
+    // A failed validation still gets the report of the tuning it follows.
+    let validation = match plan.validation {
+        Some(_) => crate::analysis::validate(plan, dir, objective.as_ref(), jobs)
+            .map_err(|e| RunError::Failed(format!("validation: {e}"))),
+        None => Ok(()),
+    };
     crate::report::write_all(dir).map_err(|e| RunError::Failed(format!("report: {e}")))?;
+    validation?;
     Ok(outcome)
 }
 
