@@ -86,7 +86,7 @@ fn problems() -> Vec<Problem> {
 
 /// Optional overrides from the environment, applied to every problem, for trying settings:
 /// `QUALITY_RESTARTS`, `QUALITY_INFILL_EVALS` (per dimension), `QUALITY_TARGET` (y|s|ei),
-/// `QUALITY_LAMBDA` (true|false), `QUALITY_REINTERPOLATE` (true|false).
+/// `QUALITY_MLE_BUDGET` (likelihood evaluations per hyperparameter), `QUALITY_LAMBDA` (true|false), `QUALITY_REINTERPOLATE` (true|false).
 fn overrides(plan: &mut Plan) {
     let get = |k: &str| std::env::var(k).ok();
     if let Some(r) = get("QUALITY_RESTARTS").and_then(|v| v.parse().ok()) {
@@ -100,6 +100,9 @@ fn overrides(plan: &mut Plan) {
         Some("s") => plan.control.model.target = Target::S,
         Some("ei") => plan.control.model.target = Target::Ei,
         _ => {}
+    }
+    if let Some(b) = get("QUALITY_MLE_BUDGET").and_then(|v| v.parse().ok()) {
+        plan.control.model.budget_per_parameter = b;
     }
     if let Some(b) = get("QUALITY_LAMBDA").and_then(|v| v.parse().ok()) {
         plan.control.model.use_lambda = b;
