@@ -8,12 +8,13 @@
 //! - one Cholesky factor `Ψ = L Lᵀ` and two forward solves, `u₁ = L⁻¹1`, `u_y = L⁻¹y`; then
 //!   `1ᵀΨ⁻¹1 = |u₁|²`, `1ᵀΨ⁻¹y = u₁·u_y`, `σ̂² = |u_y − μ̂u₁|²/n`. No n×n inverse is formed, and
 //!   σ̂² is a sum of squares, so SPOT's "σ̂² < 0" branch cannot occur;
-//! - the squared per-dimension distances of all pairs are computed once per fit
+//! - the scaled coordinates are laid out once per fit for vectorized distance sums
 //!   ([`Distances`]); a likelihood evaluation allocates nothing (it reuses a [`Workspace`]).
 //!
 //! Penalties, in the reference's order (`penval = n·ln var(y) + 1e4`):
 //! - θ = 0 or θ/λ infinite → 1e4;
-//! - rcond(Ψ) < 1e-10 → `penval − log10(rcond)`. **rcond is estimated** as
+//! - rcond(Ψ) < 1e-10 → `penval − log10(rcond)`. Where the nugget alone proves rcond ≥ 1e-10
+//!   ([`rcond_lower_bound`]) the test passes without estimating; otherwise **rcond is estimated** as
 //!   `1 / (‖Ψ‖₁ · est‖Ψ⁻¹‖₁)` with Hager–Higham's 1-norm estimator (LAPACK `dlacn2`) driven by
 //!   Cholesky solves: the quantity R's `rcond` (LAPACK `dgecon` on an LU factor) estimates,
 //!   by the same estimator, at O(n²) per evaluation instead of an SVD. The ratio of extreme
@@ -29,32 +30,35 @@
 use super::linalg;
 use crate::plan::VarType;
 
-/// Squared per-dimension distances of every pair i > j, in the order `(1,0), (2,0), (2,1), …`,
-/// `k` values per pair; Hamming (0/1) for factor dimensions. Built once per fit.
+/// What the kernel distances are computed from: the scaled coordinates, dimension-major
+/// (`cols[l·n + i]`), and which dimensions are factors (Hamming distance). Built once per fit.
+///
+/// The squared distances are recomputed in every likelihood evaluation rather than stored:
+/// the stored tensor (k·n(n−1)/2 doubles, 2.1 MB at n = 300, k = 6) has to stream from memory
+/// each time, while the coordinates stay in L1 and the recomputation vectorizes. Measured
+/// (thread CPU time, loaded machine) at n = 300: Ψ in about 0.14 ms instead of 0.16 ms. The
+/// values are bit-identical either way.
 #[derive(Debug, Clone)]
 pub struct Distances {
     pub n: usize,
     pub k: usize,
-    pub d2: Vec<f64>,
+    pub cols: Vec<f64>,
+    pub factor: Vec<bool>,
 }
 
 impl Distances {
     /// `xs`: n rows of k scaled coordinates (row-major).
     pub fn new(xs: &[f64], n: usize, k: usize, types: &[VarType]) -> Distances {
-        let mut d2 = Vec::with_capacity(n * n.saturating_sub(1) / 2 * k);
-        for i in 1..n {
-            for j in 0..i {
-                for l in 0..k {
-                    let (a, b) = (xs[i * k + l], xs[j * k + l]);
-                    d2.push(if types.get(l) == Some(&VarType::Factor) {
-                        if a != b { 1.0 } else { 0.0 }
-                    } else {
-                        (a - b) * (a - b)
-                    });
-                }
+        let mut cols = vec![0.0; n * k];
+        for i in 0..n {
+            for l in 0..k {
+                cols[l * n + i] = xs[i * k + l];
             }
         }
-        Distances { n, k, d2 }
+        let factor = (0..k)
+            .map(|l| types.get(l) == Some(&VarType::Factor))
+            .collect();
+        Distances { n, k, cols, factor }
     }
 }
 
@@ -104,6 +108,8 @@ pub struct Likelihood {
     pub penalty: Option<Penalty>,
     pub mu: f64,
     pub sigma2: f64,
+    /// The rcond estimate, or the guaranteed lower bound where that sufficed (NaN where not
+    /// reached).
     pub rcond: f64,
 }
 
@@ -120,38 +126,105 @@ pub fn penalty_base(y: &[f64]) -> f64 {
     if lv.is_finite() { n * lv + 1e4 } else { 1e4 }
 }
 
-/// Fills `ws.psi` with Ψ (row-major, full) for linear-scale θ and λ; returns ‖Ψ‖₁.
+/// Fills `psi` with Ψ for linear-scale θ and λ: the lower triangle and diagonal, and the
+/// upper triangle too when `full` (the Cholesky factorization reads only the lower one).
+/// Returns ‖Ψ‖₁ (every entry is non-negative, so it is the largest column sum).
 pub fn build_psi(
     dist: &Distances,
     theta: &[f64],
     lambda: f64,
     psi: &mut [f64],
     colsum: &mut [f64],
+    full: bool,
+) -> f64 {
+    #[cfg(target_arch = "x86_64")]
+    if linalg::fast_kernels() {
+        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
+        return unsafe { build_psi_avx2(dist, theta, lambda, psi, colsum, full) };
+    }
+    build_psi_kernel(dist, theta, lambda, psi, colsum, full)
+}
+
+/// [`build_psi`] compiled for AVX2 (no fused operations: the same bits as the portable path).
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn build_psi_avx2(
+    dist: &Distances,
+    theta: &[f64],
+    lambda: f64,
+    psi: &mut [f64],
+    colsum: &mut [f64],
+    full: bool,
+) -> f64 {
+    build_psi_kernel(dist, theta, lambda, psi, colsum, full)
+}
+
+#[inline(always)]
+fn build_psi_kernel(
+    dist: &Distances,
+    theta: &[f64],
+    lambda: f64,
+    psi: &mut [f64],
+    colsum: &mut [f64],
+    full: bool,
 ) -> f64 {
     let (n, k) = (dist.n, dist.k);
     colsum.fill(0.0);
-    let mut p = 0;
     for i in 0..n {
-        for j in 0..i {
-            let d = &dist.d2[p * k..p * k + k];
-            let mut s = 0.0;
-            for l in 0..k {
-                s += theta[l] * d[l];
+        let row = &mut psi[i * n..i * n + i];
+        row.fill(0.0);
+        for (l, &t) in theta.iter().enumerate().take(k) {
+            let col = &dist.cols[l * n..l * n + i];
+            let xi = dist.cols[l * n + i];
+            if dist.factor[l] {
+                for (r, c) in row.iter_mut().zip(col) {
+                    *r += t * if *c != xi { 1.0 } else { 0.0 };
+                }
+            } else {
+                for (r, c) in row.iter_mut().zip(col) {
+                    let d = c - xi;
+                    *r += t * (d * d);
+                }
             }
-            let v = (-s).exp();
-            psi[i * n + j] = v;
-            psi[j * n + i] = v;
-            colsum[i] += v;
-            colsum[j] += v;
-            p += 1;
         }
+        linalg::exp_neg(row);
+        let mut s = 0.0;
+        for (c, v) in colsum[..i].iter_mut().zip(row.iter()) {
+            *c += v;
+            s += v;
+        }
+        colsum[i] += s;
         psi[i * n + i] = 1.0 + lambda;
+    }
+    if full {
+        for i in 0..n {
+            for j in 0..i {
+                psi[j * n + i] = psi[i * n + j];
+            }
+        }
     }
     let mut norm = 0.0f64;
     for c in colsum.iter() {
         norm = norm.max(c + 1.0 + lambda);
     }
     norm
+}
+
+/// A guaranteed lower bound of rcond₁(Ψ) = 1/(‖Ψ‖₁‖Ψ⁻¹‖₁), from the nugget alone: the kernel
+/// part of Ψ is positive semi-definite (Gaussian and Hamming kernels are), so every eigenvalue
+/// of Ψ is at least λ, less the round-off n·ε·‖Ψ‖₁ of the computed entries; and
+/// ‖Ψ⁻¹‖₁ ≤ √n·‖Ψ⁻¹‖₂. Where this bound is ≥ 1e-10, R's estimate (which never falls below
+/// the true rcond, the estimator under-estimating ‖Ψ⁻¹‖₁) passes the test too, so the
+/// estimator can be skipped without changing any decision. With SPOT's λ ≥ 1e-6 that holds
+/// up to n ≈ 450.
+pub fn rcond_lower_bound(n: usize, lambda: f64, norm1: f64) -> f64 {
+    let nf = n as f64;
+    let lmin = lambda - nf * f64::EPSILON * norm1;
+    if lmin > 0.0 {
+        lmin / (nf.sqrt() * norm1)
+    } else {
+        0.0
+    }
 }
 
 /// θ (linear) and λ from the parameter vector `[log10 θ_1..k, (log10 λ)]`.
@@ -199,10 +272,10 @@ pub fn evaluate(
     {
         return pen(1e4, Penalty::BadParameter, f64::NAN);
     }
-    let norm1 = build_psi(dist, theta, lambda, &mut ws.psi, &mut ws.colsum);
+    let norm1 = build_psi(dist, theta, lambda, &mut ws.psi, &mut ws.colsum, false);
     if !linalg::cholesky(&mut ws.psi, n) {
         // Rebuild Ψ (the failed factorization overwrote it) and follow R's order: rcond first.
-        build_psi(dist, theta, lambda, &mut ws.psi, &mut ws.colsum);
+        build_psi(dist, theta, lambda, &mut ws.psi, &mut ws.colsum, true);
         let m = nalgebra::DMatrix::from_row_slice(n, n, &ws.psi);
         let lu = m.clone().lu();
         let mut rcond = 0.0;
@@ -235,16 +308,19 @@ pub fn evaluate(
         return pen(penval - eig.log10(), Penalty::NotPositiveDefinite, rcond);
     }
     let l = &ws.psi;
-    let est = linalg::inv_norm1_estimate(
-        n,
-        &mut |b: &mut [f64]| linalg::chol_solve(l, n, b),
-        &mut ws.x,
-        &mut ws.xi,
-        &mut ws.z,
-    );
-    let mut rcond = 1.0 / (norm1 * est);
-    if rcond.is_nan() {
-        rcond = 0.0;
+    let mut rcond = rcond_lower_bound(n, lambda, norm1);
+    if rcond < 1e-10 {
+        let est = linalg::inv_norm1_estimate(
+            n,
+            &mut |b: &mut [f64]| linalg::chol_solve(l, n, b),
+            &mut ws.x,
+            &mut ws.xi,
+            &mut ws.z,
+        );
+        rcond = 1.0 / (norm1 * est);
+        if rcond.is_nan() {
+            rcond = 0.0;
+        }
     }
     if rcond < 1e-10 {
         return pen(penval - rcond.log10(), Penalty::IllConditioned, rcond);

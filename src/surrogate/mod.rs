@@ -23,10 +23,22 @@
 //! - where the best hyperparameters give no usable Ψ (SPOT: "buildKriging failed to produce a
 //!   valid correlation matrix"), λ is raised a decade at a time (from 1e-12 when the nugget is
 //!   off) until Ψ is well conditioned; [`Kriging::guard`] says so;
-//! - constant y (σ̂² = 0) yields a valid constant model with s = 0 (SPOT's likelihood is −∞);
-//! - EI guards, see [`ei`]; the likelihood's penalty base, see [`likelihood`].
-//! - The MLE's DE evaluates its population in parallel (rayon) for n ≥ 48: bit-identical to
-//!   the sequential order, because every evaluation is a pure function of its parameters.
+//!   should even λ = 1e6 not help (never seen), the model is the constant mean;
+//! - constant y (σ̂² = 0) yields a valid constant model with s = 0 (SPOT's likelihood is
+//!   n·ln 0 = −∞, penalized to 1e4 everywhere, and the final fit stops with that error);
+//! - y or x with NaN/Inf is refused ([`FitError::NonFinite`]): failures are imputed first (D5);
+//! - a non-finite variance (only from non-finite input) is reported as sd = 0;
+//! - EI guards, see [`ei`]; the likelihood's penalty base, rcond estimate and its exact
+//!   short-cut, see [`likelihood`];
+//! - Ψ's entries come from a vectorized exp accurate to a few ulp ([`linalg::exp_neg`]);
+//!   arguments beyond 708 give 3e-308 instead of a subnormal or 0.
+//!
+//! Performance (not a deviation): the MLE's DE evaluates its population in parallel (rayon)
+//! for n ≥ [`PARALLEL_MIN_N`]; bit-identical to the sequential order, because every evaluation
+//! is a pure function of its parameters and DE draws all random numbers before a generation
+//! is evaluated (tested). `RAYON_NUM_THREADS=1` turns it off. The kernels (blocked Cholesky,
+//! solves, exp) pick AVX2/FMA at run time, so the last bits of a fit may differ between
+//! machines with and without those instructions, never between runs on one machine.
 
 pub mod ei;
 pub mod likelihood;
@@ -38,8 +50,10 @@ use likelihood::{Distances, Workspace};
 use rand::Rng;
 use rayon::prelude::*;
 
-/// Below this many rows the MLE evaluates its population sequentially (threads cost more).
-pub const PARALLEL_MIN_N: usize = 48;
+/// Below this many rows the MLE evaluates its population sequentially: the benchmark's
+/// busiest-thread CPU time shows two threads gaining 1.8–2× from n = 150 on, but only
+/// 1.1–1.2× at n = 60, not worth a synchronization per generation.
+pub const PARALLEL_MIN_N: usize = 100;
 
 /// Settings of a Kriging fit, SPOT `modelControl`.
 #[derive(Debug, Clone, PartialEq)]
@@ -174,19 +188,28 @@ impl Kriging {
         let dist = &prep.dist;
         let use_lambda = cfg.use_lambda;
         let mut seq_ws = Workspace::new(n);
+        // One workspace per rayon thread, reused for the whole fit (a fresh n² buffer per
+        // task would cost more than it saves); each thread only ever locks its own slot.
+        let pool: Vec<std::sync::Mutex<Workspace>> = if parallel {
+            (0..rayon::current_num_threads().max(1))
+                .map(|_| std::sync::Mutex::new(Workspace::new(n)))
+                .collect()
+        } else {
+            Vec::new()
+        };
         let res = optim::de_batch(
             &mut |pts: &[Vec<f64>], out: &mut [f64]| {
                 if parallel {
-                    pts.par_iter()
-                        .zip(out.par_iter_mut())
-                        .with_min_len(2)
-                        .for_each_init(
-                            || Workspace::new(n),
-                            |ws, (p, o)| {
-                                *o = likelihood::evaluate(dist, y, p, use_lambda, penval, ws)
-                                    .neg_ln_like
-                            },
-                        );
+                    pts.par_iter().zip(out.par_iter_mut()).for_each(|(p, o)| {
+                        let slot = rayon::current_thread_index().unwrap_or(0) % pool.len();
+                        let mut ws = match pool[slot].lock() {
+                            Ok(g) => g,
+                            // A panic elsewhere poisoned it; the buffers are overwritten anyway.
+                            Err(e) => e.into_inner(),
+                        };
+                        *o = likelihood::evaluate(dist, y, p, use_lambda, penval, &mut ws)
+                            .neg_ln_like;
+                    });
                 } else {
                     for (p, o) in pts.iter().zip(out.iter_mut()) {
                         *o = likelihood::evaluate(dist, y, p, use_lambda, penval, &mut seq_ws)
@@ -309,8 +332,9 @@ impl Kriging {
                 };
                 s += self.theta[l] * d2;
             }
-            *p = (-s).exp();
+            *p = s;
         }
+        linalg::exp_neg(psi);
         let mean = self.mu + linalg::dot(psi, &self.alpha);
         let s2 = match &self.reinterp {
             Some(ri) => {
@@ -620,7 +644,7 @@ fn reinterpolation(
     let n = dist.n;
     let mut psi_b = vec![0.0; n * n];
     let mut colsum = vec![0.0; n];
-    likelihood::build_psi(dist, theta, lambda, &mut psi_b, &mut colsum);
+    likelihood::build_psi(dist, theta, lambda, &mut psi_b, &mut colsum, true);
     for i in 0..n {
         psi_b[i * n + i] = (psi_b[i * n + i] - lambda) + f64::EPSILON;
     }

@@ -1,0 +1,195 @@
+//! Speed benchmark of the surrogate (issue 3): Kriging fit + EI search for n = 30, 60, 150,
+//! 300 points in k = 6 dimensions, single-threaded, SPOT's settings (MLE by DE with
+//! 200·(k+1) likelihood evaluations; EI search by DE with 400·k = 2,400 surrogate
+//! evaluations). Prints fit seconds, predict-10k seconds, EI-search seconds and likelihood
+//! evaluations per second, then the fit with the MLE population evaluated in parallel.
+//!
+//! Run: `cargo bench --bench kriging` (add `-- --quick` for one repetition).
+//! Baselines (perf-baselines.md, one core): spotpython fit 0.11 / 0.22 / 4.6 / 40.4 s.
+
+use rand::SeedableRng;
+use rand_chacha::ChaCha8Rng;
+use spotlang::design;
+use spotlang::optim::{self, DeConfig};
+use spotlang::plan::{Target, VarType};
+use spotlang::surrogate::{Kriging, KrigingConfig};
+use std::hint::black_box;
+use std::time::Instant;
+
+const K: usize = 6;
+
+/// A smooth, anisotropic 6-D test function (Hartmann-like scale of activity per axis).
+fn objective(x: &[f64]) -> f64 {
+    x.iter()
+        .enumerate()
+        .map(|(i, v)| (i as f64 + 1.0) * (v - 0.3).powi(2) + 0.2 * (3.0 * v + i as f64).sin())
+        .sum()
+}
+
+/// CPU time of this thread in seconds (Linux `schedstat`), if available: under a loaded
+/// machine it is a steadier figure than wall time for the single-threaded parts.
+fn thread_cpu() -> Option<f64> {
+    let s = std::fs::read_to_string("/proc/thread-self/schedstat").ok()?;
+    let ns: f64 = s.split_whitespace().next()?.parse().ok()?;
+    Some(ns * 1e-9)
+}
+
+/// CPU seconds of every thread of the process, by thread id (Linux `schedstat`).
+fn threads_cpu() -> std::collections::HashMap<String, f64> {
+    let mut out = std::collections::HashMap::new();
+    if let Ok(dir) = std::fs::read_dir("/proc/self/task") {
+        for e in dir.flatten() {
+            let path = e.path().join("schedstat");
+            if let Some(ns) = std::fs::read_to_string(path).ok().and_then(|s| {
+                s.split_whitespace()
+                    .next()
+                    .and_then(|v| v.parse::<f64>().ok())
+            }) {
+                out.insert(e.file_name().to_string_lossy().into_owned(), ns * 1e-9);
+            }
+        }
+    }
+    out
+}
+
+/// The largest CPU time any one thread spent between two `threads_cpu` readings: on an idle
+/// machine with a core per thread, that is the wall time of a parallel section.
+fn critical_path(before: &std::collections::HashMap<String, f64>) -> f64 {
+    threads_cpu()
+        .iter()
+        .map(|(t, c)| c - before.get(t).copied().unwrap_or(0.0))
+        .fold(0.0, f64::max)
+}
+
+/// Runs `f`, returning its result, wall seconds and thread-CPU seconds (NaN if unknown).
+fn timed<T>(f: impl FnOnce() -> T) -> (T, f64, f64) {
+    let c0 = thread_cpu();
+    let t = Instant::now();
+    let out = f();
+    let wall = t.elapsed().as_secs_f64();
+    let cpu = match (c0, thread_cpu()) {
+        (Some(a), Some(b)) => b - a,
+        _ => f64::NAN,
+    };
+    (out, wall, cpu)
+}
+
+fn median(mut v: Vec<f64>) -> f64 {
+    v.sort_by(f64::total_cmp);
+    v[v.len() / 2]
+}
+
+fn main() {
+    let quick = std::env::args().any(|a| a == "--quick");
+    let reps = if quick { 1 } else { 3 };
+    let types = vec![VarType::Numeric; K];
+    let lower = vec![0.0; K];
+    let upper = vec![1.0; K];
+    let mut cfg = KrigingConfig::spot(types.clone());
+    cfg.reinterpolate = false; // the Chapter 11 setting
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let probes = design::uniform(&mut rng, &lower, &upper, &types, 10_000);
+
+    println!("Kriging speed, k = {K}, single-threaded unless noted; median of {reps} runs");
+    println!("wall seconds, and in brackets CPU seconds of the thread (steadier under load);");
+    println!("for the parallel fit the bracket is the busiest thread's CPU seconds (its wall time");
+    println!("on an idle machine), and seq/par compares CPU seconds sequential vs that");
+    println!(
+        "{:>5} {:>20} {:>20} {:>20} {:>12} {:>20} {:>9}",
+        "n", "fit s", "predict10k s", "EI-search s", "lik./CPU-s", "fit parallel s", "seq/par"
+    );
+    for n in [30usize, 60, 150, 300] {
+        let x = design::lhd(&mut rng, &lower, &upper, &types, n, 10, &[]);
+        let y: Vec<f64> = x.iter().map(|p| objective(p)).collect();
+        let mut t: [Vec<f64>; 8] = Default::default();
+        let mut evals = 0;
+        let mut model = None;
+        for r in 0..reps {
+            let (m, w, c) = timed(|| {
+                Kriging::fit_with(
+                    &x,
+                    &y,
+                    &cfg,
+                    &mut ChaCha8Rng::seed_from_u64(r as u64),
+                    Some(false),
+                )
+                .expect("benchmark data are valid")
+            });
+            t[0].push(w);
+            t[1].push(c);
+            evals = m.evaluations();
+
+            let (_, w, c) = timed(|| {
+                let mut acc = 0.0;
+                for p in &probes {
+                    let pr = m.predict(p);
+                    acc += pr.mean + pr.sd;
+                }
+                black_box(acc)
+            });
+            t[2].push(w);
+            t[3].push(c);
+
+            let (_, w, c) = timed(|| {
+                let de_cfg = DeConfig::spot(K, 400 * K);
+                black_box(optim::de(
+                    &mut |p: &[f64]| m.infill(Target::Ei, p),
+                    &lower,
+                    &upper,
+                    &de_cfg,
+                    &mut ChaCha8Rng::seed_from_u64(100 + r as u64),
+                ))
+            });
+            t[4].push(w);
+            t[5].push(c);
+
+            // Warm the pool so its threads exist before the reading.
+            rayon::broadcast(|_| black_box(0));
+            let before = threads_cpu();
+            let (mp, w, _) = timed(|| {
+                Kriging::fit_with(
+                    &x,
+                    &y,
+                    &cfg,
+                    &mut ChaCha8Rng::seed_from_u64(r as u64),
+                    Some(true),
+                )
+                .expect("benchmark data are valid")
+            });
+            t[6].push(w);
+            t[7].push(critical_path(&before));
+            assert_eq!(
+                mp.neg_ln_like().to_bits(),
+                m.neg_ln_like().to_bits(),
+                "parallel fit differs"
+            );
+            model = Some(m);
+        }
+        let m = model.expect("at least one repetition");
+        let v: Vec<f64> = t.into_iter().map(median).collect();
+        let cell = |w: f64, c: f64| format!("{w:.4} [{c:.4}]");
+        println!(
+            "{n:>5} {:>20} {:>20} {:>20} {:>12.0} {:>20} {:>8.2}x",
+            cell(v[0], v[1]),
+            cell(v[2], v[3]),
+            cell(v[4], v[5]),
+            evals as f64 / v[1],
+            cell(v[6], v[7]),
+            v[1] / v[7]
+        );
+        println!(
+            "      (NegLnLike {:.4}, log10 θ {:?}, log10 λ {:.3}, {} likelihood evaluations)",
+            m.neg_ln_like(),
+            m.log10_theta()
+                .iter()
+                .map(|t| (t * 100.0).round() / 100.0)
+                .collect::<Vec<_>>(),
+            m.log10_lambda(),
+            evals
+        );
+    }
+    println!(
+        "threads available to rayon: {}",
+        rayon::current_num_threads()
+    );
+}
