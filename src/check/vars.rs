@@ -1,6 +1,6 @@
 //! Tuned, fixed and relative variables.
 
-use super::{Cx, keys, objective, value_of};
+use super::{Cx, keys, objective};
 use crate::diagnostic as d;
 use crate::expr::{Expr, Func};
 use crate::objective::Schema;
@@ -281,13 +281,7 @@ fn factor(
     let mut levels: Vec<(Value, Span)> = Vec::new();
     let mut ok = true;
     for item in items {
-        let Some(v) = value_of(item) else {
-            cx.push(d::wrong_type(
-                "levels",
-                item.span,
-                "a string or number",
-                item.kind_name(),
-            ));
+        let Some(v) = cx.value("levels", item, "a string or number") else {
             ok = false;
             continue;
         };
@@ -323,15 +317,7 @@ fn factor(
     let find = |v: &Value| texts.iter().position(|l| *l == level_text(v));
     match t.get("default") {
         Some(node) => {
-            let Some(v) = value_of(node) else {
-                cx.push(d::wrong_type(
-                    "default",
-                    node.span,
-                    "one of the levels",
-                    node.kind_name(),
-                ));
-                return None;
-            };
+            let v = cx.value("default", node, "one of the levels")?;
             match find(&v) {
                 Some(i) => {
                     dim.default = Some(DefaultValue {
@@ -379,13 +365,7 @@ pub(super) fn fixed(
         return out;
     };
     for e in &table.entries {
-        let Some(v) = value_of(&e.value) else {
-            cx.push(d::wrong_type(
-                &e.key,
-                e.value.span,
-                "a number or string",
-                e.value.kind_name(),
-            ));
+        let Some(v) = cx.value(&e.key, &e.value, "a number or string") else {
             continue;
         };
         if let Some(s) = schema {
@@ -505,7 +485,13 @@ fn order(cx: &mut Cx, vars: Vec<(RelVar, Span, Span)>) -> Vec<RelVar> {
     out
 }
 
-/// A name may be tuned, fixed or relative, but only one of them.
+fn is_ident(s: &str) -> bool {
+    let mut chars = s.chars();
+    matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
+        && chars.all(|c| c.is_ascii_alphanumeric() || c == '_')
+}
+
+/// A name may be tuned, fixed or relative, but only one of them, and it must be an identifier.
 pub(super) fn declared_once(cx: &mut Cx, root: &Table) {
     let mut seen: Vec<(&str, Span, &str)> = Vec::new();
     for (key, kind) in [
@@ -517,6 +503,9 @@ pub(super) fn declared_once(cx: &mut Cx, root: &Table) {
             continue;
         };
         for e in &t.entries {
+            if !is_ident(&e.key) {
+                cx.push(d::invalid_name(&e.key, e.key_span));
+            }
             if let Some((_, first, first_kind)) = seen.iter().find(|(n, _, _)| *n == e.key) {
                 cx.push(d::declared_twice(
                     &e.key, e.key_span, *first, first_kind, kind,

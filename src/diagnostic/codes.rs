@@ -149,12 +149,14 @@ Fixed:
 [0, 1], a command timeout above 0, seeds at least 0).
 
 Wrong:
-    [validation.severity]
-    alpha = 5
+    [control.optimizer]
+    type = \"de\"
+    cr = 1.5
 
 Fixed:
-    [validation.severity]
-    alpha = 0.05
+    [control.optimizer]
+    type = \"de\"
+    cr = 0.5
 ";
     ValueNotPositive => "spotlang::value::not_positive", Error,
 "A count (evaluations, replicates, design size, population, …) must be at least 1.
@@ -258,6 +260,18 @@ Fixed:
     type = \"numeric\"
     lower = -5
     upper = 5
+";
+    VarInvalidName => "spotlang::var::invalid_name", Error,
+"Variable names are identifiers (letters, digits and `_`, not starting with a digit), so that
+expressions can refer to them and both syntaxes can write them.
+
+Wrong:
+    [tunevars.\"batch size\"]
+    type = \"integer\"
+
+Fixed:
+    [tunevars.batch_size]
+    type = \"integer\"
 ";
     VarDeclaredTwice => "spotlang::var::declared_twice", Error,
 "A name is declared as more than one of tuned, fixed and relative variable; each parameter
@@ -540,6 +554,18 @@ Wrong:
 Fixed:
     [validation]
     fixvars = { max_episodes = 100 }
+";
+    ValidationNoDefault => "spotlang::validation::no_default", Error,
+"The validation compares the tuned configuration with the default one, so every tuned variable
+needs a default: its own `default`, or the objective's (test functions have none).
+
+Wrong:
+    tune x1 : numeric [-5, 10]
+    validate { replicates = 10 }
+
+Fixed:
+    tune x1 : numeric [-5, 10] default 2.5
+    validate { replicates = 10 }
 ";
     CommandMissing => "spotlang::command::missing", Error,
 "`objective = \"command\"` runs an external program, which the spec must name.

@@ -193,11 +193,28 @@ impl miette::Diagnostic for View<'_> {
         if self.diag.labels.is_empty() {
             return None;
         }
-        let len = self.source.inner().len();
+        let text = self.source.inner().as_str();
+        let len = text.len();
+        // Spans from parsers may end mid-character (a one-byte caret before `é`) or past the
+        // end of input; widen them to character boundaries inside the text.
+        let floor = move |mut i: usize| {
+            i = i.min(len);
+            while !text.is_char_boundary(i) {
+                i -= 1;
+            }
+            i
+        };
+        let ceil = move |mut i: usize| {
+            i = i.min(len);
+            while !text.is_char_boundary(i) {
+                i += 1;
+            }
+            i
+        };
         Some(Box::new(self.diag.labels.iter().enumerate().map(
             move |(i, l)| {
-                let start = l.span.start.min(len);
-                let end = l.span.end.clamp(start, len);
+                let start = floor(l.span.start);
+                let end = ceil(l.span.end.max(start));
                 let span = miette::SourceSpan::from((start, end - start));
                 let text = (!l.text.is_empty()).then(|| l.text.clone());
                 if i == 0 {
@@ -428,6 +445,27 @@ pub fn no_tuned_variables(span: Span) -> Diag {
         .help("declare at least one `[tunevars.NAME]` (TOML) or `tune NAME : …` (.spot)")
 }
 
+pub fn invalid_name(name: &str, span: Span) -> Diag {
+    let fixed: String = name
+        .chars()
+        .map(|c| if c.is_ascii_alphanumeric() { c } else { '_' })
+        .collect();
+    let fixed = if fixed.starts_with(|c: char| c.is_ascii_digit()) || fixed.is_empty() {
+        format!("_{fixed}")
+    } else {
+        fixed
+    };
+    Diag::new(
+        Code::VarInvalidName,
+        format!("`{name}` is not a valid variable name"),
+    )
+    .label(
+        span,
+        "letters, digits and `_` only, not starting with a digit",
+    )
+    .help(format!("rename it, e.g. `{fixed}`"))
+}
+
 pub fn declared_twice(name: &str, span: Span, first: Span, first_kind: &str, kind: &str) -> Diag {
     Diag::new(
         Code::VarDeclaredTwice,
@@ -441,7 +479,10 @@ pub fn declared_twice(name: &str, span: Span, first: Span, first_kind: &str, kin
 pub fn bounds_missing(name: &str, span: Span, which: &str) -> Diag {
     Diag::new(
         Code::BoundsMissing,
-        format!("`{name}` needs a `{which}` bound"),
+        format!(
+            "`{name}` needs {} `{which}` bound",
+            if which == "upper" { "an" } else { "a" }
+        ),
     )
     .label(span, format!("no `{which}` given"))
     .help("integer and numeric variables need `lower` and `upper` (in the tuning scale)")
@@ -759,6 +800,19 @@ pub fn validation_not_fixed(name: &str, span: Span) -> Diag {
     .help(format!(
         "validation may only change fixed variables; add `{name}` to the experiment's fixvars"
     ))
+}
+
+pub fn validation_no_default(span: Span, missing: &[&str]) -> Diag {
+    Diag::new(
+        Code::ValidationNoDefault,
+        format!(
+            "the validation compares against the default configuration, but {} {} no default",
+            list(missing),
+            if missing.len() == 1 { "has" } else { "have" }
+        ),
+    )
+    .label(span, "needs a default for every tuned variable")
+    .help("give each tuned variable a `default` (natural scale), or drop the validation block")
 }
 
 pub fn command_missing(span: Span) -> Diag {

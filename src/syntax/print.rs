@@ -215,7 +215,8 @@ pub fn to_spot(doc: &Doc) -> Result<String, PrintError> {
                                 } else {
                                     c.key.as_str()
                                 };
-                                spot_entry(&mut out, key, c, "    ", true)?;
+                                let quote_all = c.key == "command" || c.key == "env";
+                                spot_entry(&mut out, key, c, "    ", quote_all)?;
                             }
                             let _ = writeln!(out, "{ind}}}");
                         } else {
@@ -254,8 +255,7 @@ pub fn to_spot(doc: &Doc) -> Result<String, PrintError> {
                 }
             }
             "control" | "validation" => {
-                sep(&mut out, 4);
-                out.push('\n');
+                sep(&mut out, if e.key == "control" { 4 } else { 5 });
                 comments(&mut out, &e.comments, ind);
                 let kw = if e.key == "control" {
                     "control"
@@ -378,7 +378,11 @@ fn spot_entry(
                     NodeKind::Table(_) => {
                         Err(format!("`{key}.{}` nests too deep for one line", x.key))
                     }
-                    _ => Ok(format!("{} = {}", x.key, spot_value(&x.value, quote_all)?)),
+                    _ => Ok(format!(
+                        "{} = {}",
+                        spot_key(&x.key),
+                        spot_value(&x.value, quote_all)?
+                    )),
                 })
                 .collect();
             let inner = inner?;
@@ -390,7 +394,12 @@ fn spot_entry(
             trailing(out, &e.trailing);
         }
         _ => {
-            let _ = write!(out, "{ind}{key} = {}", spot_value(&e.value, quote_all)?);
+            let _ = write!(
+                out,
+                "{ind}{} = {}",
+                spot_key(key),
+                spot_value(&e.value, quote_all)?
+            );
             trailing(out, &e.trailing);
         }
     }
@@ -413,6 +422,10 @@ fn spot_value(n: &Node, quote_all: bool) -> Result<String, PrintError> {
     })
 }
 
+fn spot_key(k: &str) -> String {
+    if is_ident(k) { k.to_string() } else { quote(k) }
+}
+
 fn is_ident(s: &str) -> bool {
     let mut chars = s.chars();
     matches!(chars.next(), Some(c) if c.is_ascii_alphabetic() || c == '_')
@@ -427,6 +440,7 @@ fn spot_word_or_quote(s: &str) -> String {
         && s != "true"
         && s != "false"
         && number_literal(s).is_none()
+        && !s.contains('#')
         && SpotParser::parse(Rule::expr_only, s).is_ok();
     if bare { s.to_string() } else { quote(s) }
 }
