@@ -389,6 +389,17 @@ pub fn compare(
         let se = pooled * (1.0 / a + 1.0 / b).sqrt();
         (harmonic, m1 - m2, pooled, se, a + b - 2.0)
     };
+    // Differences that agree to rounding (common random numbers with additive noise) have a
+    // spread of a few ulps, not a real one: treat it as zero instead of dividing by it.
+    let scale = baseline
+        .iter()
+        .chain(candidate)
+        .fold(0.0f64, |m, v| m.max(v.abs()));
+    let (sd_diff, std_error) = if sd_diff <= 1e-12 * scale {
+        (0.0, 0.0)
+    } else {
+        (sd_diff, std_error)
+    };
     let test = Test {
         mean_diff,
         std_error,
@@ -447,9 +458,9 @@ impl Comparison {
     pub fn severity_statement(&self) -> String {
         let Some((delta, sev)) = self.delta.zip(self.severity) else {
             return format!(
-                "{} (p = {}); no relevant difference Δ given, so no severity at Δ",
+                "{} ({}); no relevant difference Δ given, so no severity at Δ",
                 self.decision.label(),
-                fmt_p(self.p_value)
+                p_clause(self.p_value)
             );
         };
         match self.decision {
@@ -590,6 +601,16 @@ pub fn fmt_g(v: f64) -> String {
     }
 }
 
+/// "p = 0.0123" or "p < 1e-16".
+pub fn p_clause(p: f64) -> String {
+    let f = fmt_p(p);
+    if f.starts_with('<') {
+        format!("p {f}")
+    } else {
+        format!("p = {f}")
+    }
+}
+
 /// A p-value: 4 significant digits, "< 1e-16" below double precision's resolution.
 pub fn fmt_p(p: f64) -> String {
     if p < 1e-16 {
@@ -643,6 +664,11 @@ mod tests {
         };
         let c = compare(&[2.0, 2.0, 2.0], &[1.0, 1.0, 1.0], &o).unwrap();
         assert_eq!(c.sd_diff, 0.0);
+        // Equal differences up to rounding count as no spread.
+        let b = [20.4, 8.0, -2.8];
+        let c2 = compare(&b, &[0.3, -12.1, -22.9], &o).unwrap();
+        assert_eq!(c2.sd_diff, 0.0);
+        assert_eq!(c2.std_error, 0.0);
         assert!(c.decision.rejected());
         assert_eq!(c.p_value, 0.0);
         assert_eq!(c.cohens_d, None);

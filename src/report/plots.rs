@@ -347,7 +347,7 @@ pub fn box_stats(values: &[f64]) -> Option<BoxStats> {
 /// Tuned vs. default validation results: a box per configuration, every replicate as a dot,
 /// the mean as a diamond, paired replicates joined by thin lines, failures counted.
 pub fn validation_boxplot(samples: &Samples, title: &str) -> Result<String, ReportError> {
-    render(700, 520, |root| {
+    render(760, 540, |root| {
         let arms = [
             ("default", &samples.default, samples.default_done, DEFAULT),
             ("tuned", &samples.tuned, samples.tuned_done, TUNED),
@@ -373,7 +373,7 @@ pub fn validation_boxplot(samples: &Samples, title: &str) -> Result<String, Repo
         let mut chart = ChartBuilder::on(root)
             .caption(title, font(20))
             .margin(15)
-            .x_label_area_size(45)
+            .x_label_area_size(60)
             .y_label_area_size(75)
             .build_cartesian_2d(-0.6f64..1.6f64, lo..hi)?;
         chart
@@ -455,18 +455,13 @@ pub fn validation_boxplot(samples: &Samples, title: &str) -> Result<String, Repo
                 anchored(14, HPos::Center, VPos::Center),
             ))?;
         }
-        // A small key for the marks.
-        let (w, _) = root.dim_in_pixel();
-        let kx = w as i32 - 250;
+        // A small key for the marks, under the category labels.
+        let (w, h) = root.dim_in_pixel();
         root.draw(&Text::new(
-            "box: quartiles, median; whiskers: 1.5 IQR;",
-            (kx, 52),
-            font(12),
-        ))?;
-        root.draw(&Text::new(
-            "◇ mean; ○ outlier; grey lines pair seeds",
-            (kx, 68),
-            font(12),
+            "box: quartiles and median; whiskers: most extreme values within 1.5 IQR; \
+             ◇ mean; ○ outlier; grey lines join replicates with the same seed",
+            (w as i32 / 2, h as i32 - 14),
+            anchored(11, HPos::Center, VPos::Center).color(&RGBColor(80, 80, 80)),
         ))?;
         Ok(())
     })
