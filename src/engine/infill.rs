@@ -16,21 +16,6 @@ use rand::Rng;
 /// Proposals tried before giving up on finding a non-duplicate random replacement (D9).
 const REPLACEMENT_TRIES: usize = 100;
 
-/// The search box of the surrogate optimizer: the tuning bounds, widened by ±0.5 on integer
-/// and factor dimensions so the edge levels get a full level's share of the box (D4).
-pub fn search_bounds(plan: &Plan) -> (Vec<f64>, Vec<f64>) {
-    plan.dimensions
-        .iter()
-        .map(|d| {
-            if d.var_type == VarType::Numeric {
-                (d.lower, d.upper)
-            } else {
-                (d.lower - 0.5, d.upper + 0.5)
-            }
-        })
-        .unzip()
-}
-
 /// A point, repaired (rounded and clamped, D3/D4), as the plan stores and compares them.
 fn repaired(plan: &Plan, x: &[f64]) -> Vec<f64> {
     let mut v = x.to_vec();
@@ -53,7 +38,9 @@ pub fn random_point<R: Rng + ?Sized>(plan: &Plan, rng: &mut R) -> Vec<f64> {
 fn search<R: Rng + ?Sized>(plan: &Plan, model: &Kriging, rng: &mut R) -> Vec<f64> {
     let target = plan.control.model.target;
     let oc = &plan.control.optimizer;
-    let (lower, upper) = search_bounds(plan);
+    let (l, u) = plan.bounds();
+    let types: Vec<VarType> = plan.dimensions.iter().map(|d| d.var_type).collect();
+    let (lower, upper) = optim::search_bounds(&l, &u, &types);
     // Batch evaluation lets the model predict a whole DE generation at once (in parallel
     // for large ones); points are repaired first, as the candidate will be.
     let mut f = |pts: &[Vec<f64>], out: &mut [f64]| {

@@ -30,7 +30,6 @@ pub mod run_dir;
 
 pub use archive::{Archive, BestMean};
 pub use box_plan::{box_plan, refresh_budget};
-pub use infill::search_bounds;
 pub use run_dir::{Prepared, RunDirError, RunStatus, State, Termination};
 
 use crate::design;
