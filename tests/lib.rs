@@ -1,8 +1,12 @@
 //! Integration tests: one module per area (see `Cargo.toml`: `autotests = false`).
 
+mod analysis;
 mod cli_front;
 mod diagnostics;
+mod engine;
 mod fuzz_parsers;
 mod numerics;
+mod report;
+mod run_folder;
 mod smoke;
 mod specs;
