@@ -260,3 +260,216 @@ fn report_is_a_pure_function_of_plan_and_journal() {
     let empty = tempfile::tempdir().expect("tempdir");
     assert!(write_all(empty.path()).is_err());
 }
+
+const NOISY_BRANIN: &str = r#"
+[experiment]
+name = "branin-validated"
+objective = "branin_noisy"
+
+[tunevars.x1]
+type = "numeric"
+lower = -5
+upper = 10
+default = 0
+
+[tunevars.x2]
+type = "numeric"
+lower = 0
+upper = 15
+default = 5
+
+[fixvars]
+noise_sd = 2
+
+[control]
+fun_evals = 30
+noise = true
+replicates = 2
+design = { type = "lhd", size = 6, replicates = 2 }
+model = { type = "kriging", target = "ei" }
+optimizer = { type = "de", fun_evals = "100 * dim" }
+
+[validation]
+replicates = 5
+fixvars = { noise_sd = 3 }
+severity = { alpha = 0.05, beta = 0.2, delta = 5 }
+"#;
+
+fn spotlang(args: &[&str]) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_spotlang"))
+        .args(args)
+        .output()
+        .expect("spotlang starts")
+}
+
+/// `spotlang run` of a spec with a validation block: tuning, validation, every table and
+/// plot, the HTML report; then `report` redraws the same, and `validate` resumes a cut
+/// validation to the same records.
+#[test]
+fn spotlang_run_with_validation_produces_every_table_and_plot() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let spec = tmp.path().join("branin.toml");
+    std::fs::write(&spec, NOISY_BRANIN).expect("write spec");
+    let out = tmp.path().join("run");
+    let (spec_s, out_s) = (spec.to_str().expect("utf-8"), out.to_str().expect("utf-8"));
+    let r = spotlang(&["run", spec_s, "--out", out_s, "-q"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    for f in [
+        "results.csv",
+        "summary.json",
+        "report.txt",
+        "report.html",
+        "plots/progress.svg",
+        "plots/validation_boxplot.svg",
+        "plots/parallel_coordinates.svg",
+        "plots/severity.svg",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&out, "summary.json")).expect("parses");
+    assert_eq!(summary["evaluations"], 30);
+    let v = &summary["validation"];
+    assert_eq!(v["complete"], true);
+    assert_eq!(v["table_11_2"]["rows"][0]["default"].as_f64(), Some(0.0));
+    assert!(v["table_11_3"]["p_value"].is_number());
+    let journal = spotlang::journal::read(&out.join("journal.jsonl")).expect("journal");
+    let val: Vec<_> = journal
+        .iter()
+        .filter(|r| r.phase == spotlang::journal::Phase::Validate)
+        .collect();
+    assert_eq!(val.len(), 10);
+    // Validation seeds start above every tuning seed (D8).
+    let max_tune_seed = journal
+        .iter()
+        .filter(|r| r.phase == spotlang::journal::Phase::Tune)
+        .map(|r| r.seed)
+        .max()
+        .expect("tuning records");
+    assert!(val.iter().all(|r| r.seed > max_tune_seed));
+    let text = read(&out, "report.txt");
+    assert!(
+        text.contains("Table 11.2") && text.contains("Table 11.3"),
+        "{text}"
+    );
+
+    // `spotlang report` redraws the same files.
+    let before = read(&out, "summary.json");
+    let html_before = read(&out, "report.html");
+    std::fs::remove_dir_all(out.join("plots")).expect("rm plots");
+    let r = spotlang(&["report", out_s]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(read(&out, "summary.json"), before);
+    assert_eq!(read(&out, "report.html"), html_before);
+    assert!(String::from_utf8_lossy(&r.stdout).contains("Table 11.3"));
+
+    // Cut the validation in the middle; `spotlang validate` finishes it identically.
+    let lines: Vec<String> = read(&out, "journal.jsonl")
+        .lines()
+        .map(String::from)
+        .collect();
+    let cut = lines.len() - 7;
+    std::fs::write(out.join("journal.jsonl"), lines[..cut].join("\n") + "\n").expect("cut");
+    let r = spotlang(&["validate", out_s]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    assert_eq!(read(&out, "summary.json"), before);
+}
+
+/// `spotlang compare --format json` on two files agrees with scipy (a fixture case).
+#[test]
+fn spotlang_compare_agrees_with_scipy() {
+    let fx: serde_json::Value =
+        serde_json::from_str(include_str!("fixtures/stats/stats.json")).expect("fixture");
+    let tmp = tempfile::tempdir().expect("tempdir");
+    for case in fx["cases"].as_array().expect("cases") {
+        let name = case["name"].as_str().expect("name");
+        let write = |key: &str, csv: bool| {
+            let nums: Vec<String> = case[key]
+                .as_array()
+                .expect("array")
+                .iter()
+                .map(|v| format!("{}", v.as_f64().expect("number")))
+                .collect();
+            let path = tmp.path().join(format!("{name}-{key}.txt"));
+            let body = if csv {
+                // A results.csv-like file: the y column is taken.
+                let mut s = String::from("eval,y,label\n");
+                for (i, n) in nums.iter().enumerate() {
+                    s.push_str(&format!("{i},{n},x\n"));
+                }
+                s
+            } else {
+                nums.join("\n") + "\n"
+            };
+            std::fs::write(&path, body).expect("write");
+            path
+        };
+        let (b, c) = (write("baseline", false), write("candidate", true));
+        let alpha = case["alpha"].to_string();
+        let beta = case["beta"].to_string();
+        let delta = case["delta"].to_string();
+        let mut args = vec![
+            "compare",
+            b.to_str().expect("utf-8"),
+            c.to_str().expect("utf-8"),
+            "--alpha",
+            &alpha,
+            "--beta",
+            &beta,
+            "--delta",
+            &delta,
+            "--format",
+            "json",
+        ];
+        if case["dist"] == "t" {
+            args.push("--t");
+        }
+        if case["paired"] == false {
+            args.push("--unpaired");
+        }
+        let r = spotlang(&args);
+        assert!(
+            r.status.success(),
+            "{name}: {}",
+            String::from_utf8_lossy(&r.stderr)
+        );
+        let got: serde_json::Value = serde_json::from_slice(&r.stdout).expect("json output");
+        for key in [
+            "mean_diff",
+            "sd_diff",
+            "p_value",
+            "cutoff",
+            "power",
+            "cohens_d",
+            "hedges_g",
+            "severity",
+            "sample_size",
+        ] {
+            let (g, w) = (
+                got[key].as_f64().unwrap_or(f64::NAN),
+                case["expect"][key].as_f64().expect("expected"),
+            );
+            let ok = if w.abs() < 1e-6 {
+                (g - w).abs() < 1e-12
+            } else {
+                ((g - w) / w).abs() < 1e-8
+            };
+            assert!(ok, "{name} {key}: {g} vs {w}");
+        }
+        assert_eq!(got["decision"], case["expect"]["decision"], "{name}");
+    }
+    // Unequal lengths cannot be paired: a data error (exit 1), with a message.
+    let a = tmp.path().join("a.txt");
+    let b = tmp.path().join("b.txt");
+    std::fs::write(&a, "1\n2\n3\n").expect("write");
+    std::fs::write(&b, "1\n2\n").expect("write");
+    let r = spotlang(&[
+        "compare",
+        a.to_str().expect("utf-8"),
+        b.to_str().expect("utf-8"),
+    ]);
+    assert_eq!(r.status.code(), Some(1));
+    assert!(String::from_utf8_lossy(&r.stderr).contains("equal length"));
+    let r = spotlang(&["compare", "/nonexistent/a", "/nonexistent/b"]);
+    assert_eq!(r.status.code(), Some(2));
+}

@@ -868,7 +868,11 @@ pub fn severity(c: &Comparison, title: &str) -> Result<String, ReportError> {
             return message(
                 root,
                 title,
-                "the differences have zero spread: no sampling distribution to draw",
+                &format!(
+                    "every paired difference equals x̄ = {} (s_d = 0): no sampling distribution \
+                     to draw; the severity of \"μ > μ'\" is 1 below x̄ and 0 above",
+                    fmt_g(c.mean_diff)
+                ),
             );
         }
         let delta = c.delta;
