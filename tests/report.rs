@@ -2,6 +2,7 @@
 
 use crate::run_folder::{self, Toy};
 use spotlang::analysis::validate;
+use spotlang::objective::Objective;
 use spotlang::report::write_all;
 use std::path::Path;
 
@@ -472,4 +473,53 @@ fn spotlang_compare_agrees_with_scipy() {
     assert!(String::from_utf8_lossy(&r.stderr).contains("equal length"));
     let r = spotlang(&["compare", "/nonexistent/a", "/nonexistent/b"]);
     assert_eq!(r.status.code(), Some(2));
+}
+
+/// Fails the default configuration (x1 = 0) on seed 14; otherwise as [`Toy`].
+struct FailsOnce;
+
+impl spotlang::objective::Objective for FailsOnce {
+    fn evaluate(
+        &self,
+        p: &spotlang::value::Params,
+        seed: u64,
+    ) -> Result<spotlang::objective::Evaluation, spotlang::objective::EvalError> {
+        if p["x1"].as_f64() == Some(0.0) && seed == 14 {
+            panic!("default diverged on seed 14");
+        }
+        Toy.evaluate(p, seed)
+    }
+}
+
+#[test]
+fn failed_validation_runs_are_failures_not_numbers() {
+    let plan = run_folder::plan(true);
+    let dir = tempfile::tempdir().expect("tempdir");
+    let d = dir.path();
+    run_folder::write(d, &plan, &run_folder::tune_records(&plan));
+    validate(&plan, d, &FailsOnce, 1).expect("validation goes on after a failure");
+    write_all(d).expect("report");
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(d, "summary.json")).expect("parses");
+    let v = &summary["validation"];
+    assert_eq!(v["default_failures"], 1);
+    assert_eq!(v["tuned_failures"], 0);
+    assert!(
+        v["default"][1].is_null(),
+        "replicate 1 of the default failed"
+    );
+    assert_eq!(v["table_11_2"]["default"]["n"], 5);
+    // The pair with the failure is left out of the paired statistics.
+    assert_eq!(v["table_11_3"]["n"], 5);
+    let boxplot = read(d, "plots/validation_boxplot.svg");
+    assert!(has_text(&boxplot, "default (n = 5, 1 failed)"));
+    let csv = read(d, "results.csv");
+    let row = csv
+        .lines()
+        .find(|l| l.starts_with("validate,3,"))
+        .expect("validation eval 3 (default, replicate 1)");
+    assert!(
+        row.contains(",failed,,") && row.contains("panicked"),
+        "{row}"
+    );
 }

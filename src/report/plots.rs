@@ -373,7 +373,7 @@ pub fn validation_boxplot(samples: &Samples, title: &str) -> Result<String, Repo
         let mut chart = ChartBuilder::on(root)
             .caption(title, font(20))
             .margin(15)
-            .x_label_area_size(60)
+            .x_label_area_size(75)
             .y_label_area_size(75)
             .build_cartesian_2d(-0.6f64..1.6f64, lo..hi)?;
         chart
@@ -457,12 +457,19 @@ pub fn validation_boxplot(samples: &Samples, title: &str) -> Result<String, Repo
         }
         // A small key for the marks, under the category labels.
         let (w, h) = root.dim_in_pixel();
-        root.draw(&Text::new(
-            "box: quartiles and median; whiskers: most extreme values within 1.5 IQR; \
-             ◇ mean; ○ outlier; grey lines join replicates with the same seed",
-            (w as i32 / 2, h as i32 - 14),
-            anchored(11, HPos::Center, VPos::Center).color(&RGBColor(80, 80, 80)),
-        ))?;
+        for (i, line) in [
+            "box: quartiles and median; whiskers: most extreme values within 1.5 IQR",
+            "◇ mean; ○ outlier; grey lines join the replicates that share a seed",
+        ]
+        .iter()
+        .enumerate()
+        {
+            root.draw(&Text::new(
+                line.to_string(),
+                (w as i32 / 2, h as i32 - 30 + 16 * i as i32),
+                anchored(11, HPos::Center, VPos::Center).color(&RGBColor(80, 80, 80)),
+            ))?;
+        }
         Ok(())
     })
 }
@@ -563,7 +570,7 @@ fn dimension_axis(d: &Dimension) -> Axis {
     let ends = [(d.lower, axis.pos(d.lower)), (d.upper, axis.pos(d.upper))];
     if d.var_type != VarType::Factor {
         for (x, p) in ends {
-            if axis.ticks.iter().all(|(q, _)| (q - p).abs() > 0.06) {
+            if axis.ticks.iter().all(|(q, _)| (q - p).abs() > 0.08) {
                 axis.ticks.push((p, fmt_g(d.transform.apply(x))));
             }
         }
