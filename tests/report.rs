@@ -2,7 +2,6 @@
 
 use crate::run_folder::{self, Toy};
 use spotlang::analysis::validate;
-use spotlang::objective::Objective;
 use spotlang::report::write_all;
 use std::path::Path;
 
