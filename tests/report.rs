@@ -259,6 +259,16 @@ fn report_is_a_pure_function_of_plan_and_journal() {
     // A missing plan is an error, not a panic.
     let empty = tempfile::tempdir().expect("tempdir");
     assert!(write_all(empty.path()).is_err());
+    // A plan without any evaluation yet (a run killed at once) still gets a report.
+    let fresh = tempfile::tempdir().expect("tempdir");
+    run_folder::write(fresh.path(), &run_folder::plan(true), &[]);
+    write_all(fresh.path()).expect("report of an empty journal");
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(fresh.path(), "summary.json")).expect("parses");
+    assert_eq!(summary["evaluations"], 0);
+    assert!(summary["best_y"].is_null());
+    assert!(read(fresh.path(), "report.txt").contains("none (no successful evaluation)"));
+    assert!(fresh.path().join("plots/progress.svg").is_file());
 }
 
 const NOISY_BRANIN: &str = r#"

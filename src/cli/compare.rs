@@ -19,6 +19,14 @@ pub enum Format {
 /// results.csv), or `--column NAME`, or else the last column whose cells are all numbers.
 /// Empty and NA cells (failed evaluations) are skipped and reported on stderr.
 #[derive(Debug, clap::Args)]
+#[command(
+    after_help = "Input files: numbers one per line (blank lines and lines starting with \
+`#` skipped), or a CSV file with a header, from which the column `y` is read (e.g. a run's \
+results.csv), or the column named by --column, or else the last column whose cells are all \
+numbers. Empty and NA cells (failed evaluations) are skipped. The files pair line by line \
+unless --unpaired. d_i = baseline_i − candidate_i: smaller is better, so a positive mean \
+difference favours the candidate."
+)]
 pub struct Args {
     /// File with the baseline sample (e.g. the default configuration's results).
     pub baseline: PathBuf,
