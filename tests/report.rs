@@ -243,6 +243,21 @@ fn a_run_without_validation_has_no_validation_tables_or_plots() {
 }
 
 #[test]
+fn a_validation_without_defaults_says_why_it_cannot_run() {
+    let mut plan = run_folder::plan(true);
+    plan.dimensions[0].default = None;
+    let dir = tempfile::tempdir().expect("tempdir");
+    run_folder::write(dir.path(), &plan, &run_folder::tune_records(&plan));
+    assert!(validate(&plan, dir.path(), &Toy, 1).is_err());
+    write_all(dir.path()).expect("the report is still written");
+    let text = read(dir.path(), "report.txt");
+    assert!(
+        text.contains("the validation cannot run: x1 has no default"),
+        "{text}"
+    );
+}
+
+#[test]
 fn report_is_a_pure_function_of_plan_and_journal() {
     let dir = folder(true);
     let d = dir.path();

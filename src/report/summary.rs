@@ -210,7 +210,23 @@ fn validation_summary(
         dist: Dist::Z,
         paired: true,
     };
-    let (table_11_3, note) = if samples.is_empty() {
+    let no_default: Vec<&str> = plan
+        .dimensions
+        .iter()
+        .filter(|d| d.default.is_none())
+        .map(|d| d.name.as_str())
+        .collect();
+    let (table_11_3, note) = if samples.is_empty() && !no_default.is_empty() {
+        (
+            None,
+            Some(format!(
+                "the validation cannot run: {} {} no default, so there is no default \
+                 configuration to compare with",
+                no_default.join(", "),
+                if no_default.len() == 1 { "has" } else { "have" }
+            )),
+        )
+    } else if samples.is_empty() {
         (None, Some("the validation has not run yet".to_string()))
     } else {
         match stats::compare(&base, &cand, &opts) {
