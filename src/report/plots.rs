@@ -143,7 +143,11 @@ pub fn progress(steps: &[Step], initial: usize, title: &str) -> Result<String, R
     render(900, 520, |root| {
         let ok: Vec<f64> = steps.iter().filter_map(|s| s.y).collect();
         if ok.is_empty() {
-            return message(root, title, "no successful evaluation to plot");
+            return message(
+                root,
+                title,
+                &format!("no successful evaluation to plot ({} failed)", steps.len()),
+            );
         }
         let n = steps.iter().map(|s| s.k).max().unwrap_or(1) as f64;
         let x = -0.0..n + 1.0;
@@ -803,12 +807,20 @@ pub fn parallel_coordinates(input: &ParallelInput) -> Result<String, ReportError
             anchored(13, HPos::Left, VPos::Center),
         ))?;
         root.draw(&Text::new(
-            format!("good ({})", fmt_g(best_mean)),
+            if ok.is_empty() {
+                "good".to_string()
+            } else {
+                format!("good ({})", fmt_g(best_mean))
+            },
             (bx + 24, bt + 4),
             anchored(12, HPos::Left, VPos::Center),
         ))?;
         root.draw(&Text::new(
-            format!("poor ({})", fmt_g(worst_mean)),
+            if ok.is_empty() {
+                "poor".to_string()
+            } else {
+                format!("poor ({})", fmt_g(worst_mean))
+            },
             (bx + 24, bb - 4),
             anchored(12, HPos::Left, VPos::Center),
         ))?;
