@@ -146,7 +146,11 @@ pub fn progress(steps: &[Step], initial: usize, title: &str) -> Result<String, R
             return message(
                 root,
                 title,
-                &format!("no successful evaluation to plot ({} failed)", steps.len()),
+                &if steps.is_empty() {
+                    "no evaluation yet".to_string()
+                } else {
+                    format!("no successful evaluation to plot ({} failed)", steps.len())
+                },
             );
         }
         let n = steps.iter().map(|s| s.k).max().unwrap_or(1) as f64;
