@@ -143,7 +143,15 @@ pub fn progress(steps: &[Step], initial: usize, title: &str) -> Result<String, R
     render(900, 520, |root| {
         let ok: Vec<f64> = steps.iter().filter_map(|s| s.y).collect();
         if ok.is_empty() {
-            return message(root, title, "no successful evaluation to plot");
+            return message(
+                root,
+                title,
+                &if steps.is_empty() {
+                    "no evaluation yet".to_string()
+                } else {
+                    format!("no successful evaluation to plot ({} failed)", steps.len())
+                },
+            );
         }
         let n = steps.iter().map(|s| s.k).max().unwrap_or(1) as f64;
         let x = -0.0..n + 1.0;
@@ -373,7 +381,7 @@ pub fn validation_boxplot(samples: &Samples, title: &str) -> Result<String, Repo
         let mut chart = ChartBuilder::on(root)
             .caption(title, font(20))
             .margin(15)
-            .x_label_area_size(60)
+            .x_label_area_size(75)
             .y_label_area_size(75)
             .build_cartesian_2d(-0.6f64..1.6f64, lo..hi)?;
         chart
@@ -457,12 +465,19 @@ pub fn validation_boxplot(samples: &Samples, title: &str) -> Result<String, Repo
         }
         // A small key for the marks, under the category labels.
         let (w, h) = root.dim_in_pixel();
-        root.draw(&Text::new(
-            "box: quartiles and median; whiskers: most extreme values within 1.5 IQR; \
-             ◇ mean; ○ outlier; grey lines join replicates with the same seed",
-            (w as i32 / 2, h as i32 - 14),
-            anchored(11, HPos::Center, VPos::Center).color(&RGBColor(80, 80, 80)),
-        ))?;
+        for (i, line) in [
+            "box: quartiles and median; whiskers: most extreme values within 1.5 IQR",
+            "◇ mean; ○ outlier; grey lines join the replicates that share a seed",
+        ]
+        .iter()
+        .enumerate()
+        {
+            root.draw(&Text::new(
+                line.to_string(),
+                (w as i32 / 2, h as i32 - 30 + 16 * i as i32),
+                anchored(11, HPos::Center, VPos::Center).color(&RGBColor(80, 80, 80)),
+            ))?;
+        }
         Ok(())
     })
 }
@@ -563,7 +578,7 @@ fn dimension_axis(d: &Dimension) -> Axis {
     let ends = [(d.lower, axis.pos(d.lower)), (d.upper, axis.pos(d.upper))];
     if d.var_type != VarType::Factor {
         for (x, p) in ends {
-            if axis.ticks.iter().all(|(q, _)| (q - p).abs() > 0.06) {
+            if axis.ticks.iter().all(|(q, _)| (q - p).abs() > 0.08) {
                 axis.ticks.push((p, fmt_g(d.transform.apply(x))));
             }
         }
@@ -796,12 +811,20 @@ pub fn parallel_coordinates(input: &ParallelInput) -> Result<String, ReportError
             anchored(13, HPos::Left, VPos::Center),
         ))?;
         root.draw(&Text::new(
-            format!("good ({})", fmt_g(best_mean)),
+            if ok.is_empty() {
+                "good".to_string()
+            } else {
+                format!("good ({})", fmt_g(best_mean))
+            },
             (bx + 24, bt + 4),
             anchored(12, HPos::Left, VPos::Center),
         ))?;
         root.draw(&Text::new(
-            format!("poor ({})", fmt_g(worst_mean)),
+            if ok.is_empty() {
+                "poor".to_string()
+            } else {
+                format!("poor ({})", fmt_g(worst_mean))
+            },
             (bx + 24, bb - 4),
             anchored(12, HPos::Left, VPos::Center),
         ))?;
@@ -868,7 +891,11 @@ pub fn severity(c: &Comparison, title: &str) -> Result<String, ReportError> {
             return message(
                 root,
                 title,
-                "the differences have zero spread: no sampling distribution to draw",
+                &format!(
+                    "every paired difference equals x̄ = {} (s_d = 0): no sampling distribution \
+                     to draw; the severity of \"μ > μ'\" is 1 below x̄ and 0 above",
+                    fmt_g(c.mean_diff)
+                ),
             );
         }
         let delta = c.delta;
