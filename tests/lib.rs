@@ -1,3 +1,4 @@
 //! Integration tests: one module per area (see `Cargo.toml`: `autotests = false`).
 
+mod command;
 mod smoke;

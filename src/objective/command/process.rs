@@ -1,0 +1,491 @@
+//! One running program: its three pipes, the threads that drain them, and how it is stopped.
+//!
+//! Every pipe is served by its own thread so that nothing the program does can block the
+//! caller: a program that never reads its stdin cannot stall a write, one that never writes
+//! cannot stall a read (the caller waits on a channel with a deadline), and stderr is drained
+//! continuously so a chatty program never fills its pipe. Each program runs in its own process
+//! group, and stopping it kills the whole group, so a shell wrapper's children go with it.
+
+use super::protocol::{self, BadReply};
+use crate::objective::{EvalError, Evaluation};
+use crate::plan::CommandMode;
+use std::collections::VecDeque;
+use std::fs::File;
+use std::io::{BufRead, BufReader, Read, Write};
+use std::path::PathBuf;
+use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
+use std::sync::{Arc, Mutex};
+use std::thread;
+use std::time::{Duration, Instant};
+
+/// Longest stdout line accepted (a reply with a large `info`); longer is garbage.
+const MAX_LINE: u64 = 16 << 20;
+/// Stderr lines remembered for failure reasons, and how many of them a reason quotes.
+const TAIL_KEPT: usize = 20;
+const TAIL_QUOTED: usize = 4;
+const TAIL_LINE_CHARS: usize = 200;
+/// How long a program that closed its stdout may take to exit before it is killed.
+const EXIT_GRACE: Duration = Duration::from_secs(2);
+/// How long to wait for the last stderr bytes of a program that has exited.
+const STDERR_GRACE: Duration = Duration::from_millis(500);
+
+/// Everything needed to start the program, resolved once when the objective is built.
+#[derive(Debug, Clone)]
+pub struct Launch {
+    pub program: PathBuf,
+    pub args: Vec<String>,
+    pub cwd: PathBuf,
+    pub env: Vec<(String, String)>,
+    pub log_dir: Option<PathBuf>,
+    pub mode: CommandMode,
+}
+
+impl Launch {
+    /// The program as the user wrote it, for messages.
+    pub fn display(&self) -> String {
+        self.program.display().to_string()
+    }
+}
+
+/// What the stdout thread hands over.
+enum Line {
+    Text(String),
+    TooLong,
+    Closed,
+}
+
+/// A failed request, and whether the program survived it in a usable state.
+#[derive(Debug)]
+pub struct Failure {
+    pub error: EvalError,
+    /// False when the program was killed or has exited: it must not be asked again.
+    pub alive: bool,
+}
+
+type Log = Option<Arc<Mutex<File>>>;
+
+/// A started program.
+pub struct Process {
+    /// Pool slot, 1-based: names the stderr log file and is exported as `SPOTLANG_WORKER`.
+    pub slot: usize,
+    child: Child,
+    stdin: Option<Sender<String>>,
+    stdout: Receiver<Line>,
+    stderr_tail: Arc<Mutex<VecDeque<String>>>,
+    stderr_done: Receiver<()>,
+    log: Log,
+    reaped: bool,
+}
+
+impl Process {
+    pub fn spawn(launch: &Launch, slot: usize) -> std::io::Result<Process> {
+        let mut cmd = Command::new(&launch.program);
+        cmd.args(&launch.args)
+            .current_dir(&launch.cwd)
+            .env("PYTHONUNBUFFERED", "1")
+            .env("SPOTLANG_WORKER", slot.to_string())
+            .env(
+                "SPOTLANG_MODE",
+                match launch.mode {
+                    CommandMode::Worker => "worker",
+                    CommandMode::PerEval => "per-eval",
+                },
+            )
+            .envs(launch.env.iter().map(|(k, v)| (k, v)))
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped());
+        sys::own_group(&mut cmd);
+        let mut child = cmd.spawn()?;
+        let log = launch.log_dir.as_ref().and_then(|dir| {
+            std::fs::OpenOptions::new()
+                .create(true)
+                .append(true)
+                .open(dir.join(format!("worker-{slot}.stderr")))
+                .ok()
+                .map(|f| Arc::new(Mutex::new(f)))
+        });
+        note(&log, &format!("process {} started", child.id()));
+        let stdin = child.stdin.take().map(writer);
+        let stdout = match child.stdout.take() {
+            Some(out) => reader(out),
+            None => {
+                let (tx, rx) = mpsc::channel();
+                let _ = tx.send(Line::Closed);
+                rx
+            }
+        };
+        let stderr_tail = Arc::new(Mutex::new(VecDeque::new()));
+        let (done_tx, stderr_done) = mpsc::channel();
+        if let Some(err) = child.stderr.take() {
+            drain_stderr(err, log.clone(), stderr_tail.clone(), done_tx);
+        }
+        Ok(Process {
+            slot,
+            child,
+            stdin,
+            stdout,
+            stderr_tail,
+            stderr_done,
+            log,
+            reaped: false,
+        })
+    }
+
+    /// Sends request `id` and waits for its reply until `deadline`. `once` closes stdin right
+    /// after the request (per-eval mode), so the program sees end of input after one line.
+    pub fn ask(
+        &mut self,
+        id: u64,
+        seed: u64,
+        line: &str,
+        deadline: Option<(Instant, f64)>,
+        once: bool,
+    ) -> Result<Evaluation, Failure> {
+        note(&self.log, &format!("request {id} (seed {seed})"));
+        if let Some(tx) = &self.stdin {
+            // A send error means the writer thread met a closed pipe: the program has gone,
+            // which the stdout side reports with its exit status.
+            let _ = tx.send(line.to_string());
+        }
+        if once {
+            self.stdin = None;
+        }
+        let result = self.await_reply(id, deadline);
+        if let Err(f) = &result {
+            note(&self.log, &format!("request {id} failed: {}", f.error));
+        }
+        result
+    }
+
+    fn await_reply(
+        &mut self,
+        id: u64,
+        deadline: Option<(Instant, f64)>,
+    ) -> Result<Evaluation, Failure> {
+        loop {
+            let msg = match deadline {
+                Some((at, secs)) => {
+                    let left = at.saturating_duration_since(Instant::now());
+                    match self.stdout.recv_timeout(left) {
+                        Ok(m) => m,
+                        Err(RecvTimeoutError::Timeout) => {
+                            self.kill();
+                            return Err(Failure {
+                                error: EvalError::Timeout(secs),
+                                alive: false,
+                            });
+                        }
+                        Err(RecvTimeoutError::Disconnected) => Line::Closed,
+                    }
+                }
+                None => self.stdout.recv().unwrap_or(Line::Closed),
+            };
+            match msg {
+                Line::Text(s) if s.trim().is_empty() => continue,
+                Line::Text(s) => {
+                    return protocol::parse_reply(&s, id).map_err(
+                        |BadReply { error, desynced }| {
+                            if desynced {
+                                self.kill();
+                            }
+                            Failure {
+                                error,
+                                alive: !desynced,
+                            }
+                        },
+                    );
+                }
+                Line::TooLong => {
+                    self.kill();
+                    return Err(Failure {
+                        error: EvalError::Failed(format!(
+                            "garbage on stdout: a line longer than {} MiB",
+                            MAX_LINE >> 20
+                        )),
+                        alive: false,
+                    });
+                }
+                Line::Closed => {
+                    let (status, by_itself) = self.finish(EXIT_GRACE);
+                    let what = match (by_itself, status) {
+                        (false, _) => format!(
+                            "program closed its stdout without replying to request {id} \
+                             (killed it)"
+                        ),
+                        (true, Some(st)) => exit_reason(st, id),
+                        (true, None) => format!("program vanished before replying to request {id}"),
+                    };
+                    return Err(Failure {
+                        error: EvalError::Failed(format!("{what}{}", self.stderr_excerpt())),
+                        alive: false,
+                    });
+                }
+            }
+        }
+    }
+
+    /// Waits up to `grace` for the program to exit by itself, then kills what is left of its
+    /// group and reaps it. Returns the exit status and whether the exit came unforced.
+    pub fn finish(&mut self, grace: Duration) -> (Option<ExitStatus>, bool) {
+        if self.reaped {
+            return (None, false);
+        }
+        let by_itself = sys::exits_within(&mut self.child, grace);
+        // Children the program left behind go too; the leader is not reaped yet, so its pid
+        // (the group id) cannot have been reused.
+        sys::kill_group(&self.child);
+        let _ = self.child.kill();
+        let status = self.child.wait().ok();
+        self.reaped = true;
+        let _ = self.stderr_done.recv_timeout(STDERR_GRACE);
+        (status, by_itself)
+    }
+
+    /// Closes stdin: a well-behaved worker exits at end of input.
+    pub fn close_stdin(&mut self) {
+        self.stdin = None;
+    }
+
+    /// Kills the program's group at once and reaps it.
+    pub fn kill(&mut self) {
+        if !self.reaped {
+            sys::kill_group(&self.child);
+            let _ = self.child.kill();
+            let _ = self.child.wait();
+            self.reaped = true;
+        }
+    }
+
+    /// The last stderr lines, as a suffix for a failure reason (empty if there were none).
+    fn stderr_excerpt(&self) -> String {
+        let tail = self.stderr_tail.lock().unwrap_or_else(|e| e.into_inner());
+        let lines: Vec<&str> = tail
+            .iter()
+            .rev()
+            .filter(|l| !l.trim().is_empty())
+            .take(TAIL_QUOTED)
+            .map(String::as_str)
+            .collect();
+        if lines.is_empty() {
+            return String::new();
+        }
+        let mut lines = lines;
+        lines.reverse();
+        format!("; last stderr lines: {}", lines.join(" | "))
+    }
+}
+
+impl Drop for Process {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+fn exit_reason(status: ExitStatus, id: u64) -> String {
+    match status.code() {
+        Some(0) => format!("program exited early (exit status 0) without replying to request {id}"),
+        Some(c) => format!("program crashed (exit status {c}) before replying to request {id}"),
+        None => match sys::signal(status) {
+            Some(s) => format!(
+                "program crashed (killed by signal {s}{}) before replying to request {id}",
+                signal_name(s).map(|n| format!(", {n}")).unwrap_or_default()
+            ),
+            None => format!("program crashed ({status}) before replying to request {id}"),
+        },
+    }
+}
+
+fn signal_name(s: i32) -> Option<&'static str> {
+    Some(match s {
+        1 => "SIGHUP",
+        2 => "SIGINT",
+        4 => "SIGILL",
+        6 => "SIGABRT",
+        7 => "SIGBUS",
+        8 => "SIGFPE",
+        9 => "SIGKILL",
+        11 => "SIGSEGV",
+        13 => "SIGPIPE",
+        15 => "SIGTERM",
+        _ => return None,
+    })
+}
+
+/// Appends a spotlang marker line to the program's stderr log, so log lines can be matched to
+/// requests.
+fn note(log: &Log, what: &str) {
+    if let Some(f) = log {
+        let mut f = f.lock().unwrap_or_else(|e| e.into_inner());
+        let _ = writeln!(f, "== spotlang: {what} ==");
+    }
+}
+
+fn writer(mut stdin: ChildStdin) -> Sender<String> {
+    let (tx, rx) = mpsc::channel::<String>();
+    thread::spawn(move || {
+        for line in rx {
+            if stdin
+                .write_all(line.as_bytes())
+                .and_then(|_| stdin.flush())
+                .is_err()
+            {
+                break;
+            }
+        }
+    });
+    tx
+}
+
+fn reader(out: impl Read + Send + 'static) -> Receiver<Line> {
+    let (tx, rx) = mpsc::channel();
+    thread::spawn(move || {
+        let mut r = BufReader::new(out);
+        loop {
+            let mut buf = Vec::new();
+            let msg = match (&mut r).take(MAX_LINE + 1).read_until(b'\n', &mut buf) {
+                Ok(0) | Err(_) => Line::Closed,
+                Ok(n) if n as u64 > MAX_LINE && !buf.ends_with(b"\n") => Line::TooLong,
+                Ok(_) => Line::Text(String::from_utf8_lossy(&buf).into_owned()),
+            };
+            let last = !matches!(msg, Line::Text(_));
+            if tx.send(msg).is_err() || last {
+                break;
+            }
+        }
+    });
+    rx
+}
+
+fn drain_stderr(
+    err: impl Read + Send + 'static,
+    log: Log,
+    tail: Arc<Mutex<VecDeque<String>>>,
+    done: Sender<()>,
+) {
+    thread::spawn(move || {
+        let mut r = BufReader::new(err);
+        let mut buf = Vec::new();
+        loop {
+            buf.clear();
+            match r.read_until(b'\n', &mut buf) {
+                Ok(0) | Err(_) => break,
+                Ok(_) => {}
+            }
+            if let Some(f) = &log {
+                let mut f = f.lock().unwrap_or_else(|e| e.into_inner());
+                let _ = f.write_all(&buf);
+                if !buf.ends_with(b"\n") {
+                    let _ = f.write_all(b"\n");
+                }
+            }
+            let text = String::from_utf8_lossy(&buf);
+            let mut line: String = text
+                .trim_end_matches(['\n', '\r'])
+                .chars()
+                .take(TAIL_LINE_CHARS)
+                .collect();
+            if line.len() < text.trim_end_matches(['\n', '\r']).len() {
+                line.push('…');
+            }
+            let mut t = tail.lock().unwrap_or_else(|e| e.into_inner());
+            if t.len() == TAIL_KEPT {
+                t.pop_front();
+            }
+            t.push_back(line);
+        }
+        drop(done);
+    });
+}
+
+#[cfg(unix)]
+mod sys {
+    use std::os::unix::process::{CommandExt, ExitStatusExt};
+    use std::process::{Child, Command, ExitStatus};
+    use std::time::{Duration, Instant};
+
+    pub fn own_group(cmd: &mut Command) {
+        cmd.process_group(0);
+    }
+
+    pub fn kill_group(child: &Child) {
+        if let Ok(pid) = libc::pid_t::try_from(child.id()) {
+            // SAFETY: kill(2) takes plain integers and touches no memory of ours. The group id
+            // is the pid of a child we have not reaped, so it names our child's group.
+            unsafe {
+                libc::kill(-pid, libc::SIGKILL);
+            }
+        }
+    }
+
+    pub fn signal(status: ExitStatus) -> Option<i32> {
+        status.signal()
+    }
+
+    /// Polls until the child has exited, without reaping it (so its pid stays ours).
+    pub fn exits_within(child: &mut Child, grace: Duration) -> bool {
+        let start = Instant::now();
+        let mut pause = Duration::from_micros(200);
+        loop {
+            if exited(child) {
+                return true;
+            }
+            if start.elapsed() >= grace {
+                return false;
+            }
+            std::thread::sleep(pause);
+            pause = (pause * 2).min(Duration::from_millis(10));
+        }
+    }
+
+    #[cfg(target_os = "linux")]
+    fn exited(child: &mut Child) -> bool {
+        let pid: libc::id_t = child.id();
+        // SAFETY: `info` is a zeroed, properly sized siginfo_t that waitid(2) fills in; WNOWAIT
+        // leaves the child waitable, so std's later `wait` still reaps it.
+        unsafe {
+            let mut info: libc::siginfo_t = std::mem::zeroed();
+            let r = libc::waitid(
+                libc::P_PID,
+                pid,
+                &mut info,
+                libc::WEXITED | libc::WNOHANG | libc::WNOWAIT,
+            );
+            r == 0 && info.si_pid() != 0
+        }
+    }
+
+    /// Elsewhere there is no portable non-reaping poll: reap, and give up killing leftovers.
+    #[cfg(not(target_os = "linux"))]
+    fn exited(child: &mut Child) -> bool {
+        matches!(child.try_wait(), Ok(Some(_)))
+    }
+}
+
+#[cfg(not(unix))]
+mod sys {
+    use std::process::{Child, Command, ExitStatus};
+    use std::time::{Duration, Instant};
+
+    pub fn own_group(_cmd: &mut Command) {}
+
+    pub fn kill_group(_child: &Child) {}
+
+    pub fn signal(_status: ExitStatus) -> Option<i32> {
+        None
+    }
+
+    pub fn exits_within(child: &mut Child, grace: Duration) -> bool {
+        let start = Instant::now();
+        loop {
+            if matches!(child.try_wait(), Ok(Some(_))) {
+                return true;
+            }
+            if start.elapsed() >= grace {
+                return false;
+            }
+            std::thread::sleep(Duration::from_millis(5));
+        }
+    }
+}

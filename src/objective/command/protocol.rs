@@ -1,0 +1,235 @@
+//! The wire format: one JSON request line to the program, one JSON reply line back.
+//!
+//! Kept free of processes and threads so every way a reply can be wrong is testable on strings.
+//! A reply either carries a value, or is a failure that leaves the program in step with us (an
+//! error reply, a missing or non-numeric `y`), or is a failure after which nothing the program
+//! says can be trusted (garbage, a reply to another request): those are `desynced` and the
+//! caller restarts the program.
+
+use crate::objective::{EvalError, Evaluation};
+use crate::value::Params;
+use serde::Serialize;
+
+/// Longest excerpt of a bad line quoted in a failure reason.
+const QUOTE_CHARS: usize = 160;
+
+#[derive(Serialize)]
+struct Request<'a> {
+    id: u64,
+    params: &'a Params,
+    seed: u64,
+}
+
+/// The request line for one evaluation, newline included.
+pub fn request_line(id: u64, params: &Params, seed: u64) -> String {
+    let mut s = serde_json::to_string(&Request { id, params, seed })
+        .expect("a map of string keys to plain numbers and strings always serializes");
+    s.push('\n');
+    s
+}
+
+/// A reply that yields no value.
+#[derive(Debug, Clone, PartialEq)]
+pub struct BadReply {
+    pub error: EvalError,
+    /// The program may be out of step (it printed something that is not the reply we asked
+    /// for): kill it rather than send it another request.
+    pub desynced: bool,
+}
+
+impl BadReply {
+    fn in_step(reason: String) -> BadReply {
+        BadReply {
+            error: EvalError::Failed(reason),
+            desynced: false,
+        }
+    }
+
+    fn desynced(reason: String) -> BadReply {
+        BadReply {
+            error: EvalError::Failed(reason),
+            desynced: true,
+        }
+    }
+}
+
+/// `line`, shortened to a readable excerpt and quoted (Rust debug quoting escapes control
+/// characters, so a binary line cannot garble a terminal or a journal).
+pub fn quote(line: &str) -> String {
+    let trimmed = line.trim_end_matches(['\n', '\r']);
+    let mut excerpt: String = trimmed.chars().take(QUOTE_CHARS).collect();
+    if excerpt.len() < trimmed.len() {
+        excerpt.push('…');
+    }
+    format!("{excerpt:?}")
+}
+
+/// Interprets the reply line to request `expected`.
+pub fn parse_reply(line: &str, expected: u64) -> Result<Evaluation, BadReply> {
+    let parsed: serde_json::Value = match serde_json::from_str(line) {
+        Ok(v) => v,
+        Err(_) => return Err(unparsable(line, expected)),
+    };
+    let Some(obj) = parsed.as_object() else {
+        return Err(BadReply::desynced(format!(
+            "garbage on stdout (a JSON reply object was expected): {}",
+            quote(line)
+        )));
+    };
+    match obj.get("id") {
+        Some(id) if id.as_u64() == Some(expected) => {}
+        Some(id) => {
+            return Err(BadReply::desynced(format!(
+                "reply to the wrong id: got {id}, expected {expected}"
+            )));
+        }
+        None => {
+            return Err(BadReply::desynced(format!(
+                "reply without an `id` (expected {expected}): {}",
+                quote(line)
+            )));
+        }
+    }
+    if let Some(err) = obj.get("error") {
+        let msg = match err {
+            serde_json::Value::String(s) => s.clone(),
+            other => other.to_string(),
+        };
+        return Err(BadReply::in_step(format!(
+            "program reported an error: {msg}"
+        )));
+    }
+    let y = match obj.get("y") {
+        Some(serde_json::Value::Number(n)) => n.as_f64().filter(|y| y.is_finite()),
+        Some(serde_json::Value::Null) => {
+            return Err(BadReply::in_step(
+                "y is null (NaN or no value); a finite number was expected".into(),
+            ));
+        }
+        Some(other) => {
+            return Err(BadReply::in_step(format!(
+                "y is not a number: {}",
+                quote(&other.to_string())
+            )));
+        }
+        None => {
+            return Err(BadReply::in_step(
+                "reply has neither `y` nor `error`".into(),
+            ));
+        }
+    };
+    let Some(y) = y else {
+        return Err(BadReply::in_step("y is not a finite number".into()));
+    };
+    let info = obj.get("info").filter(|v| !v.is_null()).cloned();
+    Ok(Evaluation { y, info })
+}
+
+/// A line that is not JSON. Python's `json.dumps` writes NaN and infinities as bare `NaN` and
+/// `Infinity`, which JSON does not allow; such a reply is recognised (by reparsing a copy with
+/// those words nulled) so the reason says "NaN" rather than "garbage".
+fn unparsable(line: &str, expected: u64) -> BadReply {
+    let nulled = line
+        .replace("-Infinity", "null")
+        .replace("Infinity", "null")
+        .replace("NaN", "null");
+    if let Ok(serde_json::Value::Object(obj)) = serde_json::from_str::<serde_json::Value>(&nulled)
+        && obj.get("id").and_then(|v| v.as_u64()) == Some(expected)
+        && obj.get("y").is_some_and(|v| v.is_null())
+    {
+        let word = if line.contains("NaN") {
+            "NaN"
+        } else {
+            "infinite"
+        };
+        return BadReply::in_step(format!("y is {word}; a finite number was expected"));
+    }
+    BadReply::desynced(format!(
+        "garbage on stdout (not a JSON line): {}",
+        quote(line)
+    ))
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::value::Value;
+
+    fn reason(r: Result<Evaluation, BadReply>) -> (String, bool) {
+        match r {
+            Err(b) => (b.error.to_string(), b.desynced),
+            Ok(e) => panic!("expected a bad reply, got {e:?}"),
+        }
+    }
+
+    #[test]
+    fn request_keeps_types_and_order() {
+        let mut p = Params::new();
+        p.insert("num_hidden".into(), Value::Int(64));
+        p.insert("gamma".into(), Value::Num(0.93));
+        p.insert("lr".into(), Value::Num(1.0));
+        p.insert("activation".into(), Value::Str("swish".into()));
+        assert_eq!(
+            request_line(7, &p, 3),
+            "{\"id\":7,\"params\":{\"num_hidden\":64,\"gamma\":0.93,\"lr\":1.0,\
+             \"activation\":\"swish\"},\"seed\":3}\n"
+        );
+    }
+
+    #[test]
+    fn good_reply_with_and_without_info() {
+        assert_eq!(
+            parse_reply("{\"id\": 4, \"y\": 183.2}\n", 4),
+            Ok(Evaluation::value(183.2))
+        );
+        let e = parse_reply(r#"{"id":4,"y":-1,"info":{"returns":[1,2]}}"#, 4).unwrap();
+        assert_eq!(e.y, -1.0);
+        assert_eq!(e.info, Some(serde_json::json!({"returns": [1, 2]})));
+    }
+
+    #[test]
+    fn error_reply_keeps_the_program() {
+        let (r, desynced) = reason(parse_reply(r#"{"id":2,"error":"diverged"}"#, 2));
+        assert_eq!(r, "program reported an error: diverged");
+        assert!(!desynced);
+    }
+
+    #[test]
+    fn wrong_id_is_named_and_desyncs() {
+        let (r, desynced) = reason(parse_reply(r#"{"id":3,"y":1.0}"#, 2));
+        assert_eq!(r, "reply to the wrong id: got 3, expected 2");
+        assert!(desynced);
+        let (r, _) = reason(parse_reply(r#"{"y":1.0}"#, 2));
+        assert!(r.contains("without an `id`"), "{r}");
+    }
+
+    #[test]
+    fn garbage_is_quoted_and_truncated() {
+        let line = format!("Epoch 1/10 {}\n", "=".repeat(500));
+        let (r, desynced) = reason(parse_reply(&line, 1));
+        assert!(r.starts_with("garbage on stdout (not a JSON line): \"Epoch 1/10 ==="));
+        assert!(r.ends_with("…\""), "{r}");
+        assert!(r.len() < 260, "{}", r.len());
+        assert!(desynced);
+        let (r, _) = reason(parse_reply("[1, 2]", 1));
+        assert!(r.contains("a JSON reply object was expected"), "{r}");
+    }
+
+    #[test]
+    fn nan_and_non_numeric_y() {
+        let (r, desynced) = reason(parse_reply(r#"{"id": 1, "y": NaN}"#, 1));
+        assert_eq!(r, "y is NaN; a finite number was expected");
+        assert!(!desynced);
+        let (r, _) = reason(parse_reply(r#"{"id": 1, "y": -Infinity}"#, 1));
+        assert_eq!(r, "y is infinite; a finite number was expected");
+        let (r, _) = reason(parse_reply(r#"{"id": 1, "y": null}"#, 1));
+        assert!(r.starts_with("y is null"), "{r}");
+        let (r, _) = reason(parse_reply(r#"{"id": 1, "y": "12.5"}"#, 1));
+        assert_eq!(r, "y is not a number: \"\\\"12.5\\\"\"");
+        let (r, _) = reason(parse_reply(r#"{"id": 1}"#, 1));
+        assert_eq!(r, "reply has neither `y` nor `error`");
+        // NaN reply to another request is still a wrong reply, not a NaN.
+        let (_, desynced) = reason(parse_reply(r#"{"id": 9, "y": NaN}"#, 1));
+        assert!(desynced);
+    }
+}

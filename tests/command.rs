@@ -1,0 +1,578 @@
+//! The `command` objective against real python3 subprocesses: a correct worker, one worker per
+//! fault (tests/fixtures/workers/), both modes, pools, logs, and the build-time diagnostics.
+
+use indexmap::IndexMap;
+use spotlang::exec::{self, Outcome, Task};
+use spotlang::journal::{self, Phase, Record, Status};
+use spotlang::objective::command::{self, CommandObjective};
+use spotlang::objective::{BuildError, Context, EvalError, Evaluation, Objective};
+use spotlang::plan::*;
+use spotlang::value::{Params, Value};
+use std::path::PathBuf;
+use std::time::{Duration, Instant};
+
+fn fixtures() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/workers")
+}
+
+fn spec(argv: &[&str], mode: CommandMode, timeout: Option<f64>) -> CommandSpec {
+    CommandSpec {
+        argv: argv.iter().map(|s| s.to_string()).collect(),
+        mode,
+        timeout,
+        env: IndexMap::new(),
+        cwd: None,
+    }
+}
+
+fn ctx(jobs: usize) -> Context {
+    Context {
+        spec_dir: fixtures(),
+        log_dir: None,
+        jobs,
+    }
+}
+
+fn worker(script: &str, timeout: Option<f64>) -> CommandObjective {
+    CommandObjective::new(
+        &spec(&["python3", script], CommandMode::Worker, timeout),
+        &ctx(1),
+    )
+    .expect("python3 and the fixtures exist")
+}
+
+fn params(x: f64, n: i64, act: &str) -> Params {
+    let mut p = Params::new();
+    p.insert("x".into(), Value::Num(x));
+    p.insert("n".into(), Value::Int(n));
+    p.insert("act".into(), Value::Str(act.into()));
+    p
+}
+
+/// What tests/fixtures/workers/common.py computes, in the same order of operations.
+fn expected(x: f64, n: i64, act: &str, seed: u64) -> f64 {
+    x * x + n as f64 + act.len() as f64 + seed as f64 / 1000.0
+}
+
+fn info_field(e: &Evaluation, key: &str) -> u64 {
+    e.info
+        .as_ref()
+        .and_then(|i| i.get(key))
+        .and_then(|v| v.as_u64())
+        .expect("the fixture's info has pid and count")
+}
+
+/// Seeds 1, 2, 3 in turn; the fault fixtures misbehave on seed 2 only.
+fn three(obj: &CommandObjective) -> Vec<Result<Evaluation, EvalError>> {
+    let p = params(1.5, 3, "relu");
+    (1..=3).map(|s| obj.evaluate(&p, s)).collect()
+}
+
+fn failure(r: &Result<Evaluation, EvalError>) -> String {
+    match r {
+        Err(e) => e.to_string(),
+        Ok(e) => panic!("expected a failure, got {e:?}"),
+    }
+}
+
+fn assert_ok(r: &Result<Evaluation, EvalError>, seed: u64) -> Evaluation {
+    match r {
+        Ok(e) => {
+            assert_eq!(e.y, expected(1.5, 3, "relu", seed));
+            e.clone()
+        }
+        Err(e) => panic!("seed {seed} failed: {e}"),
+    }
+}
+
+#[test]
+fn worker_answers_many_requests_from_one_process() {
+    let obj = worker("good.py", Some(30.0));
+    let r = three(&obj);
+    let e: Vec<Evaluation> = (0..3).map(|i| assert_ok(&r[i], i as u64 + 1)).collect();
+    assert_eq!(obj.processes_started(), 1);
+    assert_eq!(info_field(&e[0], "pid"), info_field(&e[2], "pid"));
+    assert_eq!(
+        e.iter().map(|e| info_field(e, "count")).collect::<Vec<_>>(),
+        [1, 2, 3]
+    );
+}
+
+#[test]
+fn error_reply_is_a_failure_and_keeps_the_worker() {
+    let obj = worker("good.py", None);
+    let bad = obj.evaluate(&params(-1.0, 0, "a"), 1);
+    assert_eq!(failure(&bad), "program reported an error: x must be >= 0");
+    let good = obj.evaluate(&params(1.5, 3, "relu"), 4);
+    assert_eq!(assert_ok(&good, 4).info.as_ref().unwrap()["count"], 2);
+    assert_eq!(obj.processes_started(), 1);
+}
+
+/// Seed 1 and 3 succeed; seed 2's failure names the fault; `restarts` says whether a new
+/// process had to answer seed 3.
+fn check_fault(obj: &CommandObjective, restarts: bool) -> String {
+    let r = three(obj);
+    assert_ok(&r[0], 1);
+    assert_ok(&r[2], 3);
+    assert_eq!(obj.processes_started(), if restarts { 2 } else { 1 });
+    failure(&r[1])
+}
+
+#[test]
+fn crash_reports_exit_status_and_stderr_then_restarts() {
+    let why = check_fault(&worker("crash.py", Some(30.0)), true);
+    assert!(
+        why.starts_with("program crashed (exit status 1) before replying to request 2"),
+        "{why}"
+    );
+    assert!(
+        why.contains("RuntimeError: simulated crash in the training loop"),
+        "{why}"
+    );
+}
+
+#[cfg(unix)]
+#[test]
+fn death_by_signal_is_named() {
+    let obj = CommandObjective::new(
+        &spec(
+            &["python3", "crash.py", "signal"],
+            CommandMode::Worker,
+            None,
+        ),
+        &ctx(1),
+    )
+    .unwrap();
+    let why = check_fault(&obj, true);
+    assert!(
+        why.starts_with(
+            "program crashed (killed by signal 9, SIGKILL) before replying to request 2"
+        ),
+        "{why}"
+    );
+}
+
+#[test]
+fn early_exit_is_named_then_restarts() {
+    let why = check_fault(&worker("exit_early.py", None), true);
+    assert!(
+        why.starts_with("program exited early (exit status 0) without replying to request 2"),
+        "{why}"
+    );
+}
+
+#[test]
+fn garbage_is_quoted_then_restarts() {
+    let why = check_fault(&worker("garbage.py", None), true);
+    assert!(
+        why.starts_with("garbage on stdout (not a JSON line): \"Epoch 1/10 - loss: 0.4312 ==="),
+        "{why}"
+    );
+    assert!(why.len() < 300, "the quote is truncated: {why}");
+}
+
+#[test]
+fn wrong_id_is_named_then_restarts() {
+    let why = check_fault(&worker("wrong_id.py", None), true);
+    assert_eq!(why, "reply to the wrong id: got 3, expected 2");
+}
+
+#[test]
+fn nan_is_named_and_keeps_the_worker() {
+    let why = check_fault(&worker("nan.py", None), false);
+    assert_eq!(why, "y is NaN; a finite number was expected");
+}
+
+#[test]
+fn timeout_kills_and_restarts() {
+    let obj = worker("slow.py", Some(1.0));
+    let start = Instant::now();
+    let why = check_fault(&obj, true);
+    assert_eq!(why, "timed out after 1 s");
+    // One timeout (1 s) plus three python start-ups; a hang would take 60 s.
+    assert!(start.elapsed() < Duration::from_secs(20));
+}
+
+#[cfg(target_os = "linux")]
+fn alive(pid: &str) -> bool {
+    // A zombie still has a /proc entry; its state letter is Z.
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .map(|s| !s.contains(") Z "))
+        .unwrap_or(false)
+}
+
+#[cfg(target_os = "linux")]
+fn wait_for_file(path: &std::path::Path) -> String {
+    let start = Instant::now();
+    loop {
+        if let Ok(s) = std::fs::read_to_string(path) {
+            return s;
+        }
+        assert!(start.elapsed() < Duration::from_secs(20), "no pid file");
+        std::thread::sleep(Duration::from_millis(20));
+    }
+}
+
+/// A program that never reads stdin, sent a request far larger than a pipe buffer: the write
+/// must not block the caller, the timeout must fire, and the process must be gone.
+#[cfg(target_os = "linux")]
+#[test]
+fn deaf_worker_times_out_without_blocking_and_is_killed() {
+    let dir = tempfile::tempdir().unwrap();
+    let pid_file = dir.path().join("pid");
+    let mut s = spec(&["python3", "deaf.py"], CommandMode::Worker, Some(1.5));
+    s.env
+        .insert("DEAF_PID_FILE".into(), pid_file.display().to_string());
+    let obj = CommandObjective::new(&s, &ctx(1)).unwrap();
+    let mut p = params(1.0, 1, "x");
+    p.insert("blob".into(), Value::Str("z".repeat(1 << 20)));
+    let start = Instant::now();
+    let r = obj.evaluate(&p, 1);
+    assert_eq!(failure(&r), "timed out after 1.5 s");
+    assert!(start.elapsed() < Duration::from_secs(10));
+    let pid = wait_for_file(&pid_file);
+    assert!(!alive(pid.trim()), "deaf worker {pid} still running");
+}
+
+/// A shell wrapper whose python child hangs: the timeout kills the whole process group.
+#[cfg(target_os = "linux")]
+#[test]
+fn timeout_kills_the_programs_children_too() {
+    let dir = tempfile::tempdir().unwrap();
+    let pid_file = dir.path().join("pid");
+    let mut s = spec(&["./wrapper.sh"], CommandMode::PerEval, Some(1.0));
+    s.env
+        .insert("DEAF_PID_FILE".into(), pid_file.display().to_string());
+    let obj = CommandObjective::new(&s, &ctx(1)).unwrap();
+    let r = obj.evaluate(&params(1.0, 1, "x"), 1);
+    assert_eq!(failure(&r), "timed out after 1 s");
+    let pid = wait_for_file(&pid_file);
+    let start = Instant::now();
+    while alive(pid.trim()) && start.elapsed() < Duration::from_secs(5) {
+        std::thread::sleep(Duration::from_millis(20));
+    }
+    assert!(!alive(pid.trim()), "grandchild {pid} survived the timeout");
+}
+
+#[test]
+fn per_eval_starts_one_process_per_request() {
+    let obj = CommandObjective::new(
+        &spec(&["python3", "good.py"], CommandMode::PerEval, Some(30.0)),
+        &ctx(1),
+    )
+    .unwrap();
+    let r = three(&obj);
+    let e: Vec<Evaluation> = (0..3).map(|i| assert_ok(&r[i], i as u64 + 1)).collect();
+    assert_eq!(obj.processes_started(), 3);
+    assert!(e.iter().all(|e| info_field(e, "count") == 1));
+}
+
+#[test]
+fn per_eval_faults_are_named_too() {
+    let obj = CommandObjective::new(
+        &spec(&["python3", "chaos.py"], CommandMode::PerEval, Some(1.0)),
+        &ctx(1),
+    )
+    .unwrap();
+    let p = params(1.5, 3, "relu");
+    assert!(failure(&obj.evaluate(&p, 1)).starts_with("program crashed (exit status 1)"));
+    assert!(failure(&obj.evaluate(&p, 2)).starts_with("program exited early (exit status 0)"));
+    assert_eq!(failure(&obj.evaluate(&p, 6)), "timed out after 1 s");
+    assert_ok(&obj.evaluate(&p, 8), 8);
+}
+
+#[test]
+fn stderr_goes_to_one_log_per_worker_slot() {
+    let dir = tempfile::tempdir().unwrap();
+    let logs = dir.path().join("logs");
+    let c = Context {
+        log_dir: Some(logs.clone()),
+        ..ctx(1)
+    };
+    let obj = CommandObjective::new(
+        &spec(&["python3", "crash.py"], CommandMode::Worker, None),
+        &c,
+    )
+    .unwrap();
+    let _ = three(&obj);
+    drop(obj);
+    let names: Vec<String> = std::fs::read_dir(&logs)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(names, ["worker-1.stderr"]);
+    let log = std::fs::read_to_string(logs.join("worker-1.stderr")).unwrap();
+    for needle in [
+        "== spotlang: request 1 (seed 1) ==",
+        "request 2 seed 2",
+        "RuntimeError: simulated crash in the training loop",
+        "== spotlang: request 2 failed: program crashed (exit status 1)",
+        "== spotlang: request 3 (seed 3) ==",
+    ] {
+        assert!(log.contains(needle), "log lacks {needle:?}:\n{log}");
+    }
+    assert_eq!(log.matches("started ==").count(), 2, "{log}");
+}
+
+#[test]
+fn env_and_cwd_reach_the_program() {
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::create_dir(dir.path().join("work")).unwrap();
+    let script = "import json, os, sys\n\
+        for line in sys.stdin:\n\
+        \x20   r = json.loads(line)\n\
+        \x20   y = float(os.environ['OFFSET']) + len(os.listdir('.')) + int(os.environ['SPOTLANG_WORKER'])\n\
+        \x20   print(json.dumps({'id': r['id'], 'y': y}), flush=True)\n";
+    std::fs::write(dir.path().join("env.py"), script).unwrap();
+    std::fs::write(dir.path().join("work/a"), "").unwrap();
+    std::fs::write(dir.path().join("work/b"), "").unwrap();
+    let mut s = spec(&["python3", "../env.py"], CommandMode::Worker, Some(30.0));
+    s.env.insert("OFFSET".into(), "10".into());
+    s.cwd = Some("work".into());
+    let c = Context {
+        spec_dir: dir.path().to_path_buf(),
+        ..ctx(1)
+    };
+    let obj = CommandObjective::new(&s, &c).unwrap();
+    assert_eq!(
+        obj.evaluate(&params(0.0, 0, ""), 1),
+        Ok(Evaluation::value(13.0))
+    );
+}
+
+fn tasks(n: u64) -> Vec<Task> {
+    (0..n)
+        .map(|s| Task {
+            params: params(s as f64 / 4.0, s as i64 % 3, "tanh"),
+            seed: 100 + s,
+        })
+        .collect()
+}
+
+fn results(out: Vec<Option<Outcome>>) -> Vec<Result<f64, EvalError>> {
+    out.into_iter()
+        .map(|o| o.expect("every task ran").result.map(|e| e.y))
+        .collect()
+}
+
+#[test]
+fn jobs_1_and_3_give_identical_results() {
+    let t = tasks(12);
+    let run = |jobs: usize, mode: CommandMode| {
+        let obj =
+            CommandObjective::new(&spec(&["python3", "good.py"], mode, None), &ctx(jobs)).unwrap();
+        let r = results(exec::evaluate_all(&obj, &t, jobs, |_, _| true));
+        (r, obj.processes_started())
+    };
+    let (one, started_one) = run(1, CommandMode::Worker);
+    let (three, started_three) = run(3, CommandMode::Worker);
+    assert_eq!(one, three);
+    assert_eq!(started_one, 1);
+    assert!((1..=3).contains(&started_three), "{started_three}");
+    for (i, r) in one.iter().enumerate() {
+        let s = i as u64;
+        assert_eq!(
+            r,
+            &Ok(expected(s as f64 / 4.0, s as i64 % 3, "tanh", 100 + s))
+        );
+    }
+    let (per_eval, started) = run(3, CommandMode::PerEval);
+    assert_eq!(per_eval, one);
+    assert_eq!(started, 12);
+}
+
+/// What an engine does with a batch: evaluate it on several workers and journal each outcome
+/// as it arrives. Every fault becomes a failed record with its reason; every other evaluation
+/// is there with its value; the journal is the same for 1 and 3 jobs.
+#[test]
+fn faults_never_lose_a_finished_evaluation() {
+    let t: Vec<Task> = (0..20)
+        .map(|s| Task {
+            params: params(1.5, 3, "relu"),
+            seed: s,
+        })
+        .collect();
+    let journal_for = |jobs: usize| {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("journal.jsonl");
+        let mut w = journal::Writer::open(&path).unwrap();
+        let obj = CommandObjective::new(
+            &spec(&["python3", "chaos.py"], CommandMode::Worker, Some(1.0)),
+            &ctx(jobs),
+        )
+        .unwrap();
+        exec::evaluate_all(&obj, &t, jobs, |i, o| {
+            let (y, status, error) = match &o.result {
+                Ok(e) => (Some(e.y), Status::Ok, None),
+                Err(e) => (None, Status::Failed, Some(e.to_string())),
+            };
+            w.append(&Record {
+                eval: i,
+                phase: Phase::Tune,
+                iteration: 0,
+                config: None,
+                x: vec![],
+                params: t[i].params.clone(),
+                seed: t[i].seed,
+                y,
+                status,
+                error,
+                seconds: 0.0,
+                info: None,
+            })
+            .unwrap();
+            true
+        });
+        journal::read(&path).unwrap()
+    };
+    let recs = journal_for(1);
+    assert_eq!(recs.len(), 20);
+    for r in &recs {
+        let err = r.error.as_deref().unwrap_or("");
+        let want = match r.seed % 10 {
+            1 => "program crashed (exit status 1) before replying",
+            2 => "program exited early (exit status 0)",
+            3 => "garbage on stdout (not a JSON line): \"this is not json\"",
+            4 => "reply to the wrong id: got ",
+            5 => "y is NaN",
+            6 => "timed out after 1 s",
+            7 => "program reported an error: chaos error reply",
+            _ => {
+                assert_eq!(r.status, Status::Ok, "seed {}: {err}", r.seed);
+                assert_eq!(r.y, Some(expected(1.5, 3, "relu", r.seed)));
+                continue;
+            }
+        };
+        assert_eq!(r.status, Status::Failed, "seed {}", r.seed);
+        assert_eq!(r.y, None);
+        assert!(err.starts_with(want), "seed {}: {err}", r.seed);
+    }
+    // With several workers the ids differ, and with them the wrong-id message; the outcome
+    // of every evaluation does not.
+    let strip = |v: Vec<Record>| {
+        v.into_iter()
+            .map(|r| {
+                let e = r
+                    .error
+                    .map(|e| e.split(" request ").next().unwrap_or("").to_string());
+                let e = e.map(|e| e.split(": got").next().unwrap_or("").to_string());
+                (r.eval, r.seed, r.y, r.status, e)
+            })
+            .collect::<Vec<_>>()
+    };
+    assert_eq!(strip(journal_for(3)), strip(recs));
+}
+
+fn bare_plan(command: Option<CommandSpec>) -> Plan {
+    Plan {
+        version: PLAN_VERSION,
+        experiment: Experiment {
+            name: "t".into(),
+            objective: command::NAME.into(),
+            command,
+        },
+        dimensions: vec![],
+        fixed: IndexMap::new(),
+        relative: vec![],
+        control: Control {
+            fun_evals: 1,
+            noise: false,
+            replicates: 1,
+            seed_spot: 1,
+            seed_fun: 1,
+            max_time: None,
+            plots: false,
+            jobs: None,
+            batch: 1,
+            design: DesignControl {
+                kind: DesignKind::Lhd,
+                size: 1,
+                replicates: 1,
+                retries: 1,
+                include_defaults: false,
+            },
+            model: ModelControl {
+                kind: ModelKind::Kriging,
+                target: Target::Ei,
+                use_lambda: true,
+                reinterpolate: false,
+                log10_theta: (-4.0, 2.0),
+                log10_lambda: (-6.0, 0.0),
+                budget_per_parameter: 200,
+            },
+            optimizer: OptimizerControl {
+                kind: OptimizerKind::De,
+                fun_evals: 10,
+                population: 10,
+                f: 0.8,
+                cr: 0.5,
+                restarts: 1,
+            },
+            imputation: Imputation {
+                method: ImputeMethod::Max,
+                penalty: 3.0,
+            },
+        },
+        budget: Budget {
+            fun_evals: 1,
+            initial_configs: 1,
+            initial_replicates: 1,
+            initial_evaluations: 1,
+            sequential_evaluations: 0,
+            max_iterations: 0,
+            validation_evaluations: 0,
+        },
+        validation: None,
+        deviations: vec![],
+    }
+}
+
+fn build_error(command: Option<CommandSpec>) -> String {
+    match spotlang::objective::build(&bare_plan(command), &ctx(1)) {
+        Err(e @ BuildError::Unavailable { .. }) => e.to_string(),
+        Err(e) => panic!("unexpected {e}"),
+        Ok(_) => panic!("built"),
+    }
+}
+
+#[test]
+fn build_through_the_registry_evaluates() {
+    let plan = bare_plan(Some(spec(
+        &["python3", "good.py"],
+        CommandMode::Worker,
+        None,
+    )));
+    let obj = spotlang::objective::build(&plan, &ctx(1)).unwrap();
+    for (seed, count) in [(9, 1), (10, 2)] {
+        let e = obj.evaluate(&params(1.5, 3, "relu"), seed).unwrap();
+        assert_eq!(e.y, expected(1.5, 3, "relu", seed));
+        assert_eq!(e.info.unwrap()["count"], count);
+    }
+}
+
+#[test]
+fn missing_or_unrunnable_programs_fail_before_any_evaluation() {
+    let e = build_error(None);
+    assert!(e.contains("no [objective] table"), "{e}");
+    let e = build_error(Some(spec(&[], CommandMode::Worker, None)));
+    assert_eq!(e, "objective `command` cannot start: `command` is empty");
+    let e = build_error(Some(spec(&["no-such-python-9"], CommandMode::Worker, None)));
+    assert_eq!(
+        e,
+        "objective `command` cannot start: `no-such-python-9` was not found on PATH"
+    );
+    let e = build_error(Some(spec(&["./missing.sh"], CommandMode::Worker, None)));
+    assert!(e.contains("`./missing.sh` does not exist"), "{e}");
+    let e = build_error(Some(spec(&["./good.py"], CommandMode::Worker, None)));
+    assert!(e.contains("`./good.py` is not executable"), "{e}");
+    let e = build_error(Some(spec(
+        &["python3", "x.py"],
+        CommandMode::Worker,
+        Some(0.0),
+    )));
+    assert!(e.contains("`timeout` must be a positive number"), "{e}");
+    let mut s = spec(&["python3", "x.py"], CommandMode::Worker, None);
+    s.cwd = Some("no-such-dir".into());
+    let e = build_error(Some(s));
+    assert!(e.contains("working directory"), "{e}");
+}
