@@ -576,3 +576,110 @@ fn missing_or_unrunnable_programs_fail_before_any_evaluation() {
     let e = build_error(Some(s));
     assert!(e.contains("working directory"), "{e}");
 }
+
+/// examples/python/spotlang_worker.py, run as the glue of a user file and as `MODULE:FUNCTION`.
+fn helper_objectives() -> Vec<CommandObjective> {
+    let argvs: [&[&str]; 2] = [
+        &["python3", "helper_fn.py"],
+        &[
+            "python3",
+            "../../../examples/python/spotlang_worker.py",
+            "helper_fn:objective",
+        ],
+    ];
+    argvs
+        .iter()
+        .map(|a| CommandObjective::new(&spec(a, CommandMode::Worker, Some(30.0)), &ctx(1)).unwrap())
+        .collect()
+}
+
+#[test]
+fn python_helper_serves_a_function_and_shields_stdout() {
+    for obj in helper_objectives() {
+        let p = params(1.5, 3, "relu");
+        // The function prints to stdout from Python and on fd 1: neither reaches the protocol.
+        assert_eq!(
+            obj.evaluate(&p, 1),
+            Ok(Evaluation::value(expected(1.5, 3, "relu", 1)))
+        );
+        let e = obj.evaluate(&params(-2.0, 3, "relu"), 1);
+        assert_eq!(
+            failure(&e),
+            "program reported an error: ValueError: x must be >= 0"
+        );
+        let e = obj.evaluate(&p, 5);
+        assert_eq!(
+            failure(&e),
+            "program reported an error: the objective returned nan"
+        );
+        let e = obj.evaluate(&p, 6).unwrap();
+        assert_eq!(e.y, expected(1.5, 3, "relu", 6));
+        assert!(e.info.unwrap()["draw"].is_f64());
+        // All of that from one process: errors do not cost a restart.
+        assert_eq!(obj.processes_started(), 1);
+    }
+}
+
+#[test]
+fn python_helper_seeds_random_per_request() {
+    let objs = helper_objectives();
+    let p = params(0.0, 0, "");
+    let draws: Vec<f64> = objs
+        .iter()
+        .flat_map(|o| [o.evaluate(&p, 7).unwrap().y, o.evaluate(&p, 7).unwrap().y])
+        .collect();
+    // The same seed gives the same draw in a reused worker and in another process.
+    assert!(draws.iter().all(|&d| d == draws[0]), "{draws:?}");
+    let other = objs[0].evaluate(&p, 17).unwrap().y;
+    assert_ne!(other, draws[0]);
+}
+
+#[test]
+fn python_helper_in_per_eval_mode() {
+    let obj = CommandObjective::new(
+        &spec(
+            &["python3", "helper_fn.py"],
+            CommandMode::PerEval,
+            Some(30.0),
+        ),
+        &ctx(1),
+    )
+    .unwrap();
+    let r = three(&obj);
+    for (i, r) in r.iter().enumerate() {
+        assert_ok(r, i as u64 + 1);
+    }
+    assert_eq!(obj.processes_started(), 3);
+}
+
+/// The runnable example of examples/python/ answers through the helper.
+#[test]
+fn python_example_objective_runs() {
+    let c = Context {
+        spec_dir: PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python"),
+        ..ctx(1)
+    };
+    let obj = CommandObjective::new(
+        &spec(
+            &["python3", "quadratic.py"],
+            CommandMode::Worker,
+            Some(30.0),
+        ),
+        &c,
+    )
+    .unwrap();
+    let mut p = Params::new();
+    p.insert("width".into(), Value::Int(48));
+    p.insert("lr".into(), Value::Num(10f64.powf(-2.5)));
+    p.insert("activation".into(), Value::Str("swish".into()));
+    p.insert("epochs".into(), Value::Int(20));
+    let a = obj.evaluate(&p, 1).unwrap();
+    let b = obj.evaluate(&p, 2).unwrap();
+    assert_eq!(obj.evaluate(&p, 1).unwrap(), a, "same seed, same value");
+    assert_ne!(a.y, b.y, "the seed drives the noise");
+    // At the optimum of the deterministic part only the factor offset and the noise remain.
+    assert!((a.y - 0.5).abs() < 0.2, "{}", a.y);
+    p.insert("activation".into(), Value::Str("tanh".into()));
+    let e = obj.evaluate(&p, 1);
+    assert!(failure(&e).contains("unknown activation"), "{e:?}");
+}

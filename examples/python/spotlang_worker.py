@@ -36,6 +36,8 @@ import math
 import os
 import random
 import sys
+import threading
+import time
 import traceback
 
 __all__ = ["serve"]
@@ -48,6 +50,20 @@ def _protocol_channel():
     os.dup2(2, 1)
     sys.stdout = sys.stderr
     return proto
+
+
+def _exit_with_parent():
+    """Exit when spotlang dies (e.g. Ctrl-C): workers run in their own process group, so the
+    terminal's signal does not reach them, and a long evaluation would otherwise run on."""
+    parent = os.getppid()
+
+    def watch():
+        while True:
+            time.sleep(1.0)
+            if os.getppid() != parent:
+                os._exit(1)
+
+    threading.Thread(target=watch, name="spotlang-parent-watch", daemon=True).start()
 
 
 def _seed_everything(seed):
@@ -87,6 +103,7 @@ def _answer(f, req):
 def serve(f, stdin=None):
     """Answer spotlang requests with ``f(params, seed)`` until stdin ends."""
     proto = _protocol_channel()
+    _exit_with_parent()
     stdin = stdin if stdin is not None else sys.stdin
     for line in stdin:
         if not line.strip():
