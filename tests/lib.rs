@@ -1,4 +1,5 @@
 //! Integration tests: one module per area (see `Cargo.toml`: `autotests = false`).
 
 mod command;
+mod engine;
 mod smoke;
