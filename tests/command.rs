@@ -15,9 +15,34 @@ fn fixtures() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/workers")
 }
 
+/// The interpreter behind `python3`: on PATH it may be a version-manager shim, a shell script
+/// that takes longer to start than Python itself and would slow every test down.
+fn python() -> &'static str {
+    static PYTHON: std::sync::OnceLock<String> = std::sync::OnceLock::new();
+    PYTHON.get_or_init(|| {
+        std::process::Command::new("python3")
+            .args(["-c", "import sys; print(sys.executable)"])
+            .output()
+            .ok()
+            .and_then(|o| String::from_utf8(o.stdout).ok())
+            .map(|s| s.trim().to_string())
+            .filter(|s| !s.is_empty())
+            .unwrap_or_else(|| "python3".into())
+    })
+}
+
+/// A spec; a leading `python3` is replaced by [`python`] (the registry test keeps the bare
+/// name, to cover the PATH lookup).
 fn spec(argv: &[&str], mode: CommandMode, timeout: Option<f64>) -> CommandSpec {
     CommandSpec {
-        argv: argv.iter().map(|s| s.to_string()).collect(),
+        argv: argv
+            .iter()
+            .enumerate()
+            .map(|(i, s)| match (i, *s) {
+                (0, "python3") => python().to_string(),
+                _ => s.to_string(),
+            })
+            .collect(),
         mode,
         timeout,
         env: IndexMap::new(),
@@ -122,7 +147,7 @@ fn check_fault(obj: &CommandObjective, restarts: bool) -> String {
 fn crash_reports_exit_status_and_stderr_then_restarts() {
     let why = check_fault(&worker("crash.py", Some(30.0)), true);
     assert!(
-        why.starts_with("program crashed (exit status 1) before replying to request 2"),
+        why.starts_with("program crashed (exit status 1) before replying"),
         "{why}"
     );
     assert!(
@@ -145,9 +170,7 @@ fn death_by_signal_is_named() {
     .unwrap();
     let why = check_fault(&obj, true);
     assert!(
-        why.starts_with(
-            "program crashed (killed by signal 9, SIGKILL) before replying to request 2"
-        ),
+        why.starts_with("program crashed (killed by signal 9, SIGKILL) before replying"),
         "{why}"
     );
 }
@@ -156,7 +179,7 @@ fn death_by_signal_is_named() {
 fn early_exit_is_named_then_restarts() {
     let why = check_fault(&worker("exit_early.py", None), true);
     assert!(
-        why.starts_with("program exited early (exit status 0) without replying to request 2"),
+        why.starts_with("program exited early (exit status 0) without replying"),
         "{why}"
     );
 }
@@ -174,7 +197,7 @@ fn garbage_is_quoted_then_restarts() {
 #[test]
 fn wrong_id_is_named_then_restarts() {
     let why = check_fault(&worker("wrong_id.py", None), true);
-    assert_eq!(why, "reply to the wrong id: got 3, expected 2");
+    assert_eq!(why, "reply to the wrong id");
 }
 
 #[test]
@@ -185,11 +208,12 @@ fn nan_is_named_and_keeps_the_worker() {
 
 #[test]
 fn timeout_kills_and_restarts() {
-    let obj = worker("slow.py", Some(1.0));
+    // The timeout includes a fresh worker's start-up, so it leaves room for a loaded machine.
+    let obj = worker("slow.py", Some(3.0));
     let start = Instant::now();
     let why = check_fault(&obj, true);
-    assert_eq!(why, "timed out after 1 s");
-    // One timeout (1 s) plus three python start-ups; a hang would take 60 s.
+    assert_eq!(why, "timed out after 3 s");
+    // One timeout (3 s) plus two python start-ups; a hang would take 60 s.
     assert!(start.elapsed() < Duration::from_secs(20));
 }
 
@@ -270,14 +294,14 @@ fn per_eval_starts_one_process_per_request() {
 #[test]
 fn per_eval_faults_are_named_too() {
     let obj = CommandObjective::new(
-        &spec(&["python3", "chaos.py"], CommandMode::PerEval, Some(1.0)),
+        &spec(&["python3", "chaos.py"], CommandMode::PerEval, Some(3.0)),
         &ctx(1),
     )
     .unwrap();
     let p = params(1.5, 3, "relu");
     assert!(failure(&obj.evaluate(&p, 1)).starts_with("program crashed (exit status 1)"));
     assert!(failure(&obj.evaluate(&p, 2)).starts_with("program exited early (exit status 0)"));
-    assert_eq!(failure(&obj.evaluate(&p, 6)), "timed out after 1 s");
+    assert_eq!(failure(&obj.evaluate(&p, 6)), "timed out after 3 s");
     assert_ok(&obj.evaluate(&p, 8), 8);
 }
 
@@ -306,7 +330,7 @@ fn stderr_goes_to_one_log_per_worker_slot() {
         "== spotlang: request 1 (seed 1) ==",
         "request 2 seed 2",
         "RuntimeError: simulated crash in the training loop",
-        "== spotlang: request 2 failed: program crashed (exit status 1)",
+        "== spotlang: request 2 failed: program crashed (exit status 1) before replying",
         "== spotlang: request 3 (seed 3) ==",
     ] {
         assert!(log.contains(needle), "log lacks {needle:?}:\n{log}");
@@ -386,7 +410,8 @@ fn jobs_1_and_3_give_identical_results() {
 /// is there with its value; the journal is the same for 1 and 3 jobs.
 #[test]
 fn faults_never_lose_a_finished_evaluation() {
-    let t: Vec<Task> = (0..20)
+    // Seeds 0..=12: every fault once (6 is the timeout), some twice, five good ones.
+    let t: Vec<Task> = (0..13)
         .map(|s| Task {
             params: params(1.5, 3, "relu"),
             seed: s,
@@ -397,7 +422,7 @@ fn faults_never_lose_a_finished_evaluation() {
         let path = dir.path().join("journal.jsonl");
         let mut w = journal::Writer::open(&path).unwrap();
         let obj = CommandObjective::new(
-            &spec(&["python3", "chaos.py"], CommandMode::Worker, Some(1.0)),
+            &spec(&["python3", "chaos.py"], CommandMode::Worker, Some(3.0)),
             &ctx(jobs),
         )
         .unwrap();
@@ -426,16 +451,16 @@ fn faults_never_lose_a_finished_evaluation() {
         journal::read(&path).unwrap()
     };
     let recs = journal_for(1);
-    assert_eq!(recs.len(), 20);
+    assert_eq!(recs.len(), 13);
     for r in &recs {
         let err = r.error.as_deref().unwrap_or("");
         let want = match r.seed % 10 {
             1 => "program crashed (exit status 1) before replying",
             2 => "program exited early (exit status 0)",
             3 => "garbage on stdout (not a JSON line): \"this is not json\"",
-            4 => "reply to the wrong id: got ",
+            4 => "reply to the wrong id",
             5 => "y is NaN",
-            6 => "timed out after 1 s",
+            6 => "timed out after 3 s",
             7 => "program reported an error: chaos error reply",
             _ => {
                 assert_eq!(r.status, Status::Ok, "seed {}: {err}", r.seed);
@@ -447,15 +472,14 @@ fn faults_never_lose_a_finished_evaluation() {
         assert_eq!(r.y, None);
         assert!(err.starts_with(want), "seed {}: {err}", r.seed);
     }
-    // With several workers the ids differ, and with them the wrong-id message; the outcome
-    // of every evaluation does not.
+    // Reasons hold no request ids, so the journal does not depend on the number of jobs;
+    // only the quoted stderr tails do here, because the fixture logs its pid.
     let strip = |v: Vec<Record>| {
         v.into_iter()
             .map(|r| {
                 let e = r
                     .error
-                    .map(|e| e.split(" request ").next().unwrap_or("").to_string());
-                let e = e.map(|e| e.split(": got").next().unwrap_or("").to_string());
+                    .map(|e| e.split("; last stderr").next().unwrap_or("").to_string());
                 (r.eval, r.seed, r.y, r.status, e)
             })
             .collect::<Vec<_>>()

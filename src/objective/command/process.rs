@@ -61,6 +61,8 @@ pub struct Failure {
     pub error: EvalError,
     /// False when the program was killed or has exited: it must not be asked again.
     pub alive: bool,
+    /// For the log only (request ids, which would make the journal depend on scheduling).
+    pub detail: Option<String>,
 }
 
 type Log = Option<Arc<Mutex<File>>>;
@@ -154,7 +156,15 @@ impl Process {
         }
         let result = self.await_reply(id, deadline);
         if let Err(f) = &result {
-            note(&self.log, &format!("request {id} failed: {}", f.error));
+            let detail = f
+                .detail
+                .as_ref()
+                .map(|d| format!(" ({d})"))
+                .unwrap_or_default();
+            note(
+                &self.log,
+                &format!("request {id} failed: {}{detail}", f.error),
+            );
         }
         result
     }
@@ -175,6 +185,7 @@ impl Process {
                             return Err(Failure {
                                 error: EvalError::Timeout(secs),
                                 alive: false,
+                                detail: None,
                             });
                         }
                         Err(RecvTimeoutError::Disconnected) => Line::Closed,
@@ -186,13 +197,18 @@ impl Process {
                 Line::Text(s) if s.trim().is_empty() => continue,
                 Line::Text(s) => {
                     return protocol::parse_reply(&s, id).map_err(
-                        |BadReply { error, desynced }| {
+                        |BadReply {
+                             error,
+                             desynced,
+                             detail,
+                         }| {
                             if desynced {
                                 self.kill();
                             }
                             Failure {
                                 error,
                                 alive: !desynced,
+                                detail,
                             }
                         },
                     );
@@ -205,21 +221,22 @@ impl Process {
                             MAX_LINE >> 20
                         )),
                         alive: false,
+                        detail: None,
                     });
                 }
                 Line::Closed => {
                     let (status, by_itself) = self.finish(EXIT_GRACE);
                     let what = match (by_itself, status) {
-                        (false, _) => format!(
-                            "program closed its stdout without replying to request {id} \
-                             (killed it)"
-                        ),
-                        (true, Some(st)) => exit_reason(st, id),
-                        (true, None) => format!("program vanished before replying to request {id}"),
+                        (false, _) => {
+                            "program closed its stdout without replying (killed it)".to_string()
+                        }
+                        (true, Some(st)) => exit_reason(st),
+                        (true, None) => "program vanished before replying".to_string(),
                     };
                     return Err(Failure {
                         error: EvalError::Failed(format!("{what}{}", self.stderr_excerpt())),
                         alive: false,
+                        detail: None,
                     });
                 }
             }
@@ -283,16 +300,16 @@ impl Drop for Process {
     }
 }
 
-fn exit_reason(status: ExitStatus, id: u64) -> String {
+fn exit_reason(status: ExitStatus) -> String {
     match status.code() {
-        Some(0) => format!("program exited early (exit status 0) without replying to request {id}"),
-        Some(c) => format!("program crashed (exit status {c}) before replying to request {id}"),
+        Some(0) => "program exited early (exit status 0) without replying".to_string(),
+        Some(c) => format!("program crashed (exit status {c}) before replying"),
         None => match sys::signal(status) {
             Some(s) => format!(
-                "program crashed (killed by signal {s}{}) before replying to request {id}",
+                "program crashed (killed by signal {s}{}) before replying",
                 signal_name(s).map(|n| format!(", {n}")).unwrap_or_default()
             ),
-            None => format!("program crashed ({status}) before replying to request {id}"),
+            None => format!("program crashed ({status}) before replying"),
         },
     }
 }

@@ -5,6 +5,10 @@
 //! error reply, a missing or non-numeric `y`), or is a failure after which nothing the program
 //! says can be trusted (garbage, a reply to another request): those are `desynced` and the
 //! caller restarts the program.
+//!
+//! Reasons never quote request ids: ids follow the order in which parallel workers were
+//! asked, so a reason with an id would make the journal depend on `--jobs`. The ids go into
+//! `detail`, which the program's log gets.
 
 use crate::objective::{EvalError, Evaluation};
 use crate::value::Params;
@@ -35,6 +39,8 @@ pub struct BadReply {
     /// The program may be out of step (it printed something that is not the reply we asked
     /// for): kill it rather than send it another request.
     pub desynced: bool,
+    /// What the log gets beyond the reason (ids).
+    pub detail: Option<String>,
 }
 
 impl BadReply {
@@ -42,6 +48,7 @@ impl BadReply {
         BadReply {
             error: EvalError::Failed(reason),
             desynced: false,
+            detail: None,
         }
     }
 
@@ -49,6 +56,7 @@ impl BadReply {
         BadReply {
             error: EvalError::Failed(reason),
             desynced: true,
+            detail: None,
         }
     }
 }
@@ -79,13 +87,14 @@ pub fn parse_reply(line: &str, expected: u64) -> Result<Evaluation, BadReply> {
     match obj.get("id") {
         Some(id) if id.as_u64() == Some(expected) => {}
         Some(id) => {
-            return Err(BadReply::desynced(format!(
-                "reply to the wrong id: got {id}, expected {expected}"
-            )));
+            return Err(BadReply {
+                detail: Some(format!("got id {id}, expected {expected}")),
+                ..BadReply::desynced("reply to the wrong id".into())
+            });
         }
         None => {
             return Err(BadReply::desynced(format!(
-                "reply without an `id` (expected {expected}): {}",
+                "reply without an `id`: {}",
                 quote(line)
             )));
         }
@@ -196,9 +205,10 @@ mod tests {
 
     #[test]
     fn wrong_id_is_named_and_desyncs() {
-        let (r, desynced) = reason(parse_reply(r#"{"id":3,"y":1.0}"#, 2));
-        assert_eq!(r, "reply to the wrong id: got 3, expected 2");
-        assert!(desynced);
+        let bad = parse_reply(r#"{"id":3,"y":1.0}"#, 2).unwrap_err();
+        assert_eq!(bad.error.to_string(), "reply to the wrong id");
+        assert_eq!(bad.detail.as_deref(), Some("got id 3, expected 2"));
+        assert!(bad.desynced);
         let (r, _) = reason(parse_reply(r#"{"y":1.0}"#, 2));
         assert!(r.contains("without an `id`"), "{r}");
     }
