@@ -707,3 +707,92 @@ fn python_example_objective_runs() {
     let e = obj.evaluate(&p, 1);
     assert!(failure(&e).contains("unknown activation"), "{e:?}");
 }
+
+/// The band of x1 in which tests/fixtures/workers/by_region.py misbehaves, and the reason that
+/// must be journalled for it.
+fn band_reason(x1: f64) -> Option<&'static str> {
+    match ((x1 + 1.0) * 5.0).floor() as i64 {
+        1 => Some("program crashed (exit status 1) before replying; last stderr lines: "),
+        3 => Some("garbage on stdout (not a JSON line): \"loss=0.25 (not a reply)\""),
+        5 => Some("y is NaN; a finite number was expected"),
+        7 => Some("program reported an error: band 7 refuses"),
+        8 => Some("program exited early (exit status 0) without replying"),
+        9 => Some("reply to the wrong id"),
+        _ => None,
+    }
+}
+
+/// A whole tuning run through the engine (design, Kriging, infill, replicates) against a
+/// program that crashes, garbles, returns NaN, refuses, exits and answers the wrong id in
+/// parts of the space: the run spends its budget, the journal holds every evaluation with its
+/// reason or value, and `--jobs 1` and `--jobs 3` write the same journal.
+#[test]
+fn tuning_run_survives_every_fault_and_jobs_do_not_matter() {
+    use spotlang::engine::{self, Options, Termination};
+    let mut plan = engine::box_plan(command::NAME, &[-1.0, -1.0], &[1.0, 1.0], 30);
+    plan.experiment.command = Some(spec(
+        &["python3", "by_region.py"],
+        CommandMode::Worker,
+        Some(30.0),
+    ));
+    plan.control.noise = true;
+    plan.control.replicates = 2;
+    plan.control.design.size = 10;
+    plan.control.model.budget_per_parameter = 40;
+    plan.control.optimizer.fun_evals = 300;
+    engine::refresh_budget(&mut plan);
+    let run = |jobs: usize| {
+        let dir = tempfile::tempdir().unwrap();
+        engine::run_dir::prepare(dir.path(), &plan, None).expect("fresh run folder");
+        let c = Context {
+            log_dir: Some(dir.path().join("logs")),
+            ..ctx(jobs)
+        };
+        let obj = spotlang::objective::build(&plan, &c).expect("python3 is there");
+        let opts = Options {
+            jobs,
+            ..Options::default()
+        };
+        let out = engine::tune(&plan, dir.path(), obj.as_ref(), opts).expect("the run completes");
+        assert_eq!(out.termination, Some(Termination::Budget));
+        drop(obj);
+        let logs = std::fs::read_dir(dir.path().join("logs")).unwrap().count();
+        assert!(
+            (1..=jobs).contains(&logs),
+            "{logs} log files for {jobs} jobs"
+        );
+        let mut recs: Vec<Record> = journal::read(&dir.path().join("journal.jsonl"))
+            .unwrap()
+            .into_iter()
+            .filter(|r| r.phase == Phase::Tune)
+            .collect();
+        for r in &mut recs {
+            r.seconds = 0.0;
+        }
+        recs
+    };
+    let one = run(1);
+    assert_eq!(one.len(), 30);
+    let mut kinds = std::collections::BTreeSet::new();
+    for r in &one {
+        let x1 = r.params["x1"].as_f64().unwrap();
+        let x2 = r.params["x2"].as_f64().unwrap();
+        match band_reason(x1) {
+            Some(want) => {
+                assert_eq!(r.status, Status::Failed, "x1 = {x1}");
+                assert_eq!(r.y, None);
+                let got = r.error.as_deref().unwrap_or("");
+                assert!(got.starts_with(want), "x1 = {x1}: {got}");
+                kinds.insert(want);
+            }
+            None => {
+                assert_eq!(r.status, Status::Ok, "x1 = {x1}: {:?}", r.error);
+                let y = (x1 - 0.3) * (x1 - 0.3) + (x2 + 0.2) * (x2 + 0.2) + r.seed as f64 / 1000.0;
+                assert_eq!(r.y, Some(y));
+            }
+        }
+    }
+    assert!(kinds.len() >= 3, "the design met too few faults: {kinds:?}");
+    assert!(one.iter().filter(|r| r.status == Status::Ok).count() >= 10);
+    assert_eq!(run(3), one);
+}

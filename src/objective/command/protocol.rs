@@ -196,6 +196,23 @@ mod tests {
         assert_eq!(e.info, Some(serde_json::json!({"returns": [1, 2]})));
     }
 
+    /// Python writes the shortest repr of a float; the value must come back bit for bit (this
+    /// needs serde_json's `float_roundtrip`: its default parser is sometimes 1 ulp off).
+    #[test]
+    fn values_arrive_bit_for_bit() {
+        use rand::{RngExt, SeedableRng};
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(6);
+        for _ in 0..20_000 {
+            let y: f64 = rng.random::<f64>() * 10f64.powi(rng.random_range(-8..8));
+            let line = format!("{{\"id\": 1, \"y\": {y:?}}}");
+            assert_eq!(
+                parse_reply(&line, 1).map(|e| e.y.to_bits()),
+                Ok(y.to_bits()),
+                "{line}"
+            );
+        }
+    }
+
     #[test]
     fn error_reply_keeps_the_program() {
         let (r, desynced) = reason(parse_reply(r#"{"id":2,"error":"diverged"}"#, 2));
