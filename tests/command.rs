@@ -796,3 +796,32 @@ fn tuning_run_survives_every_fault_and_jobs_do_not_matter() {
     assert!(one.iter().filter(|r| r.status == Status::Ok).count() >= 10);
     assert_eq!(run(3), one);
 }
+
+/// A worker that has exited between requests is replaced before it is sent one, so its
+/// death costs no evaluation.
+#[test]
+fn a_worker_gone_while_idle_is_replaced_without_a_failure() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = Context {
+        log_dir: Some(dir.path().to_path_buf()),
+        ..ctx(1)
+    };
+    let obj = CommandObjective::new(
+        &spec(&["python3", "one_shot.py"], CommandMode::Worker, Some(30.0)),
+        &c,
+    )
+    .unwrap();
+    let p = params(1.5, 3, "relu");
+    for seed in 1..=3 {
+        assert_ok(&obj.evaluate(&p, seed), seed);
+        // Give the one-shot program time to exit before the next request.
+        std::thread::sleep(Duration::from_millis(300));
+    }
+    assert_eq!(obj.processes_started(), 3);
+    let log = std::fs::read_to_string(dir.path().join("worker-1.stderr")).unwrap();
+    assert_eq!(
+        log.matches("while idle; a new one takes over").count(),
+        2,
+        "{log}"
+    );
+}

@@ -142,9 +142,18 @@ impl CommandObjective {
     }
 
     fn evaluate_worker(&self, id: u64, seed: u64, line: &str) -> Result<Evaluation, EvalError> {
-        let mut p = match self.pool.take(true) {
-            Lease::Warm(p) => p,
-            Lease::Cold(slot) => self.spawn(slot)?,
+        let mut p = loop {
+            match self.pool.take(true) {
+                Lease::Warm(mut p) => {
+                    if !p.gone_while_idle() {
+                        break p;
+                    }
+                    let slot = p.slot;
+                    drop(p);
+                    self.pool.free(slot);
+                }
+                Lease::Cold(slot) => break self.spawn(slot)?,
+            }
         };
         match p.ask(id, seed, line, self.deadline(), false) {
             Ok(ev) => {

@@ -260,6 +260,24 @@ impl Process {
         (status, by_itself)
     }
 
+    /// Whether an idle worker is gone (crashed, killed, or a one-shot program in worker mode):
+    /// then its exit is logged and it must be replaced rather than sent a request.
+    pub fn gone_while_idle(&mut self) -> bool {
+        if self.reaped {
+            return true;
+        }
+        if !sys::exits_within(&mut self.child, Duration::ZERO) {
+            return false;
+        }
+        let (status, _) = self.finish(Duration::ZERO);
+        let how = status.map_or("ended".to_string(), |s| format!("ended ({s})"));
+        note(
+            &self.log,
+            &format!("process {how} while idle; a new one takes over"),
+        );
+        true
+    }
+
     /// Closes stdin: a well-behaved worker exits at end of input.
     pub fn close_stdin(&mut self) {
         self.stdin = None;
