@@ -825,3 +825,49 @@ fn a_worker_gone_while_idle_is_replaced_without_a_failure() {
         "{log}"
     );
 }
+
+/// `spotlang run` on the Python example (examples/python/quadratic.toml): the run succeeds,
+/// stderr logs land in the run folder, and `--jobs 1` and `--jobs 3` write the same journal.
+#[test]
+fn spotlang_run_on_the_python_example_is_independent_of_jobs() {
+    let spec_file =
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python/quadratic.toml");
+    let run = |jobs: &str| {
+        let out = tempfile::tempdir().unwrap();
+        let dir = out.path().join("run");
+        let status = std::process::Command::new(env!("CARGO_BIN_EXE_spotlang"))
+            .arg("run")
+            .arg(&spec_file)
+            .arg("--out")
+            .arg(&dir)
+            .args(["--jobs", jobs])
+            .stdout(std::process::Stdio::null())
+            .stderr(std::process::Stdio::null())
+            .status()
+            .expect("the binary runs");
+        assert!(status.success(), "spotlang run --jobs {jobs}: {status}");
+        let logs = std::fs::read_dir(dir.join("logs"))
+            .unwrap()
+            .filter(|e| {
+                e.as_ref()
+                    .is_ok_and(|e| e.file_name().to_string_lossy().starts_with("worker-"))
+            })
+            .count();
+        let mut recs = journal::read(&dir.join("journal.jsonl")).unwrap();
+        for r in &mut recs {
+            r.seconds = 0.0;
+        }
+        (recs, logs)
+    };
+    let (one, logs_one) = run("1");
+    let (three, logs_three) = run("3");
+    assert_eq!(logs_one, 1);
+    assert!((1..=3).contains(&logs_three), "{logs_three}");
+    let tune = one.iter().filter(|r| r.phase == Phase::Tune).count();
+    assert_eq!(tune, 60);
+    assert!(
+        one.iter()
+            .all(|r| r.status == Status::Ok && r.info.as_ref().is_some_and(|i| i["noise"].is_f64()))
+    );
+    assert_eq!(one, three);
+}
