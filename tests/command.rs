@@ -871,3 +871,17 @@ fn spotlang_run_on_the_python_example_is_independent_of_jobs() {
     );
     assert_eq!(one, three);
 }
+
+/// A spec given by a relative path (`spotlang run specs/x.toml`) has a relative spec folder;
+/// the program must still be found although the child changes into that folder first.
+#[test]
+fn relative_spec_folder_and_program_path() {
+    let c = Context {
+        spec_dir: PathBuf::from("tests/fixtures/workers"),
+        ..ctx(1)
+    };
+    let obj = CommandObjective::new(&spec(&["./good.sh"], CommandMode::Worker, Some(30.0)), &c)
+        .expect("the script exists and is executable");
+    assert!(obj.program().is_absolute(), "{}", obj.program().display());
+    assert_ok(&obj.evaluate(&params(1.5, 3, "relu"), 2), 2);
+}

@@ -71,15 +71,10 @@ impl CommandObjective {
             .map(OsString::from)
             .or_else(|| std::env::var_os("PATH"));
         let program = resolve_program(argv0, &ctx.spec_dir, path_var).map_err(unavailable)?;
-        let cwd = match &spec.cwd {
+        let cwd = absolute(&match &spec.cwd {
             Some(c) => ctx.spec_dir.join(c),
             None => ctx.spec_dir.clone(),
-        };
-        let cwd = if cwd.as_os_str().is_empty() {
-            PathBuf::from(".")
-        } else {
-            cwd
-        };
+        });
         if !cwd.is_dir() {
             return Err(unavailable(format!(
                 "working directory `{}` does not exist",
@@ -210,11 +205,7 @@ pub fn resolve_program(
     }
     if argv0.contains('/') || argv0.contains(std::path::MAIN_SEPARATOR) {
         let p = Path::new(argv0);
-        let full = if p.is_absolute() {
-            p.to_path_buf()
-        } else {
-            spec_dir.join(p)
-        };
+        let full = absolute(&spec_dir.join(p));
         return match check_executable(&full) {
             Ok(()) => Ok(full),
             Err(why) => Err(format!(
@@ -229,7 +220,7 @@ pub fn resolve_program(
         .unwrap_or_default();
     let mut not_executable = None;
     for d in dirs {
-        let candidate = d.join(argv0);
+        let candidate = absolute(&d.join(argv0));
         match check_executable(&candidate) {
             Ok(()) => return Ok(candidate),
             Err(Unrunnable::NotExecutable) if not_executable.is_none() => {
@@ -245,6 +236,16 @@ pub fn resolve_program(
         ),
         None => format!("`{argv0}` was not found on PATH"),
     })
+}
+
+/// `p` made absolute against the current directory, `.` components dropped. The program path
+/// must not stay relative: the child changes into its working directory before the program is
+/// executed, and a relative path would then be looked up from there.
+fn absolute(p: &Path) -> PathBuf {
+    let p = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
+    p.components()
+        .filter(|c| !matches!(c, std::path::Component::CurDir))
+        .collect()
 }
 
 #[derive(Debug)]
@@ -315,7 +316,7 @@ mod tests {
             use std::os::unix::fs::PermissionsExt;
             std::fs::set_permissions(&script, std::fs::Permissions::from_mode(0o755)).unwrap();
             let p = resolve_program("./train.sh", dir.path(), None).unwrap();
-            assert_eq!(p, dir.path().join("./train.sh"));
+            assert_eq!(p, dir.path().join("train.sh"));
         }
         let e = resolve_program("sub/", dir.path(), None).unwrap_err();
         assert!(e.contains("does not exist"), "{e}");
