@@ -639,6 +639,12 @@ fn python_helper_serves_a_function_and_shields_stdout() {
         let e = obj.evaluate(&p, 6).unwrap();
         assert_eq!(e.y, expected(1.5, 3, "relu", 6));
         assert!(e.info.unwrap()["draw"].is_f64());
+        // Info that JSON cannot hold as it is gets converted, not the evaluation lost.
+        let info = obj.evaluate(&p, 8).unwrap().info.unwrap();
+        assert_eq!(info["nan"], serde_json::Value::Null);
+        assert_eq!(info["pair"], serde_json::json!([1, 2]));
+        assert!(info["odd"].as_str().unwrap().starts_with("<object object"));
+        assert_eq!(info["3"], "int key");
         // All of that from one process: errors do not cost a restart.
         assert_eq!(obj.processes_started(), 1);
     }

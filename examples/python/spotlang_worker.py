@@ -16,7 +16,8 @@ which imports the module ``train`` (found beside the spec, the worker's working 
 and serves its function ``objective``.
 
 The function may return a number, a ``(y, info)`` pair, or a dict ``{"y": …, "info": {…}}``;
-``info`` must be JSON-serializable and is kept in spotlang's journal. An exception becomes an
+``info`` is kept in spotlang's journal (numpy values become lists and numbers, NaN becomes
+null, other unknown objects their ``str``). An exception becomes an
 error reply (the traceback goes to stderr, i.e. the run's ``logs/``), and so does a NaN or
 infinite value, so a failed evaluation never stops the worker.
 
@@ -82,6 +83,22 @@ def _split(result):
     return result, None
 
 
+def _jsonable(v):
+    """info as JSON: numpy values via tolist(), NaN and infinities as null, tuples and sets as
+    lists, anything else unknown as its str(), so odd info never costs an evaluation."""
+    if hasattr(v, "tolist") and not isinstance(v, (str, bytes)):
+        v = v.tolist()
+    if v is None or isinstance(v, (bool, int, str)):
+        return v
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if isinstance(v, dict):
+        return {str(k): _jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple, set, frozenset)):
+        return [_jsonable(x) for x in v]
+    return str(v)
+
+
 def _answer(f, req):
     rid = req["id"]
     try:
@@ -92,7 +109,7 @@ def _answer(f, req):
             return {"id": rid, "error": f"the objective returned {y}"}
         reply = {"id": rid, "y": y}
         if info is not None:
-            reply["info"] = info
+            reply["info"] = _jsonable(info)
         return reply
     except Exception as exc:  # any failure of the user's code is an error reply
         traceback.print_exc(file=sys.stderr)
@@ -110,16 +127,12 @@ def serve(f, stdin=None):
             continue
         try:
             req = json.loads(line)
-            rid = req["id"]
+            req["id"], req["params"], req["seed"]
         except (ValueError, KeyError, TypeError) as exc:
             print(f"spotlang_worker: unreadable request {line[:200]!r}: {exc}", file=sys.stderr)
             sys.exit(2)
         reply = _answer(f, req)
-        try:
-            text = json.dumps(reply, allow_nan=False)
-        except (TypeError, ValueError) as exc:
-            text = json.dumps({"id": rid, "error": f"info is not JSON-serializable: {exc}"})
-        proto.write(text + "\n")
+        proto.write(json.dumps(reply, allow_nan=False) + "\n")
         proto.flush()
 
 
