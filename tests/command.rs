@@ -891,3 +891,35 @@ fn relative_spec_folder_and_program_path() {
     assert!(obj.program().is_absolute(), "{}", obj.program().display());
     assert_ok(&obj.evaluate(&params(1.5, 3, "relu"), 2), 2);
 }
+
+/// A spec whose program is missing stops `spotlang run` with the reason, before anything is
+/// evaluated.
+#[test]
+fn spotlang_run_refuses_a_missing_program() {
+    let dir = tempfile::tempdir().unwrap();
+    let src = std::fs::read_to_string(
+        PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python/quadratic.toml"),
+    )
+    .unwrap();
+    let spec_file = dir.path().join("missing.toml");
+    std::fs::write(
+        &spec_file,
+        src.replace(r#"["python3", "quadratic.py"]"#, r#"["./train.sh"]"#),
+    )
+    .unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_spotlang"))
+        .arg("run")
+        .arg(&spec_file)
+        .arg("--out")
+        .arg(dir.path().join("run"))
+        .output()
+        .expect("the binary runs");
+    assert_eq!(out.status.code(), Some(1));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        stderr.contains("objective `command` cannot start: `./train.sh` does not exist"),
+        "{stderr}"
+    );
+    let journal = journal::read(&dir.path().join("run/journal.jsonl")).unwrap();
+    assert!(journal.is_empty());
+}

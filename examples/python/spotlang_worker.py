@@ -127,7 +127,7 @@ def serve(f, stdin=None):
             continue
         try:
             req = json.loads(line)
-            req["id"], req["params"], req["seed"]
+            req["id"], req["params"], req["seed"]  # every request has these three keys
         except (ValueError, KeyError, TypeError) as exc:
             print(f"spotlang_worker: unreadable request {line[:200]!r}: {exc}", file=sys.stderr)
             sys.exit(2)
