@@ -923,3 +923,23 @@ fn spotlang_run_refuses_a_missing_program() {
     let journal = journal::read(&dir.path().join("run/journal.jsonl")).unwrap();
     assert!(journal.is_empty());
 }
+
+/// Workers sit in their own process group, so Ctrl-C does not reach them; the Python helper
+/// must notice that its parent is gone and exit, even in the middle of a long evaluation.
+#[cfg(target_os = "linux")]
+#[test]
+fn python_helper_exits_when_spotlang_dies_mid_evaluation() {
+    let start = Instant::now();
+    let out = std::process::Command::new(python())
+        .arg(fixtures().join("orphan_parent.py"))
+        .output()
+        .expect("python3 runs");
+    let pid = String::from_utf8_lossy(&out.stdout).trim().to_string();
+    assert!(pid.parse::<u32>().is_ok(), "no pid: {out:?}");
+    while alive(&pid) && start.elapsed() < Duration::from_secs(10) {
+        std::thread::sleep(Duration::from_millis(50));
+    }
+    assert!(!alive(&pid), "orphaned worker {pid} still running");
+    // It went because of the watcher (about a second), not because its evaluation ended.
+    assert!(start.elapsed() < Duration::from_secs(10));
+}

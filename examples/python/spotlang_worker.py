@@ -53,16 +53,29 @@ def _protocol_channel():
     return proto
 
 
+def _alive(pid):
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
 def _exit_with_parent():
     """Exit when spotlang dies (e.g. Ctrl-C): workers run in their own process group, so the
-    terminal's signal does not reach them, and a long evaluation would otherwise run on."""
-    parent = os.getppid()
+    terminal's signal does not reach them, and a long evaluation would otherwise run on.
+    spotlang exports its pid as SPOTLANG_PID, which also covers a shell wrapper in between."""
+    try:
+        watched = int(os.environ["SPOTLANG_PID"])
+    except (KeyError, ValueError):
+        watched = os.getppid()
 
     def watch():
-        while True:
+        while _alive(watched):
             time.sleep(1.0)
-            if os.getppid() != parent:
-                os._exit(1)
+        os._exit(1)
 
     threading.Thread(target=watch, name="spotlang-parent-watch", daemon=True).start()
 

@@ -87,6 +87,7 @@ impl Process {
             .current_dir(&launch.cwd)
             .env("PYTHONUNBUFFERED", "1")
             .env("SPOTLANG_WORKER", slot.to_string())
+            .env("SPOTLANG_PID", std::process::id().to_string())
             .env(
                 "SPOTLANG_MODE",
                 match launch.mode {
