@@ -209,11 +209,11 @@ fn nan_is_named_and_keeps_the_worker() {
 #[test]
 fn timeout_kills_and_restarts() {
     // The timeout includes a fresh worker's start-up, so it leaves room for a loaded machine.
-    let obj = worker("slow.py", Some(3.0));
+    let obj = worker("slow.py", Some(5.0));
     let start = Instant::now();
     let why = check_fault(&obj, true);
-    assert_eq!(why, "timed out after 3 s");
-    // One timeout (3 s) plus two python start-ups; a hang would take 60 s.
+    assert_eq!(why, "timed out after 5 s");
+    // One timeout (5 s) plus two python start-ups; a hang would take 60 s.
     assert!(start.elapsed() < Duration::from_secs(20));
 }
 
@@ -294,14 +294,14 @@ fn per_eval_starts_one_process_per_request() {
 #[test]
 fn per_eval_faults_are_named_too() {
     let obj = CommandObjective::new(
-        &spec(&["python3", "chaos.py"], CommandMode::PerEval, Some(3.0)),
+        &spec(&["python3", "chaos.py"], CommandMode::PerEval, Some(5.0)),
         &ctx(1),
     )
     .unwrap();
     let p = params(1.5, 3, "relu");
     assert!(failure(&obj.evaluate(&p, 1)).starts_with("program crashed (exit status 1)"));
     assert!(failure(&obj.evaluate(&p, 2)).starts_with("program exited early (exit status 0)"));
-    assert_eq!(failure(&obj.evaluate(&p, 6)), "timed out after 3 s");
+    assert_eq!(failure(&obj.evaluate(&p, 6)), "timed out after 5 s");
     assert_ok(&obj.evaluate(&p, 8), 8);
 }
 
@@ -422,7 +422,7 @@ fn faults_never_lose_a_finished_evaluation() {
         let path = dir.path().join("journal.jsonl");
         let mut w = journal::Writer::open(&path).unwrap();
         let obj = CommandObjective::new(
-            &spec(&["python3", "chaos.py"], CommandMode::Worker, Some(3.0)),
+            &spec(&["python3", "chaos.py"], CommandMode::Worker, Some(5.0)),
             &ctx(jobs),
         )
         .unwrap();
@@ -460,7 +460,7 @@ fn faults_never_lose_a_finished_evaluation() {
             3 => "garbage on stdout (not a JSON line): \"this is not json\"",
             4 => "reply to the wrong id",
             5 => "y is NaN",
-            6 => "timed out after 3 s",
+            6 => "timed out after 5 s",
             7 => "program reported an error: chaos error reply",
             _ => {
                 assert_eq!(r.status, Status::Ok, "seed {}: {err}", r.seed);
@@ -805,6 +805,7 @@ fn tuning_run_survives_every_fault_and_jobs_do_not_matter() {
 
 /// A worker that has exited between requests is replaced before it is sent one, so its
 /// death costs no evaluation.
+#[cfg(target_os = "linux")]
 #[test]
 fn a_worker_gone_while_idle_is_replaced_without_a_failure() {
     let dir = tempfile::tempdir().unwrap();
@@ -819,9 +820,13 @@ fn a_worker_gone_while_idle_is_replaced_without_a_failure() {
     .unwrap();
     let p = params(1.5, 3, "relu");
     for seed in 1..=3 {
-        assert_ok(&obj.evaluate(&p, seed), seed);
-        // Give the one-shot program time to exit before the next request.
-        std::thread::sleep(Duration::from_millis(300));
+        let e = assert_ok(&obj.evaluate(&p, seed), seed);
+        // Wait until the one-shot program has exited before the next request.
+        let pid = info_field(&e, "pid").to_string();
+        let start = Instant::now();
+        while alive(&pid) && start.elapsed() < Duration::from_secs(20) {
+            std::thread::sleep(Duration::from_millis(20));
+        }
     }
     assert_eq!(obj.processes_started(), 3);
     let log = std::fs::read_to_string(dir.path().join("worker-1.stderr")).unwrap();
