@@ -113,7 +113,7 @@ impl CommandObjective {
         })
     }
 
-    /// The resolved program (absolute when it was given as a path or found on `PATH`).
+    /// The resolved program, always absolute (see [`resolve_program`]).
     pub fn program(&self) -> &Path {
         &self.launch.program
     }
@@ -194,7 +194,10 @@ impl Objective for CommandObjective {
     }
 }
 
-/// Finds the program `argv0` names, or says why it cannot be run.
+/// Finds the program `argv0` names, as an absolute path, or says why it cannot be run.
+///
+/// Public so that a static check (`spotlang check`) can report a missing program without
+/// building the objective.
 pub fn resolve_program(
     argv0: &str,
     spec_dir: &Path,

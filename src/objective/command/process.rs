@@ -42,7 +42,7 @@ pub struct Launch {
 }
 
 impl Launch {
-    /// The program as the user wrote it, for messages.
+    /// The resolved program, for messages.
     pub fn display(&self) -> String {
         self.program.display().to_string()
     }
