@@ -948,3 +948,19 @@ fn python_helper_exits_when_spotlang_dies_mid_evaluation() {
     // It went because of the watcher (about a second), not because its evaluation ended.
     assert!(start.elapsed() < Duration::from_secs(10));
 }
+
+/// The example exists in both spec forms, and they compile to the same plan, whose command
+/// is what the example's objective needs.
+#[test]
+fn python_example_specs_agree() {
+    let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python");
+    let load = |f: &str| match spotlang::plan::compile::load(&dir.join(f)) {
+        Ok(l) => l.plan,
+        Err(e) => panic!("{f}: {}", e.rendered),
+    };
+    let toml = load("quadratic.toml");
+    assert_eq!(load("quadratic.spot"), toml);
+    let c = toml.experiment.command.expect("a command objective");
+    assert_eq!(c.argv, ["python3", "quadratic.py"]);
+    assert_eq!((c.mode, c.timeout), (CommandMode::Worker, Some(60.0)));
+}
