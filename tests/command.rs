@@ -964,3 +964,31 @@ fn python_example_specs_agree() {
     assert_eq!(c.argv, ["python3", "quadratic.py"]);
     assert_eq!((c.mode, c.timeout), (CommandMode::Worker, Some(60.0)));
 }
+
+/// A line printed after a reply would be read as the next reply; the worker is replaced
+/// before the next request instead, so the stray line costs no evaluation.
+#[test]
+fn output_after_a_reply_costs_no_evaluation() {
+    let dir = tempfile::tempdir().unwrap();
+    let c = Context {
+        log_dir: Some(dir.path().to_path_buf()),
+        ..ctx(1)
+    };
+    let obj = CommandObjective::new(
+        &spec(&["python3", "chatty.py"], CommandMode::Worker, Some(30.0)),
+        &c,
+    )
+    .unwrap();
+    let p = params(1.5, 3, "relu");
+    assert_ok(&obj.evaluate(&p, 1), 1);
+    assert_ok(&obj.evaluate(&p, 2), 2);
+    // The stray line travels with the reply; give the reader thread a moment to pass it on.
+    std::thread::sleep(Duration::from_millis(200));
+    assert_ok(&obj.evaluate(&p, 3), 3);
+    assert_eq!(obj.processes_started(), 2);
+    let log = std::fs::read_to_string(dir.path().join("worker-1.stderr")).unwrap();
+    assert!(
+        log.contains("printed \"evaluation done.\" after its reply; a new one takes over"),
+        "{log}"
+    );
+}

@@ -140,7 +140,7 @@ impl CommandObjective {
         let mut p = loop {
             match self.pool.take(true) {
                 Lease::Warm(mut p) => {
-                    if !p.gone_while_idle() {
+                    if !p.unfit_for_reuse() {
                         break p;
                     }
                     let slot = p.slot;

@@ -6,7 +6,7 @@
 //! continuously so a chatty program never fills its pipe. Each program runs in its own process
 //! group, and stopping it kills the whole group, so a shell wrapper's children go with it.
 
-use super::protocol::{self, BadReply};
+use super::protocol::{self, BadReply, quote};
 use crate::objective::{EvalError, Evaluation};
 use crate::plan::CommandMode;
 use std::collections::VecDeque;
@@ -14,7 +14,7 @@ use std::fs::File;
 use std::io::{BufRead, BufReader, Read, Write};
 use std::path::PathBuf;
 use std::process::{Child, ChildStdin, Command, ExitStatus, Stdio};
-use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender};
+use std::sync::mpsc::{self, Receiver, RecvTimeoutError, Sender, TryRecvError};
 use std::sync::{Arc, Mutex};
 use std::thread;
 use std::time::{Duration, Instant};
@@ -261,10 +261,27 @@ impl Process {
         (status, by_itself)
     }
 
-    /// Whether an idle worker is gone (crashed, killed, or a one-shot program in worker mode):
-    /// then its exit is logged and it must be replaced rather than sent a request.
-    pub fn gone_while_idle(&mut self) -> bool {
+    /// Whether an idle worker must be replaced before it is sent a request: it is gone
+    /// (crashed, killed, or a one-shot program in worker mode), or it printed something after
+    /// its last reply, which would otherwise be read as the next reply and cost that
+    /// evaluation. The reason goes to the log; the caller drops the process.
+    pub fn unfit_for_reuse(&mut self) -> bool {
         if self.reaped {
+            return true;
+        }
+        let stray = loop {
+            match self.stdout.try_recv() {
+                Ok(Line::Text(s)) if s.trim().is_empty() => continue,
+                Ok(Line::Text(s)) => break Some(format!("printed {} after its reply", quote(&s))),
+                Ok(Line::TooLong) => break Some("printed an overlong line after its reply".into()),
+                Ok(Line::Closed) | Err(TryRecvError::Disconnected) | Err(TryRecvError::Empty) => {
+                    break None;
+                }
+            }
+        };
+        if let Some(what) = stray {
+            self.kill();
+            note(&self.log, &format!("process {what}; a new one takes over"));
             return true;
         }
         if !sys::exits_within(&mut self.child, Duration::ZERO) {
