@@ -992,3 +992,25 @@ fn output_after_a_reply_costs_no_evaluation() {
         "{log}"
     );
 }
+
+/// Per-eval: a program that replies and then lingers keeps its reply and is killed after a
+/// short grace, so it neither blocks the run nor stays behind.
+#[cfg(target_os = "linux")]
+#[test]
+fn per_eval_program_that_lingers_after_replying_is_killed_and_its_reply_kept() {
+    let dir = tempfile::tempdir().unwrap();
+    let pid_file = dir.path().join("pid");
+    let mut s = spec(&["python3", "linger.py"], CommandMode::PerEval, Some(30.0));
+    s.env
+        .insert("LINGER_PID_FILE".into(), pid_file.display().to_string());
+    let obj = CommandObjective::new(&s, &ctx(1)).unwrap();
+    let start = Instant::now();
+    assert_ok(&obj.evaluate(&params(1.5, 3, "relu"), 4), 4);
+    assert!(
+        start.elapsed() < Duration::from_secs(15),
+        "{:?}",
+        start.elapsed()
+    );
+    let pid = wait_for_file(&pid_file);
+    assert!(!alive(pid.trim()), "lingering program {pid} still running");
+}
