@@ -837,8 +837,9 @@ fn a_worker_gone_while_idle_is_replaced_without_a_failure() {
     );
 }
 
-/// `spotlang run` on the Python example (examples/python/quadratic.toml): the run succeeds,
-/// stderr logs land in the run folder, and `--jobs 1` and `--jobs 3` write the same journal.
+/// `spotlang run` on the Python example (examples/python/quadratic.toml): tuning and
+/// validation succeed, stderr logs land in the run folder, and `--jobs 1` and `--jobs 3` write
+/// the same journal.
 #[test]
 fn spotlang_run_on_the_python_example_is_independent_of_jobs() {
     let spec_file =
@@ -876,6 +877,9 @@ fn spotlang_run_on_the_python_example_is_independent_of_jobs() {
     assert!((1..=3).contains(&logs_three), "{logs_three}");
     let tune = one.iter().filter(|r| r.phase == Phase::Tune).count();
     assert_eq!(tune, 60);
+    // The validation (5 replicates of the tuned and of the default configuration) runs on the
+    // same workers.
+    assert_eq!(one.len() - tune, 10);
     assert!(
         one.iter()
             .all(|r| r.status == Status::Ok && r.info.as_ref().is_some_and(|i| i["noise"].is_f64()))
