@@ -256,6 +256,11 @@ fn deaf_worker_times_out_without_blocking_and_is_killed() {
     assert!(start.elapsed() < Duration::from_secs(10));
     let pid = wait_for_file(&pid_file);
     assert!(!alive(pid.trim()), "deaf worker {pid} still running");
+    // Not even a zombie: the worker was our child, and it was reaped.
+    assert!(
+        !std::path::Path::new(&format!("/proc/{}", pid.trim())).exists(),
+        "deaf worker {pid} left a zombie"
+    );
 }
 
 /// A shell wrapper whose python child hangs: the timeout kills the whole process group.
