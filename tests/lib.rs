@@ -2,6 +2,7 @@
 
 mod analysis;
 mod cli_front;
+mod command;
 mod diagnostics;
 mod engine;
 mod fuzz_parsers;
