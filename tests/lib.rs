@@ -1,4 +1,14 @@
 //! Integration tests: one module per area (see `Cargo.toml`: `autotests = false`).
 
+mod analysis;
+mod cli_front;
+mod command;
+mod diagnostics;
+mod engine;
+mod fuzz_parsers;
+mod numerics;
 mod pendulum;
+mod report;
+mod run_folder;
 mod smoke;
+mod specs;

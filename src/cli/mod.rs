@@ -73,9 +73,3 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Explain(a) => explain::run(a),
     }
 }
-
-/// Prints a one-line error for a subcommand that has not been built yet.
-pub(crate) fn not_yet(what: &str) -> ExitCode {
-    eprintln!("spotlang {what}: not implemented yet");
-    ExitCode::from(EXIT_USAGE)
-}
