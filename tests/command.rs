@@ -244,7 +244,8 @@ fn wait_for_file(path: &std::path::Path) -> String {
 fn deaf_worker_times_out_without_blocking_and_is_killed() {
     let dir = tempfile::tempdir().unwrap();
     let pid_file = dir.path().join("pid");
-    let mut s = spec(&["python3", "deaf.py"], CommandMode::Worker, Some(1.5));
+    // Long enough for python to start and write its pid under a fully loaded test machine.
+    let mut s = spec(&["python3", "deaf.py"], CommandMode::Worker, Some(6.0));
     s.env
         .insert("DEAF_PID_FILE".into(), pid_file.display().to_string());
     let obj = CommandObjective::new(&s, &ctx(1)).unwrap();
@@ -252,8 +253,8 @@ fn deaf_worker_times_out_without_blocking_and_is_killed() {
     p.insert("blob".into(), Value::Str("z".repeat(1 << 20)));
     let start = Instant::now();
     let r = obj.evaluate(&p, 1);
-    assert_eq!(failure(&r), "timed out after 1.5 s");
-    assert!(start.elapsed() < Duration::from_secs(10));
+    assert_eq!(failure(&r), "timed out after 6 s");
+    assert!(start.elapsed() < Duration::from_secs(20));
     let pid = wait_for_file(&pid_file);
     assert!(!alive(pid.trim()), "deaf worker {pid} still running");
     // Not even a zombie: the worker was our child, and it was reaped.
@@ -269,12 +270,14 @@ fn deaf_worker_times_out_without_blocking_and_is_killed() {
 fn timeout_kills_the_programs_children_too() {
     let dir = tempfile::tempdir().unwrap();
     let pid_file = dir.path().join("pid");
-    let mut s = spec(&["./wrapper.sh"], CommandMode::PerEval, Some(1.0));
+    // The timeout must leave the grandchild time to start and write its pid even when the
+    // test suite loads both cores (a 1 s limit lost that race in CI-like conditions).
+    let mut s = spec(&["./wrapper.sh"], CommandMode::PerEval, Some(8.0));
     s.env
         .insert("DEAF_PID_FILE".into(), pid_file.display().to_string());
     let obj = CommandObjective::new(&s, &ctx(1)).unwrap();
     let r = obj.evaluate(&params(1.0, 1, "x"), 1);
-    assert_eq!(failure(&r), "timed out after 1 s");
+    assert_eq!(failure(&r), "timed out after 8 s");
     let pid = wait_for_file(&pid_file);
     let start = Instant::now();
     while alive(pid.trim()) && start.elapsed() < Duration::from_secs(5) {
@@ -493,67 +496,9 @@ fn faults_never_lose_a_finished_evaluation() {
 }
 
 fn bare_plan(command: Option<CommandSpec>) -> Plan {
-    Plan {
-        version: PLAN_VERSION,
-        experiment: Experiment {
-            name: "t".into(),
-            objective: command::NAME.into(),
-            command,
-        },
-        dimensions: vec![],
-        fixed: IndexMap::new(),
-        relative: vec![],
-        control: Control {
-            fun_evals: 1,
-            noise: false,
-            replicates: 1,
-            seed_spot: 1,
-            seed_fun: 1,
-            max_time: None,
-            plots: false,
-            jobs: None,
-            batch: 1,
-            design: DesignControl {
-                kind: DesignKind::Lhd,
-                size: 1,
-                replicates: 1,
-                retries: 1,
-                include_defaults: false,
-            },
-            model: ModelControl {
-                kind: ModelKind::Kriging,
-                target: Target::Ei,
-                use_lambda: true,
-                reinterpolate: false,
-                log10_theta: (-4.0, 2.0),
-                log10_lambda: (-6.0, 0.0),
-                budget_per_parameter: 200,
-            },
-            optimizer: OptimizerControl {
-                kind: OptimizerKind::De,
-                fun_evals: 10,
-                population: 10,
-                f: 0.8,
-                cr: 0.5,
-                restarts: 1,
-            },
-            imputation: Imputation {
-                method: ImputeMethod::Max,
-                penalty: 3.0,
-            },
-        },
-        budget: Budget {
-            fun_evals: 1,
-            initial_configs: 1,
-            initial_replicates: 1,
-            initial_evaluations: 1,
-            sequential_evaluations: 0,
-            max_iterations: 0,
-            validation_evaluations: 0,
-        },
-        validation: None,
-        deviations: vec![],
-    }
+    let mut plan = spotlang::engine::box_plan(command::NAME, &[], &[], 1);
+    plan.experiment.command = command;
+    plan
 }
 
 fn build_error(command: Option<CommandSpec>) -> String {

@@ -547,3 +547,42 @@ fn failed_validation_runs_are_failures_not_numbers() {
         "{row}"
     );
 }
+
+/// The committed `specs/branin.toml`, which carries a validation block, runs end to end:
+/// tuning, validation against its defaults, every table and plot, the HTML report.
+#[test]
+fn committed_branin_spec_produces_every_table_and_plot() {
+    let tmp = tempfile::tempdir().expect("tempdir");
+    let spec = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/branin.toml");
+    let out = tmp.path().join("run");
+    let (spec_s, out_s) = (spec.to_str().expect("utf-8"), out.to_str().expect("utf-8"));
+    let r = spotlang(&["run", spec_s, "--out", out_s, "-q"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    for f in [
+        "spec.toml",
+        "plan.json",
+        "journal.jsonl",
+        "results.csv",
+        "summary.json",
+        "report.txt",
+        "report.html",
+        "plots/progress.svg",
+        "plots/validation_boxplot.svg",
+        "plots/parallel_coordinates.svg",
+        "plots/severity.svg",
+    ] {
+        assert!(out.join(f).is_file(), "{f} missing");
+    }
+    let summary: serde_json::Value =
+        serde_json::from_str(&read(&out, "summary.json")).expect("parses");
+    assert_eq!(summary["evaluations"], 50);
+    assert_eq!(summary["validation"]["complete"], true);
+    // Branin's optimum is 0.397887; 50 evaluations of SPOT get close to it.
+    let best = summary["best_y"].as_f64().expect("best_y");
+    assert!((0.397887..0.45).contains(&best), "best_y = {best}");
+    let text = read(&out, "report.txt");
+    assert!(
+        text.contains("Table 11.2") && text.contains("Table 11.3"),
+        "{text}"
+    );
+}
