@@ -161,10 +161,10 @@ fn ch11_plan_matches_the_chapter() {
 #[test]
 fn quick_spec_fits_its_budget() {
     let p = plan_of(&specs_dir().join("ch11-quick.toml"));
-    assert_eq!(p.budget.fun_evals, 60);
-    assert_eq!(p.budget.initial_evaluations, 24);
-    assert_eq!(p.budget.max_iterations, 18);
-    assert_eq!(p.fixed["max_episodes"], spotlang::value::Value::Int(30));
+    assert_eq!(p.budget.fun_evals, 100);
+    assert_eq!(p.budget.initial_evaluations, 36);
+    assert_eq!(p.budget.max_iterations, 32);
+    assert_eq!(p.fixed["max_episodes"], spotlang::value::Value::Int(50));
     assert_eq!(p.validation.as_ref().unwrap().replicates, 5);
     assert!(
         p.default_x().is_some(),
