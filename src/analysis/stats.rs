@@ -144,12 +144,18 @@ fn mean(v: &[f64]) -> f64 {
 }
 
 /// Sample standard deviation (denominator n − 1), as R's `sd` and numpy's `ddof=1`.
+///
+/// A spread at rounding level (≤ 1e-12 of the largest |value|, e.g. identical values whose
+/// mean is not exactly representable) is reported as exactly 0, so a noise-free objective's
+/// replicates do not turn into an effect size of 1e15.
 pub fn sd(v: &[f64]) -> f64 {
     if v.len() < 2 {
         return f64::NAN;
     }
     let m = mean(v);
-    (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (v.len() - 1) as f64).sqrt()
+    let s = (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (v.len() - 1) as f64).sqrt();
+    let scale = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
+    if s <= 1e-12 * scale { 0.0 } else { s }
 }
 
 fn std_normal() -> Normal {
@@ -664,6 +670,10 @@ mod tests {
         };
         let c = compare(&[2.0, 2.0, 2.0], &[1.0, 1.0, 1.0], &o).unwrap();
         assert_eq!(c.sd_diff, 0.0);
+        // Identical values whose mean is inexact have no spread either.
+        let same = [24.129964413622268; 3]; // sum / 3 is not exactly 24.129964413622268
+        assert_ne!(same.iter().sum::<f64>() / 3.0, same[0]);
+        assert_eq!(sd(&same), 0.0);
         // Equal differences up to rounding count as no spread.
         let b = [20.4, 8.0, -2.8];
         let c2 = compare(&b, &[0.3, -12.1, -22.9], &o).unwrap();

@@ -192,6 +192,12 @@ pub fn run(args: Args) -> ExitCode {
             let reason = out
                 .termination
                 .map_or("interrupted", engine::Termination::describe);
+            // The report ends the run the way a reader wants it: tuning result, Tables 11.2
+            // and 11.3, deviations. It is written by `report::write_all` just before.
+            if let Ok(text) = std::fs::read_to_string(dir.join("report.txt")) {
+                println!("{}", text.trim_end());
+                println!();
+            }
             println!("run folder: {}", dir.display());
             println!(
                 "evaluations: {} ({} iterations, {reason})",
