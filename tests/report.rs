@@ -586,3 +586,30 @@ fn committed_branin_spec_produces_every_table_and_plot() {
         "{text}"
     );
 }
+
+/// The committed Chapter 11 result is what the committed code derives from its journal: the
+/// report of `docs/ch11/` redrawn from its `plan.json` + `journal.jsonl` is byte-identical.
+/// (If the report's format changes on purpose, redraw `docs/ch11` with `spotlang report`.)
+#[test]
+fn committed_ch11_report_is_redrawn_identically() {
+    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/ch11");
+    let tmp = tempfile::tempdir().expect("tempdir");
+    for f in ["plan.json", "journal.jsonl"] {
+        std::fs::copy(src.join(f), tmp.path().join(f)).expect("copy");
+    }
+    spotlang::report::write_all(tmp.path()).expect("report");
+    for f in [
+        "summary.json",
+        "report.txt",
+        "report.html",
+        "results.csv",
+        "plots/progress.svg",
+        "plots/validation_boxplot.svg",
+        "plots/parallel_coordinates.svg",
+        "plots/severity.svg",
+    ] {
+        let a = std::fs::read(src.join(f)).expect("committed file");
+        let b = std::fs::read(tmp.path().join(f)).expect("redrawn file");
+        assert!(a == b, "docs/ch11/{f} differs from its redraw");
+    }
+}
