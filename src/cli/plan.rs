@@ -70,16 +70,7 @@ fn short(x: f64) -> String {
 }
 
 fn table(rows: &[Vec<String>]) -> String {
-    let cols = rows.iter().map(Vec::len).max().unwrap_or(0);
-    let widths: Vec<usize> = (0..cols)
-        .map(|c| {
-            rows.iter()
-                .filter_map(|r| r.get(c))
-                .map(|s| s.chars().count())
-                .max()
-                .unwrap_or(0)
-        })
-        .collect();
+    let widths = crate::report::tables::column_widths(rows);
     let mut out = String::new();
     for r in rows {
         let line: Vec<String> = r

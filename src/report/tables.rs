@@ -23,10 +23,10 @@ fn opt(v: Option<f64>) -> String {
     v.map(fmt_g).unwrap_or_else(|| "–".to_string())
 }
 
-/// Left-aligned columns separated by two spaces, with a rule under the header.
-pub fn columns(rows: &[Vec<String>]) -> String {
+/// The width in characters of each column of a text table: the widest cell of the column.
+pub fn column_widths(rows: &[Vec<String>]) -> Vec<usize> {
     let ncol = rows.iter().map(Vec::len).max().unwrap_or(0);
-    let widths: Vec<usize> = (0..ncol)
+    (0..ncol)
         .map(|c| {
             rows.iter()
                 .filter_map(|r| r.get(c))
@@ -34,7 +34,13 @@ pub fn columns(rows: &[Vec<String>]) -> String {
                 .max()
                 .unwrap_or(0)
         })
-        .collect();
+        .collect()
+}
+
+/// Left-aligned columns separated by two spaces, with a rule under the header.
+pub fn columns(rows: &[Vec<String>]) -> String {
+    let widths = column_widths(rows);
+    let ncol = widths.len();
     let mut out = String::new();
     for (i, r) in rows.iter().enumerate() {
         let line: Vec<String> = r
