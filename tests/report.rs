@@ -327,6 +327,27 @@ fn spotlang(args: &[&str]) -> std::process::Output {
         .expect("spotlang starts")
 }
 
+/// Every file `report::write_all` derives from a run folder's plan and journal.
+const DERIVED: [&str; 8] = [
+    "results.csv",
+    "summary.json",
+    "report.txt",
+    "report.html",
+    "plots/progress.svg",
+    "plots/validation_boxplot.svg",
+    "plots/parallel_coordinates.svg",
+    "plots/severity.svg",
+];
+
+/// Runs `spotlang run SPEC --out TMP/run -q`, asserts success, returns the folder.
+fn run_into(spec: &std::path::Path, tmp: &tempfile::TempDir) -> std::path::PathBuf {
+    let out = tmp.path().join("run");
+    let (spec_s, out_s) = (spec.to_str().expect("utf-8"), out.to_str().expect("utf-8"));
+    let r = spotlang(&["run", spec_s, "--out", out_s, "-q"]);
+    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
+    out
+}
+
 /// `spotlang run` of a spec with a validation block: tuning, validation, every table and
 /// plot, the HTML report; then `report` redraws the same, and `validate` resumes a cut
 /// validation to the same records.
@@ -335,20 +356,9 @@ fn spotlang_run_with_validation_produces_every_table_and_plot() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let spec = tmp.path().join("branin.toml");
     std::fs::write(&spec, NOISY_BRANIN).expect("write spec");
-    let out = tmp.path().join("run");
-    let (spec_s, out_s) = (spec.to_str().expect("utf-8"), out.to_str().expect("utf-8"));
-    let r = spotlang(&["run", spec_s, "--out", out_s, "-q"]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    for f in [
-        "results.csv",
-        "summary.json",
-        "report.txt",
-        "report.html",
-        "plots/progress.svg",
-        "plots/validation_boxplot.svg",
-        "plots/parallel_coordinates.svg",
-        "plots/severity.svg",
-    ] {
+    let out = run_into(&spec, &tmp);
+    let out_s = out.to_str().expect("utf-8");
+    for f in DERIVED {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let summary: serde_json::Value =
@@ -554,23 +564,11 @@ fn failed_validation_runs_are_failures_not_numbers() {
 fn committed_branin_spec_produces_every_table_and_plot() {
     let tmp = tempfile::tempdir().expect("tempdir");
     let spec = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("specs/branin.toml");
-    let out = tmp.path().join("run");
-    let (spec_s, out_s) = (spec.to_str().expect("utf-8"), out.to_str().expect("utf-8"));
-    let r = spotlang(&["run", spec_s, "--out", out_s, "-q"]);
-    assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
-    for f in [
-        "spec.toml",
-        "plan.json",
-        "journal.jsonl",
-        "results.csv",
-        "summary.json",
-        "report.txt",
-        "report.html",
-        "plots/progress.svg",
-        "plots/validation_boxplot.svg",
-        "plots/parallel_coordinates.svg",
-        "plots/severity.svg",
-    ] {
+    let out = run_into(&spec, &tmp);
+    for f in ["spec.toml", "plan.json", "journal.jsonl"]
+        .into_iter()
+        .chain(DERIVED)
+    {
         assert!(out.join(f).is_file(), "{f} missing");
     }
     let summary: serde_json::Value =
@@ -598,16 +596,7 @@ fn committed_ch11_report_is_redrawn_identically() {
         std::fs::copy(src.join(f), tmp.path().join(f)).expect("copy");
     }
     spotlang::report::write_all(tmp.path()).expect("report");
-    for f in [
-        "summary.json",
-        "report.txt",
-        "report.html",
-        "results.csv",
-        "plots/progress.svg",
-        "plots/validation_boxplot.svg",
-        "plots/parallel_coordinates.svg",
-        "plots/severity.svg",
-    ] {
+    for f in DERIVED {
         let a = std::fs::read(src.join(f)).expect("committed file");
         let b = std::fs::read(tmp.path().join(f)).expect("redrawn file");
         assert!(a == b, "docs/ch11/{f} differs from its redraw");
