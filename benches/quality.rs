@@ -6,10 +6,19 @@
 //! - 6-D Rosenbrock + N(0, 1) noise, 300 evaluations, 30 initial points × 5 replicates,
 //!   5 replicates per infill point (60 distinct points), seeds 1–5 (the baseline used 1–3).
 //!
+//! Each problem runs in two configurations: `spot`, SPOT's settings (as the baselines ran the
+//! SPOT ports), and `refined`, the same plus the refinements SPOT lacks: a Nelder–Mead polish
+//! of every surrogate search (`optimizer.polish = 100·k`), the last evaluations on the
+//! predicted minimum (`model.exploit_last`: 2 without noise, 2 points × 5 replicates with), and
+//! without noise a tiny fitted nugget (`lambda` in [1e-10, 1e-6]) instead of none, which keeps
+//! Ψ conditioned when proposals cluster (with `use_lambda = false` the rcond penalty then
+//! forces short length scales and the model degrades late in a run).
+//!
 //! The score of a run is the noise-free value at the recommended point: the best evaluation
 //! without noise, the best configuration by mean over its replicates with noise (D7).
 //! Run with `cargo bench --bench quality`; `QUALITY_SEEDS=N` caps the seeds per problem,
-//! `QUALITY_ONLY=branin|hartmann6|rosenbrock` runs one problem.
+//! `QUALITY_ONLY=branin|hartmann6|rosenbrock` runs one problem, `QUALITY_CONFIG=spot|refined`
+//! one configuration.
 
 use spotlang::engine::{self, Options};
 use spotlang::objective::functions;
@@ -89,6 +98,18 @@ fn problems() -> Vec<Problem> {
     ]
 }
 
+/// The `refined` configuration (module docs).
+fn refined(plan: &mut Plan) {
+    plan.control.optimizer.polish = 100 * plan.dim();
+    if plan.control.noise {
+        plan.control.model.exploit_last = 2 * plan.control.replicates;
+    } else {
+        plan.control.model.exploit_last = 2;
+        plan.control.model.use_lambda = true;
+        plan.control.model.log10_lambda = (-10.0, -6.0);
+    }
+}
+
 /// Optional overrides from the environment, applied to every problem, for trying settings:
 /// `QUALITY_RESTARTS`, `QUALITY_INFILL_EVALS` (per dimension), `QUALITY_TARGET` (y|s|ei),
 /// `QUALITY_MLE_BUDGET` (likelihood evaluations per hyperparameter), `QUALITY_LAMBDA` (true|false), `QUALITY_REINTERPOLATE` (true|false).
@@ -112,6 +133,21 @@ fn overrides(plan: &mut Plan) {
     if let Some(b) = get("QUALITY_LAMBDA").and_then(|v| v.parse().ok()) {
         plan.control.model.use_lambda = b;
     }
+    if let Some(e) = get("QUALITY_POLISH").and_then(|v| v.parse::<usize>().ok()) {
+        plan.control.optimizer.polish = e * plan.dim();
+    }
+    if let Some((a, b)) = get("QUALITY_LAMBDA_RANGE").and_then(|v| {
+        let (a, b) = v.split_once(',')?;
+        Some((a.parse().ok()?, b.parse().ok()?))
+    }) {
+        plan.control.model.log10_lambda = (a, b);
+    }
+    if let Some(e) = get("QUALITY_EXPLOIT").and_then(|v| v.parse().ok()) {
+        plan.control.model.exploit_last = e;
+    }
+    if get("QUALITY_UNIFORM").is_some() {
+        plan.control.design.kind = spotlang::plan::DesignKind::Uniform;
+    }
     if let Some(b) = get("QUALITY_REINTERPOLATE").and_then(|v| v.parse().ok()) {
         plan.control.model.reinterpolate = b;
     }
@@ -132,9 +168,19 @@ fn main() {
         .ok()
         .and_then(|s| s.parse().ok());
     let only = std::env::var("QUALITY_ONLY").ok();
+    let config = std::env::var("QUALITY_CONFIG").ok();
     println!("spotlang quality benchmark (noise-free value at the recommended point)");
-    for p in problems() {
-        if only.as_deref().is_some_and(|o| o != p.name) {
+    for (p, name) in problems().into_iter().flat_map(|p| {
+        let mut r = Problem {
+            plan: p.plan.clone(),
+            ..p
+        };
+        refined(&mut r.plan);
+        [(p, "spot"), (r, "refined")]
+    }) {
+        if only.as_deref().is_some_and(|o| o != p.name)
+            || config.as_deref().is_some_and(|c| c != name)
+        {
             continue;
         }
         let objective = functions::build(&p.plan.experiment.objective).expect("built-in");
@@ -160,7 +206,7 @@ fn main() {
             .expect("some evaluation succeeded");
             let score = (p.truth)(&x);
             println!(
-                "  {:<10} seed {seed:>2}: {score:>12.6}  ({} evals, {wall:.2} s)",
+                "  {:<10} {name:<7} seed {seed:>2}: {score:>12.6}  ({} evals, {wall:.2} s)",
                 p.name, out.evaluations
             );
             scores.push(score);
@@ -171,8 +217,8 @@ fn main() {
         let wall_med = median(&mut walls);
         let (tool, bm, bw) = p.baseline;
         println!(
-            "{:<10} median {med:.6}  worst {worst:.6}  (optimum {:.6}; {tool}: median {bm}, \
-             worst {bw}); wall median {wall_med:.2} s per run, {} seeds",
+            "{:<10} {name:<7} median {med:.6}  worst {worst:.6}  (optimum {:.6}; {tool}: \
+             median {bm}, worst {bw}); wall median {wall_med:.2} s per run, {} seeds",
             p.name, p.optimum, seeds
         );
     }

@@ -165,3 +165,51 @@ fn warnings_are_not_errors() {
     assert!(out.plan.is_some());
     assert!(out.diags.iter().all(|d| d.code.level() == Level::Warning));
 }
+
+/// The refinements SPOT lacks (`optimizer.polish`, `model.exploit_last`) are counts that may
+/// be 0 (off) or an expression over `dim`; anything else is a diagnostic with its span.
+#[test]
+fn polish_and_exploit_last_are_checked_counts() {
+    let spec = |model: &str, optimizer: &str| {
+        format!(
+            "[experiment]\nname = \"t\"\nobjective = \"sphere\"\n\
+             [tunevars.x1]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\
+             [tunevars.x2]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\
+             [control]\nfun_evals = 30\n\
+             model = {{ type = \"kriging\"{model} }}\noptimizer = {{ type = \"de\"{optimizer} }}\n"
+        )
+    };
+    let ok = compile_str(
+        &spec(", exploit_last = 2", ", polish = \"100 * dim\""),
+        Format::Toml,
+    );
+    let plan = ok.plan.expect("valid spec");
+    assert_eq!(plan.control.optimizer.polish, 200);
+    assert_eq!(plan.control.model.exploit_last, 2);
+    let off = compile_str(&spec(", exploit_last = 0", ", polish = 0"), Format::Toml);
+    let plan = off.plan.expect("0 switches them off");
+    assert_eq!(
+        (
+            plan.control.optimizer.polish,
+            plan.control.model.exploit_last
+        ),
+        (0, 0)
+    );
+    for (model, optimizer, code) in [
+        ("", ", polish = -5", "spotlang::value::out_of_range"),
+        (", exploit_last = 1.5", "", "spotlang::value::not_integer"),
+        (", exploit_last = true", "", "spotlang::value::wrong_type"),
+    ] {
+        let src = spec(model, optimizer);
+        let out = compile_str(&src, Format::Toml);
+        assert!(out.plan.is_none(), "{src}");
+        let d = out
+            .diags
+            .iter()
+            .find(|d| d.code.as_str() == code)
+            .unwrap_or_else(|| panic!("{code} for {model}{optimizer}: {:?}", out.diags));
+        let span = d.labels.first().expect("a labelled span").span;
+        let want = if model.is_empty() { "-5" } else { &model[16..] };
+        assert_eq!(&src[span.start..span.end], want.trim(), "{src}");
+    }
+}

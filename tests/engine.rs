@@ -544,3 +544,67 @@ fn spotlang_run_killed_by_signal_resumes_identically() {
     );
     assert_eq!(journal_of(&dir), want);
 }
+
+/// `model.exploit_last` covering every sequential evaluation is the same run as target `y`:
+/// the switch takes nothing else from the tuner's stream.
+#[test]
+fn exploit_last_over_the_whole_sequential_phase_is_target_y() {
+    let base = small("branin", &[-5.0, 0.0], &[10.0, 15.0], 14);
+    let mut exploit = base.clone();
+    exploit.control.model.exploit_last = 14;
+    let mut mean = base.clone();
+    mean.control.model.target = spotlang::plan::Target::Y;
+    let (a, b, c) = (
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+    );
+    run(&exploit, a.path(), builtin(&base).as_ref(), opts_jobs(1));
+    run(&mean, b.path(), builtin(&base).as_ref(), opts_jobs(1));
+    run(&base, c.path(), builtin(&base).as_ref(), opts_jobs(1));
+    assert_eq!(journal_of(a.path()), journal_of(b.path()));
+    // …and it changes the run: EI and the mean propose different points.
+    assert_ne!(journal_of(a.path()), journal_of(c.path()));
+    // Only the last evaluations switch: the first sequential proposal of exploit_last = 2 is
+    // EI's, the last two are the mean's.
+    let mut late = base.clone();
+    late.control.model.exploit_last = 2;
+    let d = tempfile::tempdir().unwrap();
+    run(&late, d.path(), builtin(&base).as_ref(), opts_jobs(1));
+    let (jd, jc) = (journal_of(d.path()), journal_of(c.path()));
+    assert_eq!(jd[..12], jc[..12]);
+    assert_ne!(jd[12..], jc[12..]);
+}
+
+/// The Nelder–Mead polish changes the proposals, stays deterministic, and a killed run with it
+/// resumes to the uninterrupted journal (it draws no random numbers).
+#[test]
+fn polished_runs_are_reproducible_and_resume() {
+    let mut plan = small("branin", &[-5.0, 0.0], &[10.0, 15.0], 14);
+    plan.control.optimizer.polish = 60;
+    let f = builtin(&plan);
+    let (a, b, c) = (
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+    );
+    run(&plan, a.path(), f.as_ref(), opts_jobs(1));
+    run(&plan, b.path(), f.as_ref(), opts_jobs(2));
+    let want = journal_of(a.path());
+    assert_eq!(want, journal_of(b.path()));
+    let mut plain = plan.clone();
+    plain.control.optimizer.polish = 0;
+    run(&plain, c.path(), f.as_ref(), opts_jobs(1));
+    assert_eq!(want[..6], journal_of(c.path())[..6]);
+    assert_ne!(want, journal_of(c.path()));
+    let dir = tempfile::tempdir().unwrap();
+    for n in [8usize, 3] {
+        let opts = Options {
+            stop_after: Some(n),
+            ..Options::default()
+        };
+        run(&plan, dir.path(), f.as_ref(), opts);
+    }
+    run(&plan, dir.path(), f.as_ref(), opts_jobs(1));
+    assert_eq!(journal_of(dir.path()), want);
+}

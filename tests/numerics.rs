@@ -7,7 +7,7 @@ use rand_chacha::ChaCha8Rng;
 use serde_json::Value as Json;
 use spotlang::optim::{self, DeConfig};
 use spotlang::plan::{Target, VarType};
-use spotlang::surrogate::{Kriging, KrigingConfig};
+use spotlang::surrogate::{Kriging, KrigingConfig, ei};
 
 fn fixture() -> Json {
     let path = concat!(
@@ -115,10 +115,11 @@ fn likelihood_and_predictions_match_the_numpy_transcription() {
                 1e-12,
                 &format!("{name} min"),
             );
+            // EI as spotlang computes it: SPOT's closed form, in log space below z = −5 (D11).
             let (sd_key, ei_key) = if reinterp {
-                ("sd_ri", "ei_ri")
+                ("sd_ri", "ei_ri_d11")
             } else {
-                ("sd", "ei")
+                ("sd", "ei_d11")
             };
             if reinterp {
                 let s2 = m.sigma2_reinterpolated().expect("re-interpolating model");
@@ -170,11 +171,32 @@ fn likelihood_and_predictions_match_the_numpy_transcription() {
                         pr.sd,
                         sds[i]
                     );
-                    assert!(
-                        (ei - eis[i]).abs() < 1e-6 * eis[i].abs().max(1.0),
-                        "{what} ei: {ei} vs {}",
-                        eis[i]
-                    );
+                    let z = (m.best_mean() - means[i]) / sds[i];
+                    if z < ei::TAIL_Z {
+                        // In the tail −log10 EI ≈ (z²/2 + 2 ln|z|)/ln 10, so a relative error
+                        // δ of s moves it by about (z² + 2)·δ/ln 10: the conditioning error of s
+                        // is magnified. Check the formula on the reference's own (mean, s), and
+                        // the value within that propagated error.
+                        close(
+                            ei::neg_log10_ei(means[i], sds[i], m.best_mean()),
+                            eis[i],
+                            1e-9,
+                            &format!("{what} tail ei"),
+                        );
+                        let delta = (pr.sd - sds[i]).abs() / sds[i];
+                        let tol = 1e-9 * eis[i] + (z * z + 2.0) * delta / std::f64::consts::LN_10;
+                        assert!(
+                            (ei - eis[i]).abs() <= tol * 1.01,
+                            "{what} tail ei: {ei} vs {}, tolerance {tol:e}",
+                            eis[i]
+                        );
+                    } else {
+                        assert!(
+                            (ei - eis[i]).abs() < 1e-6 * eis[i].abs().max(1.0),
+                            "{what} ei: {ei} vs {}",
+                            eis[i]
+                        );
+                    }
                 }
                 assert_eq!(m.infill(Target::Y, p), pr.mean);
                 assert_eq!(m.infill(Target::S, p), -pr.sd);

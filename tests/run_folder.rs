@@ -134,6 +134,7 @@ pub fn plan(with_validation: bool) -> Plan {
                 log10_theta: (-4.0, 2.0),
                 log10_lambda: (-6.0, 0.0),
                 budget_per_parameter: 200,
+                exploit_last: 0,
             },
             optimizer: OptimizerControl {
                 kind: OptimizerKind::De,
@@ -142,6 +143,7 @@ pub fn plan(with_validation: bool) -> Plan {
                 f: 0.8,
                 cr: 0.5,
                 restarts: 1,
+                polish: 0,
             },
             imputation: Imputation {
                 method: ImputeMethod::Max,

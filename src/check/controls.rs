@@ -422,6 +422,9 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
     let budget = opt(s.get("budget_per_parameter"), 200, |n| {
         cx.count("budget_per_parameter", n, dim)
     });
+    let exploit_last = opt(s.get("exploit_last"), 0, |n| {
+        cx.count_or_zero("exploit_last", n, dim)
+    });
     let ordered = |cx: &mut Cx, lo: Option<f64>, hi: Option<f64>, key: &str| match (lo, hi) {
         (Some(a), Some(b)) if a >= b => {
             let span = s
@@ -453,6 +456,7 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
         log10_theta: theta.map(|(a, b)| (a.log10(), b.log10()))?,
         log10_lambda: lambda?,
         budget_per_parameter: budget?,
+        exploit_last: exploit_last?,
     })
 }
 
@@ -495,6 +499,7 @@ fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
     let f = unit(cx, "f", 0.8, true, 2.0);
     let cr = unit(cx, "cr", 0.5, false, 1.0);
     let restarts = opt(s.get("restarts"), 1, |n| cx.count("restarts", n, dim));
+    let polish = opt(s.get("polish"), 0, |n| cx.count_or_zero("polish", n, dim));
     if kind == OptimizerKind::De
         && let Some(p) = population
         && p < 4
@@ -515,6 +520,7 @@ fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
         f: f?,
         cr: cr?,
         restarts: restarts?,
+        polish: polish?,
     })
 }
 

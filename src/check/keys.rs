@@ -38,8 +38,17 @@ pub const MODEL: &[&str] = &[
     "lambda_lower",
     "lambda_upper",
     "budget_per_parameter",
+    "exploit_last",
 ];
-pub const OPTIMIZER: &[&str] = &["type", "fun_evals", "population", "f", "cr", "restarts"];
+pub const OPTIMIZER: &[&str] = &[
+    "type",
+    "fun_evals",
+    "population",
+    "f",
+    "cr",
+    "restarts",
+    "polish",
+];
 pub const IMPUTATION: &[&str] = &["method", "penalty"];
 pub const VALIDATION: &[&str] = &["replicates", "fixvars", "severity"];
 pub const SEVERITY: &[&str] = &["alpha", "beta", "delta"];

@@ -251,6 +251,18 @@ impl<'s> Cx<'s> {
         }
     }
 
+    /// A whole number ≥ 0 (0 switches a feature off), possibly an expression over `dim`.
+    fn count_or_zero(&mut self, key: &str, node: &Node, dim: usize) -> Option<usize> {
+        match self.number(key, node, dim)? {
+            0.0 => Some(0),
+            v if v < 0.0 => {
+                self.push(d::out_of_range(key, node.span, v, "[0, 10^15]"));
+                None
+            }
+            _ => self.count(key, node, dim),
+        }
+    }
+
     /// A seed: a whole number ≥ 0.
     fn seed(&mut self, key: &str, node: &Node) -> Option<u64> {
         match node.kind {

@@ -218,7 +218,7 @@ pub fn to_text(p: &Plan) -> String {
     };
     let _ = writeln!(
         out,
-        "  model {}: target {target}, use_lambda {}, reinterpolate {}, log10 theta [{}, {}], log10 lambda [{}, {}], {} evaluations per hyperparameter",
+        "  model {}: target {target}, use_lambda {}, reinterpolate {}, log10 theta [{}, {}], log10 lambda [{}, {}], {} evaluations per hyperparameter{}",
         format!("{:?}", c.model.kind).to_lowercase(),
         c.model.use_lambda,
         c.model.reinterpolate,
@@ -226,17 +226,30 @@ pub fn to_text(p: &Plan) -> String {
         fmt_num(c.model.log10_theta.1),
         fmt_num(c.model.log10_lambda.0),
         fmt_num(c.model.log10_lambda.1),
-        c.model.budget_per_parameter
+        c.model.budget_per_parameter,
+        if c.model.exploit_last > 0 {
+            format!(
+                ", target y for the last {} evaluations",
+                c.model.exploit_last
+            )
+        } else {
+            String::new()
+        }
     );
     let _ = writeln!(
         out,
-        "  optimizer {}: fun_evals {}, population {}, F {}, CR {}, restarts {}",
+        "  optimizer {}: fun_evals {}, population {}, F {}, CR {}, restarts {}{}",
         format!("{:?}", c.optimizer.kind).to_lowercase(),
         c.optimizer.fun_evals,
         c.optimizer.population,
         fmt_num(c.optimizer.f),
         fmt_num(c.optimizer.cr),
-        c.optimizer.restarts
+        c.optimizer.restarts,
+        if c.optimizer.polish > 0 {
+            format!(", Nelder–Mead polish {}", c.optimizer.polish)
+        } else {
+            String::new()
+        }
     );
     let _ = writeln!(
         out,

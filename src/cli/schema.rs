@@ -82,12 +82,14 @@ pub fn json_schema() -> Value {
                     "reinterpolate": { "type": "boolean" },
                     "theta_lower": number(), "theta_upper": number(),
                     "lambda_lower": number(), "lambda_upper": number(),
-                    "budget_per_parameter": count()
+                    "budget_per_parameter": count(),
+                    "exploit_last": count()
                 }), &[]) ] },
                 "optimizer": { "anyOf": [ { "enum": ["lhd", "de"] }, object(json!({
                     "type": { "enum": ["lhd", "de"] },
                     "fun_evals": count(), "population": count(),
-                    "f": number(), "cr": number(), "restarts": count()
+                    "f": number(), "cr": number(), "restarts": count(),
+                    "polish": count()
                 }), &[]) ] },
                 "imputation": object(json!({
                     "method": { "enum": ["max", "mean"] },

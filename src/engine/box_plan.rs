@@ -67,6 +67,7 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
                 log10_theta: (-4.0, 2.0),
                 log10_lambda: (-6.0, 0.0),
                 budget_per_parameter: 200,
+                exploit_last: 0,
             },
             optimizer: OptimizerControl {
                 kind: OptimizerKind::De,
@@ -75,6 +76,7 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
                 f: 0.8,
                 cr: 0.5,
                 restarts: 1,
+                polish: 0,
             },
             imputation: Imputation {
                 method: ImputeMethod::Max,

@@ -9,7 +9,7 @@
 use super::archive::{Archive, same};
 use crate::design;
 use crate::optim::{self, DeConfig, SPOT_RETRIES};
-use crate::plan::{OptimizerKind, Plan, VarType};
+use crate::plan::{OptimizerKind, Plan, Target, VarType};
 use crate::surrogate::{Kriging, KrigingConfig};
 use rand::Rng;
 
@@ -33,10 +33,23 @@ pub fn random_point<R: Rng + ?Sized>(plan: &Plan, rng: &mut R) -> Vec<f64> {
     repaired(plan, &p)
 }
 
-/// The minimizer of the model's infill criterion over the search box: the best of
-/// `restarts` (at least one) independent searches; ties keep the earlier search.
-fn search<R: Rng + ?Sized>(plan: &Plan, model: &Kriging, rng: &mut R) -> Vec<f64> {
-    let target = plan.control.model.target;
+/// The infill criterion of the next proposal: the plan's target, except that the last
+/// `model.exploit_last` evaluations of the budget go to the model's predicted minimum (target
+/// `y`): exploration late in a run buys information that no later step can use, while a
+/// step to the predicted minimum refines the best region found.
+fn target_for(plan: &Plan, evaluated: usize) -> Target {
+    let left = plan.control.fun_evals.saturating_sub(evaluated);
+    if left <= plan.control.model.exploit_last {
+        Target::Y
+    } else {
+        plan.control.model.target
+    }
+}
+
+/// The minimizer of `target` over the search box: the best of `restarts` (at least one)
+/// independent searches, ties keeping the earlier one, refined by Nelder–Mead when
+/// `optimizer.polish` > 0.
+fn search<R: Rng + ?Sized>(plan: &Plan, model: &Kriging, target: Target, rng: &mut R) -> Vec<f64> {
     let oc = &plan.control.optimizer;
     let (l, u) = plan.bounds();
     let types: Vec<VarType> = plan.dimensions.iter().map(|d| d.var_type).collect();
@@ -69,7 +82,10 @@ fn search<R: Rng + ?Sized>(plan: &Plan, model: &Kriging, rng: &mut R) -> Vec<f64
             best = Some((x, y));
         }
     }
-    let (x, _) = best.expect("at least one search runs");
+    let (mut x, y) = best.expect("at least one search runs");
+    if oc.polish > 0 {
+        x = optim::nelder_mead(&mut f, &x, y, &lower, &upper, oc.polish).x;
+    }
     repaired(plan, &x)
 }
 
@@ -91,10 +107,17 @@ pub fn propose<R: Rng + ?Sized>(plan: &Plan, archive: &Archive, rng: &mut R) -> 
             lied.best_mean().map(|b| b.mean)
         })
         .flatten();
+    // Evaluations each earlier point of the batch will take (new points with noise get all
+    // their replicates).
+    let per = if plan.control.noise {
+        plan.control.replicates.max(1)
+    } else {
+        1
+    };
     let mut out = Vec::with_capacity(q);
     for k in 0..q {
         let p = match Kriging::fit(&x, &y, &cfg, rng) {
-            Ok(model) => search(plan, &model, rng),
+            Ok(model) => search(plan, &model, target_for(plan, archive.len() + k * per), rng),
             Err(_) => random_point(plan, rng),
         };
         if k + 1 < q {
@@ -127,4 +150,50 @@ pub fn replace_duplicates<R: Rng + ?Sized>(
         out.push(p);
     }
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::SeedableRng;
+    use rand_chacha::ChaCha8Rng;
+
+    /// From the same tuner state, the polished proposal's criterion is never worse than the
+    /// search's own, and on a smooth model usually strictly better.
+    #[test]
+    fn polish_never_worsens_the_criterion() {
+        let mut plan = super::super::box_plan("branin", &[-5.0, 0.0], &[10.0, 15.0], 30);
+        plan.control.optimizer.fun_evals = 200;
+        let mut gen_rng = ChaCha8Rng::seed_from_u64(5);
+        let xs: Vec<Vec<f64>> = (0..12).map(|_| random_point(&plan, &mut gen_rng)).collect();
+        let ys: Vec<f64> = xs
+            .iter()
+            .map(|x| crate::objective::functions::branin(x[0], x[1]))
+            .collect();
+        let cfg = KrigingConfig::from_plan(&plan);
+        let model = Kriging::fit(&xs, &ys, &cfg, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+        let mut better = 0;
+        for seed in 0..8 {
+            for target in [Target::Ei, Target::Y] {
+                let plain = search(&plan, &model, target, &mut ChaCha8Rng::seed_from_u64(seed));
+                let mut polished_plan = plan.clone();
+                polished_plan.control.optimizer.polish = 100;
+                let polished = search(
+                    &polished_plan,
+                    &model,
+                    target,
+                    &mut ChaCha8Rng::seed_from_u64(seed),
+                );
+                let (a, b) = (
+                    model.infill(target, &plain),
+                    model.infill(target, &polished),
+                );
+                assert!(b <= a, "seed {seed} {target:?}: {b} > {a}");
+                if b < a - 1e-9 * a.abs().max(1.0) {
+                    better += 1;
+                }
+            }
+        }
+        assert!(better >= 8, "polish improved only {better} of 16 searches");
+    }
 }

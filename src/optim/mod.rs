@@ -1,12 +1,15 @@
 //! Optimizers on the surrogate and in the likelihood fit (issue 3): Differential Evolution as
 //! SPOT's `optimDE` ([`de`], [`de_batch`]) and SPOT's default surrogate optimizer `optimLHD`
-//! ([`lhd_search`]: the best point of one maximin Latin hypercube).
+//! ([`lhd_search`]: the best point of one maximin Latin hypercube), and a Nelder–Mead
+//! refinement of either's result ([`nelder_mead`], `optimizer.polish`; SPOT has none).
 
 mod de;
 mod lhd_search;
+mod nelder_mead;
 
 pub use de::{de_batch, generations};
 pub use lhd_search::{SPOT_RETRIES, lhd_search, lhd_search_batch};
+pub use nelder_mead::{Polished, nelder_mead};
 
 use crate::plan::{OptimizerControl, VarType};
 use rand::Rng;
@@ -123,6 +126,7 @@ mod tests {
             f: 0.7,
             cr: 0.9,
             restarts: 1,
+            polish: 0,
         };
         let c = DeConfig::from_optimizer(&opt, 6);
         assert_eq!((c.population, c.fun_evals, c.f, c.cr), (60, 2400, 0.7, 0.9));

@@ -209,6 +209,9 @@ fn deviations(plan: &Plan) -> Vec<String> {
             v.seed_start
         ));
     }
+    if c.model.target == super::Target::Ei {
+        out.push("Expected improvement (D11): SPOT's closed form loses every digit where the model expects no improvement (z < -8) and is clamped to 0 further out; spotlang computes -log10(EI) in log space below z = -5, SPOT's values above.".into());
+    }
     if !c.noise {
         out.push("Duplicates (D9): SPOT replaces a duplicate proposal by one uniform random point without testing it again; spotlang redraws (up to 100 times) until the point is new.".into());
     }

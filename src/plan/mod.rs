@@ -166,6 +166,12 @@ pub struct ModelControl {
     pub log10_lambda: (f64, f64),
     /// Likelihood evaluations per hyperparameter for the MLE (SPOT budgetAlgTheta, 200).
     pub budget_per_parameter: usize,
+    /// The iterations that start with at most this many evaluations of the budget left
+    /// propose the predicted minimum (target `y`) instead of `target`; 0 (the default, SPOT's
+    /// behaviour) never does. Not serialized when 0, so plans without it keep their
+    /// fingerprint.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub exploit_last: usize,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -199,6 +205,15 @@ pub struct OptimizerControl {
     pub cr: f64,
     /// Independent searches per infill; the best wins (SPOT multiStart).
     pub restarts: usize,
+    /// Surrogate evaluations of a Nelder–Mead refinement of the search's best point; 0 (the
+    /// default, SPOT's behaviour) skips it. Not serialized when 0, so plans that do not use
+    /// it keep their fingerprint.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub polish: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -31,8 +31,37 @@ pub fn expected_improvement(mean: f64, sd: f64, min: f64) -> f64 {
     if ei.is_nan() { d.max(0.0) } else { ei.max(0.0) }
 }
 
+/// Below this standardized improvement z = (ŷ − m)/s, [`neg_log10_ei`] leaves SPOT's closed
+/// form for the log-space one. At z = −5 both agree to about 1e-12 relative.
+pub const TAIL_Z: f64 = -5.0;
+
 /// SPOT's `"ei"` target: `−log10(EI + 2.225e-308)`, the value the infill search minimizes.
+///
+/// Deviation (D11): for z < [`TAIL_Z`] the value is computed in log space,
+/// `log EI = log s + log φ(z) + log(1 − |z|·Φ(z)/φ(z))`, with the Mills ratio `Φ(z)/φ(z)`
+/// from `erfc` up to |z| = 37 and its asymptotic series beyond. SPOT's closed form subtracts
+/// two nearly equal terms there: it loses every digit around z ≈ −8 and is clamped to 0
+/// further out, so wherever the model expects no improvement the search surface is numerical
+/// noise or flat at 307.65, and a search that has converged on one basin cannot rank the
+/// places it has not looked at. Above `TAIL_Z` the values are SPOT's.
 pub fn neg_log10_ei(mean: f64, sd: f64, min: f64) -> f64 {
+    let d = min - mean;
+    if sd.is_finite() && sd > 0.0 && d / sd < TAIL_Z {
+        let t = -d / sd;
+        let ln_phi = -0.5 * t * t - 0.5 * (2.0 * std::f64::consts::PI).ln();
+        // 1 − t·Φ(−t)/φ(t) ≈ 1/t² − 3/t⁴ + 15/t⁶ − 105/t⁸ for large t; below 37 the erfc route
+        // keeps about 13 digits (the cancellation costs t² ulps).
+        let h = if t < 37.0 {
+            1.0 - t * norm_cdf(-t) / norm_pdf(t)
+        } else {
+            let u = 1.0 / (t * t);
+            u * (1.0 - u * (3.0 - u * (15.0 - 105.0 * u)))
+        };
+        let v = -(sd.ln() + ln_phi + h.ln()) / std::f64::consts::LN_10;
+        if v.is_finite() {
+            return v;
+        }
+    }
     -(expected_improvement(mean, sd, min) + DOUBLE_XMIN).log10()
 }
 
@@ -78,6 +107,37 @@ mod tests {
             (expected_improvement(2.0, 3.0, 2.0) - 3.0 / (2.0 * std::f64::consts::PI).sqrt()).abs()
                 < 1e-15
         );
+    }
+
+    /// The log-space tail continues the closed form at the switch and follows the quadrature
+    /// of the definition (done in log space by factoring out φ(z)) far beyond it.
+    #[test]
+    fn tail_is_continuous_and_accurate() {
+        let below = neg_log10_ei(0.0, 1.0, TAIL_Z - 1e-9);
+        let above = neg_log10_ei(0.0, 1.0, TAIL_Z + 1e-9);
+        assert!((below - above).abs() < 1e-8, "{below} vs {above}");
+        // EI(z)/φ(z) = E[max(z − Y, 0)]/φ(z) by Simpson on the tail, for z = −10, −20, −40.
+        for &z in &[-10.0f64, -20.0, -40.0] {
+            let t = -z;
+            // ∫_t^∞ (y − t) φ(y)/φ(t) dy with y = t + u: ∫_0^∞ u·exp(−t·u − u²/2) du.
+            let (steps, top) = (400_000, 40.0 / t);
+            let h = top / steps as f64;
+            let g = |u: f64| u * (-t * u - 0.5 * u * u).exp();
+            let mut s = g(0.0) + g(top);
+            for i in 1..steps {
+                s += if i % 2 == 1 { 4.0 } else { 2.0 } * g(i as f64 * h);
+            }
+            let ratio = s * h / 3.0;
+            let want = -(ratio.ln() - 0.5 * t * t - 0.5 * (2.0 * std::f64::consts::PI).ln())
+                / std::f64::consts::LN_10;
+            let got = neg_log10_ei(0.0, 1.0, z);
+            assert!((got - want).abs() < 1e-9 * want, "z {z}: {got} vs {want}");
+        }
+        // Further out, where SPOT's value would be the flat 307.65, the ranking survives:
+        // a larger sd or a smaller mean is still better.
+        assert!(neg_log10_ei(0.0, 0.01, -1.0) > 307.7);
+        assert!(neg_log10_ei(0.0, 0.011, -1.0) < neg_log10_ei(0.0, 0.01, -1.0));
+        assert!(neg_log10_ei(-0.1, 0.01, -1.0) < neg_log10_ei(0.0, 0.01, -1.0));
     }
 
     #[test]
