@@ -5,7 +5,8 @@
 //! `NegLnLike = n·ln σ̂² + ln|Ψ|` with `μ̂ = 1ᵀΨ⁻¹y / 1ᵀΨ⁻¹1`, `σ̂² = (y − 1μ̂)ᵀΨ⁻¹(y − 1μ̂)/n`.
 //!
 //! How it is computed (same values, different route from R's explicit inverse):
-//! - one Cholesky factor `Ψ = L Lᵀ` and two forward solves, `u₁ = L⁻¹1`, `u_y = L⁻¹y`; then
+//! - one Cholesky factor `Ψ = L Lᵀ` and two forward solves in one sweep over L, `u₁ = L⁻¹1`,
+//!   `u_y = L⁻¹y`; then
 //!   `1ᵀΨ⁻¹1 = |u₁|²`, `1ᵀΨ⁻¹y = u₁·u_y`, `σ̂² = |u_y − μ̂u₁|²/n`. No n×n inverse is formed, and
 //!   σ̂² is a sum of squares, so SPOT's "σ̂² < 0" branch cannot occur;
 //! - the scaled coordinates are laid out once per fit for vectorized distance sums
@@ -65,7 +66,7 @@ impl Distances {
 /// Reusable buffers of one likelihood evaluation (n² + 5n doubles).
 #[derive(Debug, Clone)]
 pub struct Workspace {
-    /// Ψ, then its Cholesky factor (row-major, lower triangle).
+    /// Ψ, then its Cholesky factor (column-major lower triangle, see [`linalg`]).
     pub psi: Vec<f64>,
     pub u1: Vec<f64>,
     pub uy: Vec<f64>,
@@ -126,8 +127,9 @@ pub fn penalty_base(y: &[f64]) -> f64 {
     if lv.is_finite() { n * lv + 1e4 } else { 1e4 }
 }
 
-/// Fills `psi` with Ψ for linear-scale θ and λ: the lower triangle and diagonal, and the
-/// upper triangle too when `full` (the Cholesky factorization reads only the lower one).
+/// Fills `psi` with Ψ for linear-scale θ and λ: the lower triangle and diagonal in
+/// column-major order (the storage of [`linalg`]; row-major that is the upper triangle), and
+/// the other triangle too when `full` (the factorization reads only the lower one).
 /// Returns ‖Ψ‖₁ (every entry is non-negative, so it is the largest column sum).
 pub fn build_psi(
     dist: &Distances,
@@ -138,14 +140,22 @@ pub fn build_psi(
     full: bool,
 ) -> f64 {
     #[cfg(target_arch = "x86_64")]
-    if linalg::fast_kernels() {
-        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
-        return unsafe { build_psi_avx2(dist, theta, lambda, psi, colsum, full) };
+    match linalg::level() {
+        linalg::Level::Avx512 => {
+            // SAFETY: the CPU supports AVX-512F (checked at run time by `level`).
+            return unsafe { build_psi_avx512(dist, theta, lambda, psi, colsum, full) };
+        }
+        linalg::Level::Avx2 => {
+            // SAFETY: the CPU supports AVX2 and FMA (checked at run time by `level`).
+            return unsafe { build_psi_avx2(dist, theta, lambda, psi, colsum, full) };
+        }
+        linalg::Level::Portable => {}
     }
-    build_psi_kernel(dist, theta, lambda, psi, colsum, full)
+    build_psi_kernel::<false>(dist, theta, lambda, psi, colsum, full)
 }
 
-/// [`build_psi`] compiled for AVX2 (no fused operations: the same bits as the portable path).
+/// [`build_psi`] compiled for AVX2 (no fused operations in the distance sums: the same
+/// exponent arguments as the portable path).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn build_psi_avx2(
@@ -156,11 +166,16 @@ fn build_psi_avx2(
     colsum: &mut [f64],
     full: bool,
 ) -> f64 {
-    build_psi_kernel(dist, theta, lambda, psi, colsum, full)
+    build_psi_kernel::<true>(dist, theta, lambda, psi, colsum, full)
 }
 
-#[inline(always)]
-fn build_psi_kernel(
+/// [`build_psi`] with AVX-512 intrinsics: per column, eight rows at a time, the distance sum,
+/// exp, the store and the column sums all stay in registers (the tail of a column masked).
+/// The exponent arguments are those of the portable path (no fused operations); exp is
+/// [`linalg::exp_neg`]'s in this build, bit for bit.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn build_psi_avx512(
     dist: &Distances,
     theta: &[f64],
     lambda: f64,
@@ -168,38 +183,138 @@ fn build_psi_kernel(
     colsum: &mut [f64],
     full: bool,
 ) -> f64 {
+    use std::arch::x86_64::*;
     let (n, k) = (dist.n, dist.k);
+    assert!(
+        psi.len() >= n * n && colsum.len() >= n && dist.cols.len() >= n * k && theta.len() >= k,
+        "buffers too small"
+    );
     colsum.fill(0.0);
-    for i in 0..n {
-        let row = &mut psi[i * n..i * n + i];
-        row.fill(0.0);
-        for (l, &t) in theta.iter().enumerate().take(k) {
-            let col = &dist.cols[l * n..l * n + i];
-            let xi = dist.cols[l * n + i];
-            if dist.factor[l] {
-                for (r, c) in row.iter_mut().zip(col) {
-                    *r += t * if *c != xi { 1.0 } else { 0.0 };
-                }
-            } else {
-                for (r, c) in row.iter_mut().zip(col) {
-                    let d = c - xi;
-                    *r += t * (d * d);
-                }
+    let cols = dist.cols.as_ptr();
+    let zero = _mm512_setzero_pd();
+    let one = _mm512_set1_pd(1.0);
+    for j in 0..n {
+        let mut s = zero;
+        let mut r0 = j + 1;
+        while r0 < n {
+            let rows = (n - r0).min(8);
+            let m = ((1u32 << rows) - 1) as __mmask8;
+            let mut arg = zero;
+            for (l, &th) in theta.iter().enumerate().take(k) {
+                // SAFETY: rows r0..r0+rows < n of dimension l < k exist (asserted above);
+                // masked-off lanes are not read.
+                let c = unsafe { _mm512_maskz_loadu_pd(m, cols.add(l * n + r0)) };
+                let xj = _mm512_set1_pd(dist.cols[l * n + j]);
+                let t = _mm512_set1_pd(th);
+                let term = if dist.factor[l] {
+                    // `!=` is true where either is NaN: the unordered-or-unequal compare.
+                    let ne = _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(c, xj);
+                    _mm512_mul_pd(t, _mm512_mask_blend_pd(ne, zero, one))
+                } else {
+                    let d = _mm512_sub_pd(c, xj);
+                    _mm512_mul_pd(t, _mm512_mul_pd(d, d))
+                };
+                arg = _mm512_add_pd(arg, term);
+            }
+            let v = _mm512_maskz_mov_pd(m, linalg::avx512::exp_neg_pd(arg));
+            // SAFETY: column j, rows r0..r0+rows < n, of the n × n buffer, and entries
+            // r0..r0+rows of `colsum` (length ≥ n); masked-off lanes are not touched.
+            unsafe {
+                _mm512_mask_storeu_pd(psi.as_mut_ptr().add(j * n + r0), m, v);
+                let cs = colsum.as_mut_ptr().add(r0);
+                _mm512_mask_storeu_pd(cs, m, _mm512_add_pd(_mm512_maskz_loadu_pd(m, cs), v));
+            }
+            s = _mm512_add_pd(s, v);
+            r0 += 8;
+        }
+        colsum[j] += _mm512_reduce_add_pd(s);
+        psi[j * n + j] = 1.0 + lambda;
+    }
+    finish_psi(psi, n, colsum, lambda, full)
+}
+
+/// `out[t] = Σ_l θ_l·d_l²` between point `j` and points `r0..r0+M` (`d` Hamming on factors):
+/// a fixed-length chunk, so the sum over the dimensions stays in registers.
+#[inline(always)]
+fn exponent_chunk<const M: usize>(
+    dist: &Distances,
+    theta: &[f64],
+    j: usize,
+    r0: usize,
+    out: &mut [f64; M],
+) {
+    let n = dist.n;
+    *out = [0.0; M];
+    for (l, &t) in theta.iter().enumerate().take(dist.k) {
+        let col: &[f64; M] = dist.cols[l * n + r0..l * n + r0 + M]
+            .try_into()
+            .expect("M coordinates");
+        let xj = dist.cols[l * n + j];
+        if dist.factor[l] {
+            for (r, c) in out.iter_mut().zip(col) {
+                *r += t * if *c != xj { 1.0 } else { 0.0 };
+            }
+        } else {
+            for (r, c) in out.iter_mut().zip(col) {
+                let d = c - xj;
+                *r += t * (d * d);
             }
         }
-        linalg::exp_neg(row);
-        let mut s = 0.0;
-        for (c, v) in colsum[..i].iter_mut().zip(row.iter()) {
-            *c += v;
-            s += v;
-        }
-        colsum[i] += s;
-        psi[i * n + i] = 1.0 + lambda;
     }
+}
+
+#[inline(always)]
+fn build_psi_kernel<const FMA: bool>(
+    dist: &Distances,
+    theta: &[f64],
+    lambda: f64,
+    psi: &mut [f64],
+    colsum: &mut [f64],
+    full: bool,
+) -> f64 {
+    const M: usize = 8;
+    let n = dist.n;
+    colsum.fill(0.0);
+    for j in 0..n {
+        // Column j below the diagonal: rows j+1..n. Eight partial sums, so the column sum
+        // vectorizes (one running sum would be a chain of dependent additions).
+        let mut s = [0.0f64; M];
+        let col = &mut psi[j * n + j + 1..j * n + n];
+        let sums = &mut colsum[j + 1..n];
+        let mut chunks = col.chunks_exact_mut(M);
+        let mut sum_chunks = sums.chunks_exact_mut(M);
+        let mut r0 = j + 1;
+        for (c, cs) in (&mut chunks).zip(&mut sum_chunks) {
+            let out: &mut [f64; M] = c.try_into().expect("M rows");
+            exponent_chunk::<M>(dist, theta, j, r0, out);
+            linalg::exp_neg_kernel::<FMA>(out);
+            for t in 0..M {
+                cs[t] += out[t];
+                s[t] += out[t];
+            }
+            r0 += M;
+        }
+        let rest = chunks.into_remainder();
+        for (t, (v, cs)) in rest.iter_mut().zip(sum_chunks.into_remainder()).enumerate() {
+            let mut one = [0.0f64; 1];
+            exponent_chunk::<1>(dist, theta, j, r0 + t, &mut one);
+            linalg::exp_neg_kernel::<FMA>(&mut one);
+            *v = one[0];
+            *cs += one[0];
+            s[t] += one[0];
+        }
+        colsum[j] += ((s[0] + s[4]) + (s[1] + s[5])) + ((s[2] + s[6]) + (s[3] + s[7]));
+        psi[j * n + j] = 1.0 + lambda;
+    }
+    finish_psi(psi, n, colsum, lambda, full)
+}
+
+/// The other triangle where asked for, and ‖Ψ‖₁ from the column sums.
+fn finish_psi(psi: &mut [f64], n: usize, colsum: &[f64], lambda: f64, full: bool) -> f64 {
     if full {
-        for i in 0..n {
-            for j in 0..i {
-                psi[j * n + i] = psi[i * n + j];
+        for j in 0..n {
+            for i in j + 1..n {
+                psi[i * n + j] = psi[j * n + i];
             }
         }
     }
@@ -327,13 +442,12 @@ pub fn evaluate(
     }
     let ln_det = linalg::chol_ln_det(l, n);
     ws.u1.fill(1.0);
-    linalg::forward(l, n, &mut ws.u1);
+    ws.uy.copy_from_slice(y);
+    linalg::forward2(l, n, &mut ws.u1, &mut ws.uy);
     let psisum = linalg::dot(&ws.u1, &ws.u1);
     if psisum == 0.0 {
         return pen(penval, Penalty::ZeroSum, rcond);
     }
-    ws.uy.copy_from_slice(y);
-    linalg::forward(l, n, &mut ws.uy);
     let mu = linalg::dot(&ws.u1, &ws.uy) / psisum;
     if !mu.is_finite() {
         return pen(penval, Penalty::BadMu, rcond);
@@ -353,5 +467,49 @@ pub fn evaluate(
         mu,
         sigma2,
         rcond,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn every_build_fills_the_same_psi() {
+        let (n, k) = (37, 3);
+        let xs: Vec<f64> = (0..n * k)
+            .map(|i| ((i * 7919) % 101) as f64 / 100.0)
+            .collect();
+        let types = [VarType::Numeric, VarType::Factor, VarType::Numeric];
+        let dist = Distances::new(&xs, n, k, &types);
+        let theta = [0.7, 2.0, 13.0];
+        let (mut a, mut b) = (vec![0.0; n * n], vec![0.0; n * n]);
+        let (mut ca, mut cb) = (vec![0.0; n], vec![0.0; n]);
+        let na = build_psi(&dist, &theta, 1e-3, &mut a, &mut ca, true);
+        let nb = if linalg::fast_kernels() {
+            build_psi_kernel::<true>(&dist, &theta, 1e-3, &mut b, &mut cb, true)
+        } else {
+            build_psi_kernel::<false>(&dist, &theta, 1e-3, &mut b, &mut cb, true)
+        };
+        // The entries bit for bit (same arguments, same exp); the column sums only to
+        // round-off (summed in another order).
+        assert_eq!(a, b);
+        assert!((na - nb).abs() <= 1e-13 * na);
+        for i in 0..n {
+            for j in 0..n {
+                let mut d = 0.0;
+                for l in 0..k {
+                    let (u, v) = (xs[i * k + l], xs[j * k + l]);
+                    d += theta[l]
+                        * if l == 1 {
+                            f64::from(u != v)
+                        } else {
+                            (u - v) * (u - v)
+                        };
+                }
+                let want = if i == j { 1.0 + 1e-3 } else { (-d).exp() };
+                assert!((a[i * n + j] - want).abs() <= 4.0 * f64::EPSILON * want);
+            }
+        }
     }
 }

@@ -1,13 +1,48 @@
 //! Dense kernels for the Kriging likelihood: Cholesky, triangular solves and a 1-norm
-//! condition estimate, on plain row-major `n × n` buffers so the likelihood can reuse its
-//! buffers across evaluations and allocate nothing.
+//! condition estimate, on plain `n × n` buffers so the likelihood can reuse its buffers across
+//! evaluations and allocate nothing.
 //!
-//! Only the lower triangle of a factor is meaningful; the strict upper triangle of the buffer
-//! is never read.
+//! Storage: a matrix or factor is **column-major lower**, `L_ij` (i ≥ j) at `l[i + j·n]` —
+//! the same memory as a row-major upper triangle, so for the symmetric Ψ either reading holds.
+//! Column-major because every kernel then runs down contiguous columns: the factorization's
+//! inner product broadcasts one entry of a column against 24 contiguous rows of another, and
+//! the solves are column sweeps (forward) or contiguous dot products (backward). Only the lower
+//! triangle is meaningful; the strict upper triangle is never read (the factorization may
+//! overwrite it).
 
-// Every kernel exists twice: compiled for the baseline target and, on x86-64, for AVX2 + FMA,
-// chosen at run time. The results of the two differ in the last bits (FMA rounds once), but
-// on one machine every call takes the same path, so fits stay reproducible there.
+// Every kernel exists in up to three builds: the baseline target, AVX2 + FMA, and AVX-512,
+// chosen at run time ([`level`]). Their results differ in the last bits (FMA rounds once, the
+// AVX-512 factorization groups its sums differently), but on one machine every call takes the
+// same path, so fits stay reproducible there.
+
+/// The instruction set the kernels use on this machine.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Level {
+    Portable,
+    Avx2,
+    Avx512,
+}
+
+/// Which build of the kernels runs here (detected once by the standard library, then cached).
+#[inline]
+pub fn level() -> Level {
+    #[cfg(target_arch = "x86_64")]
+    {
+        if std::is_x86_feature_detected!("avx512f") {
+            return Level::Avx512;
+        }
+        if std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma") {
+            return Level::Avx2;
+        }
+    }
+    Level::Portable
+}
+
+/// Whether an AVX2 + FMA (or better) build runs on this machine.
+#[inline]
+pub fn fast_kernels() -> bool {
+    level() != Level::Portable
+}
 
 /// `c + a·b`, fused where the kernel was compiled for FMA.
 #[inline(always)]
@@ -36,218 +71,413 @@ fn dot_kernel<const FMA: bool>(a: &[f64], b: &[f64]) -> f64 {
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
 }
 
-/// Four dot products of `r0..r3` with one `b` (length `len`), sharing the loads of `b`.
+/// Columns per step of the factorization (a column group).
+const W: usize = 8;
+
+/// Whether a pivot (before its square root) lets the factorization go on.
 #[inline(always)]
-fn dot4_kernel<const FMA: bool>(r: [&[f64]; 4], b: &[f64], len: usize) -> [f64; 4] {
-    let mut acc = [[0.0f64; 8]; 4];
-    let chunks = len / 8;
-    for c in 0..chunks {
-        let pb = &b[c * 8..c * 8 + 8];
-        for (q, row) in r.iter().enumerate() {
-            let pa = &row[c * 8..c * 8 + 8];
-            for t in 0..8 {
-                acc[q][t] = madd::<FMA>(pa[t], pb[t], acc[q][t]);
-            }
-        }
-    }
-    let mut out = [0.0; 4];
-    for (q, row) in r.iter().enumerate() {
-        let a = &acc[q];
-        let mut tail = 0.0;
-        for t in chunks * 8..len {
-            tail = madd::<FMA>(row[t], b[t], tail);
-        }
-        out[q] = ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7])) + tail;
-    }
-    out
+fn pivot_ok(d: f64) -> bool {
+    d > 0.0 && d != f64::INFINITY
 }
 
-/// Cholesky–Banachiewicz, four rows at a time: the entries `L[i..i+4][j]` for one column j
-/// are four dot products against the same row j, so row j is loaded once for four rows.
+/// Factors the `w × w` diagonal block of the group at column `j` in place (its earlier columns
+/// already subtracted), right-looking; fills `inv` with the reciprocals of its diagonal and
+/// `blk[c][q]` with `L[j+q][j+c]` (the block, for the in-register solves below it).
 #[inline(always)]
-fn cholesky_kernel<const FMA: bool>(a: &mut [f64], n: usize) -> bool {
-    let mut i0 = 0;
-    while i0 < n {
-        let g = (n - i0).min(4);
-        let (head, tail) = a.split_at_mut(i0 * n);
-        if g == 4 {
-            // Columns left of the group: four rows against row j at once.
-            for j in 0..i0 {
-                let row_j = &head[j * n..j * n + j + 1];
-                let d = {
-                    let r = [
-                        &tail[..j],
-                        &tail[n..n + j],
-                        &tail[2 * n..2 * n + j],
-                        &tail[3 * n..3 * n + j],
-                    ];
-                    dot4_kernel::<FMA>(r, row_j, j)
-                };
-                for (q, dq) in d.iter().enumerate() {
-                    let v = &mut tail[q * n + j];
-                    *v = (*v - dq) / row_j[j];
-                }
+fn factor_diagonal_block<const FMA: bool>(
+    a: &mut [f64],
+    n: usize,
+    j: usize,
+    w: usize,
+    inv: &mut [f64; W],
+    blk: &mut [[f64; W]; W],
+) -> bool {
+    for (c, inv_c) in inv.iter_mut().enumerate().take(w) {
+        let jc = j + c;
+        let d = a[jc + jc * n];
+        if !pivot_ok(d) {
+            return false;
+        }
+        let s = d.sqrt();
+        a[jc + jc * n] = s;
+        let r = 1.0 / s;
+        *inv_c = r;
+        for q in c + 1..w {
+            a[j + q + jc * n] *= r;
+        }
+        for q2 in c + 1..w {
+            let f = a[j + q2 + jc * n];
+            for q in q2..w {
+                let v = a[j + q + (j + q2) * n];
+                a[j + q + (j + q2) * n] = madd::<FMA>(-a[j + q + jc * n], f, v);
             }
+        }
+    }
+    for c in 0..w {
+        for q in 0..w {
+            blk[c][q] = if q >= c { a[j + q + (j + c) * n] } else { 0.0 };
+        }
+    }
+    true
+}
+
+/// One tile of the factorization, rows `i..i+rows` (`rows ≤ MR`) of the group's `W` columns
+/// at `j`: subtracts `Σ_{p<k} L[i.., p] · L[j.., p]` (the left-looking update, accumulated in
+/// registers; `k` is `j`, or 0 for none), then, with `solve`, divides by the group's diagonal
+/// block (`X ← X·L_jj⁻ᵀ`) before storing. The inner loop loads `MR` contiguous rows of column p once and uses them
+/// for all `W` columns.
+// Index loops over the tile's rows and columns read as the algebra does and unroll into
+// registers.
+#[allow(clippy::needless_range_loop)]
+#[inline(always)]
+fn tile<const FMA: bool, const MR: usize, const FULL: bool>(
+    a: &mut [f64],
+    n: usize,
+    i: usize,
+    rows: usize,
+    j: usize,
+    k: usize,
+    solve: Option<(&[f64; W], &[[f64; W]; W])>,
+) {
+    let mut acc = [[0.0f64; MR]; W];
+    for p in 0..k {
+        let col = &a[p * n..p * n + n];
+        let mut pad = [0.0f64; MR];
+        let av: &[f64; MR] = if FULL {
+            col[i..i + MR].try_into().expect("MR rows")
         } else {
-            for q in 0..g {
-                for j in 0..i0 {
-                    let row_j = &head[j * n..j * n + j + 1];
-                    let row_q = &mut tail[q * n..q * n + n];
-                    let s = row_q[j] - dot_kernel::<FMA>(&row_q[..j], &row_j[..j]);
-                    row_q[j] = s / row_j[j];
+            pad[..rows].copy_from_slice(&col[i..i + rows]);
+            &pad
+        };
+        let bv: &[f64; W] = col[j..j + W].try_into().expect("W columns");
+        for c in 0..W {
+            let f = bv[c];
+            for r in 0..MR {
+                acc[c][r] = madd::<FMA>(av[r], f, acc[c][r]);
+            }
+        }
+    }
+    let mut x = [[0.0f64; MR]; W];
+    for c in 0..W {
+        let col = &a[(j + c) * n + i..(j + c) * n + i + rows];
+        for r in 0..rows {
+            x[c][r] = col[r] - acc[c][r];
+        }
+    }
+    if let Some((inv, blk)) = solve {
+        for c in 0..W {
+            for r in 0..MR {
+                x[c][r] *= inv[c];
+            }
+            for q in c + 1..W {
+                let f = blk[c][q];
+                for r in 0..MR {
+                    x[q][r] = madd::<FMA>(-x[c][r], f, x[q][r]);
                 }
             }
         }
-        // The small triangle inside the group.
-        for q in 0..g {
-            let i = i0 + q;
-            let (done, rest) = tail.split_at_mut(q * n);
-            let row_i = &mut rest[..n];
-            for p in 0..q {
-                let j = i0 + p;
-                let row_j = &done[p * n..p * n + j + 1];
-                let s = row_i[j] - dot_kernel::<FMA>(&row_i[..j], &row_j[..j]);
-                row_i[j] = s / row_j[j];
+    }
+    for c in 0..W {
+        let col = &mut a[(j + c) * n + i..(j + c) * n + i + rows];
+        col.copy_from_slice(&x[c][..rows]);
+    }
+}
+
+/// The last, narrower group (`w < W` columns, `w` rows): its diagonal block's update, entry by
+/// entry.
+#[inline(always)]
+fn last_group_update<const FMA: bool>(a: &mut [f64], n: usize, j: usize, w: usize) {
+    for c in 0..w {
+        for r in c..w {
+            let mut s = 0.0;
+            for p in 0..j {
+                s = madd::<FMA>(a[j + r + p * n], a[j + c + p * n], s);
             }
-            let s = row_i[i] - dot_kernel::<FMA>(&row_i[..i], &row_i[..i]);
-            if s.is_nan() || s <= 0.0 || s.is_infinite() {
-                return false;
-            }
-            row_i[i] = s.sqrt();
+            a[j + r + (j + c) * n] -= s;
         }
-        i0 += g;
+    }
+}
+
+/// Left-looking Cholesky by groups of `W` columns: each group first receives all earlier
+/// columns' contributions in `MR × W` register tiles (where nearly all of the n³/3 flops go,
+/// with a long inner loop and one store per entry), then its diagonal block is factored and
+/// the rows below are solved against it while still in registers.
+///
+/// `X512` (set only in the AVX-512 build) swaps in the hand-written AVX-512 tile: the portable
+/// tile's 24 × 8 accumulators are not kept in registers by the compiler.
+#[inline(always)]
+fn cholesky_kernel<const FMA: bool, const MR: usize, const X512: bool>(
+    a: &mut [f64],
+    n: usize,
+) -> bool {
+    assert!(a.len() >= n * n, "buffer smaller than n²");
+    let mut inv = [0.0f64; W];
+    let mut blk = [[0.0f64; W]; W];
+    let mut j = 0;
+    while j < n {
+        let w = W.min(n - j);
+        if w < W {
+            last_group_update::<FMA>(a, n, j, w);
+            return factor_diagonal_block::<FMA>(a, n, j, w, &mut inv, &mut blk);
+        }
+        // The diagonal block (and, where a tile is taller, the rows after it that share its
+        // tile), updated before the block is factored, then solved.
+        let head = W.max(MR).min(n - j);
+        let mut i = j;
+        while i < j + head {
+            let r = MR.min(j + head - i);
+            any_tile::<FMA, MR, X512>(a, n, i, r, j, j, None);
+            i += r;
+        }
+        if !factor_diagonal_block::<FMA>(a, n, j, W, &mut inv, &mut blk) {
+            return false;
+        }
+        let mut i = j + W;
+        while i < j + head {
+            // Already updated: the solve alone (no earlier columns to subtract).
+            let r = MR.min(j + head - i);
+            any_tile::<FMA, MR, X512>(a, n, i, r, j, 0, Some((&inv, &blk)));
+            i += r;
+        }
+        let mut i = j + head;
+        while i < n {
+            let r = MR.min(n - i);
+            any_tile::<FMA, MR, X512>(a, n, i, r, j, j, Some((&inv, &blk)));
+            i += r;
+        }
+        j += W;
     }
     true
 }
 
-/// Block width of the blocked Cholesky factorization.
-const NB: usize = 32;
-/// Rows per GEMM call of the trailing update (fewer, larger calls; the few entries above the
-/// diagonal they also compute are never read).
-const TRAIL_ROWS: usize = 64;
-
-/// Right-looking blocked Cholesky for larger matrices: per block column of width NB, factor
-/// the diagonal block and solve the panel below it with dot-product kernels, then subtract
-/// the panel's outer product from the trailing matrix with `matrixmultiply`'s GEMM (which
-/// picks AVX/FMA/AVX-512 kernels at run time), where about 80% of the n³/3 flops go at
-/// n = 300 (NB = 32 measured best of 32, 64, 96). Only lower-triangle blocks are updated, plus the upper halves of the diagonal
-/// blocks, whose values are never read.
+/// [`tile`], or in the AVX-512 build its hand-written twin (same operations, same order).
 #[inline(always)]
-fn cholesky_blocked_kernel<const FMA: bool>(a: &mut [f64], n: usize) -> bool {
-    let mut k0 = 0;
-    while k0 < n {
-        let b = NB.min(n - k0);
-        // 1. The diagonal block (earlier columns were already subtracted by step 3).
-        for i in k0..k0 + b {
-            for j in k0..=i {
-                let (head, tail) = a.split_at_mut(i * n);
-                let row_i = &mut tail[..n];
-                let s = if j < i {
-                    let row_j = &head[j * n..j * n + j + 1];
-                    let s = row_i[j] - dot_kernel::<FMA>(&row_i[k0..j], &row_j[k0..j]);
-                    s / row_j[j]
-                } else {
-                    let s = row_i[i] - dot_kernel::<FMA>(&row_i[k0..i], &row_i[k0..i]);
-                    if s.is_nan() || s <= 0.0 || s.is_infinite() {
-                        return false;
-                    }
-                    s.sqrt()
-                };
-                row_i[j] = s;
+fn any_tile<const FMA: bool, const MR: usize, const X512: bool>(
+    a: &mut [f64],
+    n: usize,
+    i: usize,
+    rows: usize,
+    j: usize,
+    k: usize,
+    solve: Option<(&[f64; W], &[[f64; W]; W])>,
+) {
+    #[cfg(target_arch = "x86_64")]
+    if X512 {
+        assert!(
+            a.len() >= n * n && i + rows <= n && rows <= avx512::MR && j + W <= n && k <= j,
+            "tile out of range"
+        );
+        // SAFETY: X512 is set only in `fast::cholesky512`, which runs only where `level`
+        // detected AVX-512F; the assertion keeps every row, column and earlier column the
+        // tile touches inside the n × n buffer.
+        unsafe { avx512::tile(a.as_mut_ptr(), n, i, rows, j, k, solve) };
+        return;
+    }
+    if rows == MR {
+        tile::<FMA, MR, true>(a, n, i, rows, j, k, solve);
+    } else {
+        tile::<FMA, MR, false>(a, n, i, rows, j, k, solve);
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx512 {
+    use super::W;
+    use std::arch::x86_64::*;
+
+    /// Rows of a tile: three vectors of eight.
+    pub const MR: usize = 24;
+
+    /// `exp(−v)` on eight lanes: the operations of `exp_neg_kernel::<true>` in the same order,
+    /// so the same bits as [`super::exp_neg`] gives in this build.
+    #[inline]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub fn exp_neg_pd(v: __m512d) -> __m512d {
+        const LOG2E: f64 = std::f64::consts::LOG2_E;
+        const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+        const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+        const MAGIC: f64 = 6_755_399_441_055_744.0;
+        const C: [f64; 13] = [
+            1.0 / 479_001_600.0,
+            1.0 / 39_916_800.0,
+            1.0 / 3_628_800.0,
+            1.0 / 362_880.0,
+            1.0 / 40_320.0,
+            1.0 / 5_040.0,
+            1.0 / 720.0,
+            1.0 / 120.0,
+            1.0 / 24.0,
+            1.0 / 6.0,
+            0.5,
+            1.0,
+            1.0,
+        ];
+        let nan = _mm512_cmp_pd_mask::<_CMP_UNORD_Q>(v, v);
+        // `min` returns its second operand where the first is NaN, as `f64::min` does here.
+        let clamped = _mm512_min_pd(v, _mm512_set1_pd(708.0));
+        // Negation by the sign bit, as the scalar `-` (also for ±0).
+        let x = _mm512_castsi512_pd(_mm512_xor_si512(
+            _mm512_castpd_si512(clamped),
+            _mm512_set1_epi64(i64::MIN),
+        ));
+        let magic = _mm512_set1_pd(MAGIC);
+        let t = _mm512_fmadd_pd(x, _mm512_set1_pd(LOG2E), magic);
+        let m = _mm512_sub_pd(t, magic);
+        // fma(−m, c, y) is exactly −(m·c) + y.
+        let r = _mm512_fnmadd_pd(
+            m,
+            _mm512_set1_pd(LN2_LO),
+            _mm512_fnmadd_pd(m, _mm512_set1_pd(LN2_HI), x),
+        );
+        let mut p = _mm512_set1_pd(C[0]);
+        for c in &C[1..] {
+            p = _mm512_fmadd_pd(p, r, _mm512_set1_pd(*c));
+        }
+        let e = _mm512_sub_epi64(
+            _mm512_castpd_si512(t),
+            _mm512_set1_epi64(MAGIC.to_bits() as i64),
+        );
+        let bits = _mm512_slli_epi64::<52>(_mm512_add_epi64(e, _mm512_set1_epi64(1023)));
+        let y = _mm512_mul_pd(p, _mm512_castsi512_pd(bits));
+        _mm512_mask_blend_pd(nan, y, _mm512_set1_pd(f64::NAN))
+    }
+
+    /// [`super::exp_neg`] on a slice, eight lanes at a time (the tail masked).
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub fn exp_neg_slice(v: &mut [f64]) {
+        let mut chunks = v.chunks_exact_mut(8);
+        for c in &mut chunks {
+            // SAFETY: `c` has exactly eight elements.
+            unsafe {
+                let x = _mm512_loadu_pd(c.as_ptr());
+                _mm512_storeu_pd(c.as_mut_ptr(), exp_neg_pd(x));
             }
         }
-        let r0 = k0 + b;
-        if r0 >= n {
-            break;
+        let rest = chunks.into_remainder();
+        let m = ((1u32 << rest.len()) - 1) as __mmask8;
+        // SAFETY: the mask enables exactly the `rest.len()` lanes that exist; masked-off lanes
+        // are neither read nor written.
+        unsafe {
+            let x = _mm512_maskz_loadu_pd(m, rest.as_ptr());
+            _mm512_mask_storeu_pd(rest.as_mut_ptr(), m, exp_neg_pd(x));
         }
-        // 2. The panel below it: rows r0.., columns k0..k0+b, four rows at a time.
-        let (head, tail) = a.split_at_mut(r0 * n);
-        let mut i = 0;
-        let rows = n - r0;
-        while i < rows {
-            let g = (rows - i).min(4);
-            for j in k0..k0 + b {
-                let row_j = &head[j * n + k0..j * n + j + 1];
-                let len = j - k0;
-                if g == 4 {
-                    let d = {
-                        let base = i * n + k0;
-                        let r = [
-                            &tail[base..base + len],
-                            &tail[base + n..base + n + len],
-                            &tail[base + 2 * n..base + 2 * n + len],
-                            &tail[base + 3 * n..base + 3 * n + len],
-                        ];
-                        dot4_kernel::<FMA>(r, row_j, len)
-                    };
-                    for (q, dq) in d.iter().enumerate() {
-                        let v = &mut tail[(i + q) * n + j];
-                        *v = (*v - dq) / row_j[len];
-                    }
-                } else {
-                    for q in 0..g {
-                        let row = &mut tail[(i + q) * n..(i + q) * n + n];
-                        let s = row[j] - dot_kernel::<FMA>(&row[k0..j], &row_j[..len]);
-                        row[j] = s / row_j[len];
+    }
+
+    /// [`super::tile`] with AVX-512 intrinsics: 24 accumulators (8 columns × 3 vectors of 8
+    /// rows), each step of the inner loop three loads of column p and eight broadcast FMAs per
+    /// vector; a short last tile (`rows < 24`) is masked rather than padded.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F, `a` must point to an `n × n` buffer, and
+    /// `i + rows ≤ n`, `rows ≤ 24`, `j + W ≤ n`, `k ≤ j`.
+    #[allow(clippy::needless_range_loop)] // as in `super::tile`
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub unsafe fn tile(
+        a: *mut f64,
+        n: usize,
+        i: usize,
+        rows: usize,
+        j: usize,
+        k: usize,
+        solve: Option<(&[f64; W], &[[f64; W]; W])>,
+    ) {
+        let mask = |lo: usize| -> __mmask8 {
+            let r = rows.saturating_sub(lo).min(8);
+            ((1u32 << r) - 1) as __mmask8
+        };
+        let m = [mask(0), mask(8), mask(16)];
+        let mut acc = [[_mm512_setzero_pd(); 3]; W];
+        for p in 0..k {
+            // SAFETY (all loads here): column p < k ≤ j < n; the three row vectors start at
+            // rows i, i+8, i+16 and lanes at rows ≥ i + rows are masked off (not accessed),
+            // so only rows < n are read; `wrapping_add` keeps the address arithmetic defined
+            // for the masked-off vectors. Rows j..j+W of column p exist because j + W ≤ n.
+            let col = a.cast_const().wrapping_add(p * n);
+            let pa = col.wrapping_add(i);
+            let v0 = unsafe { _mm512_maskz_loadu_pd(m[0], pa) };
+            let v1 = unsafe { _mm512_maskz_loadu_pd(m[1], pa.wrapping_add(8)) };
+            let v2 = unsafe { _mm512_maskz_loadu_pd(m[2], pa.wrapping_add(16)) };
+            for (c, acc_c) in acc.iter_mut().enumerate() {
+                let b = _mm512_set1_pd(unsafe { *col.add(j + c) });
+                acc_c[0] = _mm512_fmadd_pd(v0, b, acc_c[0]);
+                acc_c[1] = _mm512_fmadd_pd(v1, b, acc_c[1]);
+                acc_c[2] = _mm512_fmadd_pd(v2, b, acc_c[2]);
+            }
+        }
+        let mut x = [[_mm512_setzero_pd(); 3]; W];
+        for c in 0..W {
+            // SAFETY: column j + c < n; rows as for the loads above.
+            let pc = a.cast_const().wrapping_add((j + c) * n + i);
+            for h in 0..3 {
+                let v = unsafe { _mm512_maskz_loadu_pd(m[h], pc.wrapping_add(8 * h)) };
+                x[c][h] = _mm512_sub_pd(v, acc[c][h]);
+            }
+        }
+        if let Some((inv, blk)) = solve {
+            for c in 0..W {
+                let r = _mm512_set1_pd(inv[c]);
+                for h in 0..3 {
+                    x[c][h] = _mm512_mul_pd(x[c][h], r);
+                }
+                for q in c + 1..W {
+                    let f = _mm512_set1_pd(blk[c][q]);
+                    for h in 0..3 {
+                        // x_q − x_c·f, rounded once, as `madd(-x_c, f, x_q)`.
+                        x[q][h] = _mm512_fnmadd_pd(x[c][h], f, x[q][h]);
                     }
                 }
             }
-            i += g;
         }
-        // 3. Trailing update, by row blocks: A[r, r0..=r] −= P[r] · P[r0..=r]ᵀ, P = panel.
-        let ptr = a.as_mut_ptr();
-        let mut rb = r0;
-        while rb < n {
-            let re = (rb + TRAIL_ROWS).min(n);
-            // SAFETY: every pointer stays inside `a` (rows < n, columns < n, row stride n).
-            // The product reads columns k0..r0 and writes columns r0..re, so no element is
-            // both read and written; matrixmultiply takes raw pointers for exactly this use.
-            unsafe {
-                matrixmultiply::dgemm(
-                    re - rb,
-                    b,
-                    re - r0,
-                    -1.0,
-                    ptr.add(rb * n + k0),
-                    n as isize,
-                    1,
-                    ptr.add(r0 * n + k0),
-                    1,
-                    n as isize,
-                    1.0,
-                    ptr.add(rb * n + r0),
-                    n as isize,
-                    1,
-                );
+        for c in 0..W {
+            // SAFETY: as for the loads of the tile above; masked-off lanes are not written.
+            let pc = a.wrapping_add((j + c) * n + i);
+            for h in 0..3 {
+                unsafe { _mm512_mask_storeu_pd(pc.wrapping_add(8 * h), m[h], x[c][h]) };
             }
-            rb = re;
         }
-        k0 += b;
     }
-    true
 }
 
 #[inline(always)]
 fn forward_kernel<const FMA: bool>(l: &[f64], n: usize, b: &mut [f64]) {
-    for i in 0..n {
-        let row = &l[i * n..i * n + i + 1];
-        let s = b[i] - dot_kernel::<FMA>(&row[..i], &b[..i]);
-        b[i] = s / row[i];
+    for j in 0..n {
+        let col = &l[j * n..j * n + n];
+        let z = b[j] / col[j];
+        b[j] = z;
+        for (bi, li) in b[j + 1..n].iter_mut().zip(&col[j + 1..n]) {
+            *bi = madd::<FMA>(-li, z, *bi);
+        }
+    }
+}
+
+/// Two forward solves in one sweep over L, each column loaded once for both right-hand sides.
+#[inline(always)]
+fn forward2_kernel<const FMA: bool>(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
+    for j in 0..n {
+        let col = &l[j * n..j * n + n];
+        let z1 = b1[j] / col[j];
+        let z2 = b2[j] / col[j];
+        b1[j] = z1;
+        b2[j] = z2;
+        for ((x1, x2), li) in b1[j + 1..n]
+            .iter_mut()
+            .zip(b2[j + 1..n].iter_mut())
+            .zip(&col[j + 1..n])
+        {
+            *x1 = madd::<FMA>(-li, z1, *x1);
+            *x2 = madd::<FMA>(-li, z2, *x2);
+        }
     }
 }
 
 #[inline(always)]
 fn backward_kernel<const FMA: bool>(l: &[f64], n: usize, b: &mut [f64]) {
     for i in (0..n).rev() {
-        let row = &l[i * n..i * n + i + 1];
-        let xi = b[i] / row[i];
-        b[i] = xi;
-        for (bp, lp) in b[..i].iter_mut().zip(&row[..i]) {
-            *bp = madd::<FMA>(-lp, xi, *bp);
-        }
+        let col = &l[i * n..i * n + n];
+        let s = b[i] - dot_kernel::<FMA>(&col[i + 1..n], &b[i + 1..n]);
+        b[i] = s / col[i];
     }
 }
-
 /// `v ← exp(−v)` for every `v ≥ 0` (a correlation `exp(−Σθd²)`), branch-free so it
 /// vectorizes: `exp(x) = 2^m · e^r` with `m = round(x/ln 2)`, `|r| ≤ ln2/2`, `e^r` by its
 /// Taylor polynomial to degree 12 (truncation < 2e-17 relative), 2^m by building the
@@ -255,7 +485,7 @@ fn backward_kernel<const FMA: bool>(l: &[f64], n: usize, b: &mut [f64]) {
 /// give exp(−708) ≈ 3e-308 instead of a subnormal or 0, a difference far below any tolerance
 /// of a correlation matrix whose diagonal is 1. NaN stays NaN.
 #[inline(always)]
-fn exp_neg_kernel<const FMA: bool>(v: &mut [f64]) {
+pub(crate) fn exp_neg_kernel<const FMA: bool>(v: &mut [f64]) {
     const LOG2E: f64 = std::f64::consts::LOG2_E;
     const LN2_HI: f64 = 6.931_471_803_691_238e-1;
     const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
@@ -292,23 +522,32 @@ fn exp_neg_kernel<const FMA: bool>(v: &mut [f64]) {
     }
 }
 
+/// Rows per register tile of the factorization in each build: 24 rows × 8 columns are 24 of
+/// AVX-512's 32 vector registers; AVX2 has 16, so 8 rows (16 accumulators, some spilling but
+/// measured faster than 4); the portable build takes 4.
+const MR_AVX512: usize = 24;
+const MR_AVX2: usize = 8;
+const MR_PORTABLE: usize = 4;
+
 #[cfg(target_arch = "x86_64")]
 mod fast {
+    use super::{MR_AVX2, MR_AVX512};
+
     #[target_feature(enable = "avx2,fma")]
     pub fn dot(a: &[f64], b: &[f64]) -> f64 {
         super::dot_kernel::<true>(a, b)
     }
     #[target_feature(enable = "avx2,fma")]
     pub fn cholesky(a: &mut [f64], n: usize) -> bool {
-        super::cholesky_kernel::<true>(a, n)
-    }
-    #[target_feature(enable = "avx2,fma")]
-    pub fn cholesky_blocked(a: &mut [f64], n: usize) -> bool {
-        super::cholesky_blocked_kernel::<true>(a, n)
+        super::cholesky_kernel::<true, MR_AVX2, false>(a, n)
     }
     #[target_feature(enable = "avx2,fma")]
     pub fn forward(l: &[f64], n: usize, b: &mut [f64]) {
         super::forward_kernel::<true>(l, n, b)
+    }
+    #[target_feature(enable = "avx2,fma")]
+    pub fn forward2(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
+        super::forward2_kernel::<true>(l, n, b1, b2)
     }
     #[target_feature(enable = "avx2,fma")]
     pub fn exp_neg(v: &mut [f64]) {
@@ -318,99 +557,115 @@ mod fast {
     pub fn backward(l: &[f64], n: usize, b: &mut [f64]) {
         super::backward_kernel::<true>(l, n, b)
     }
+
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub fn dot512(a: &[f64], b: &[f64]) -> f64 {
+        super::dot_kernel::<true>(a, b)
+    }
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub fn cholesky512(a: &mut [f64], n: usize) -> bool {
+        super::cholesky_kernel::<true, MR_AVX512, true>(a, n)
+    }
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub fn forward512(l: &[f64], n: usize, b: &mut [f64]) {
+        super::forward_kernel::<true>(l, n, b)
+    }
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub fn forward2_512(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
+        super::forward2_kernel::<true>(l, n, b1, b2)
+    }
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub fn exp_neg512(v: &mut [f64]) {
+        super::avx512::exp_neg_slice(v)
+    }
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub fn backward512(l: &[f64], n: usize, b: &mut [f64]) {
+        super::backward_kernel::<true>(l, n, b)
+    }
 }
 
-/// Whether the AVX2 + FMA kernels run on this machine.
-#[inline]
-pub fn fast_kernels() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("fma")
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+/// Runs the build of a kernel that [`level`] picks: `$fast` (AVX2 + FMA), `$f512` (AVX-512),
+/// or the portable expression.
+macro_rules! dispatch {
+    ($fast:expr, $f512:expr, $portable:expr) => {{
+        #[cfg(target_arch = "x86_64")]
+        match level() {
+            // SAFETY: the CPU supports AVX-512F (which implies AVX2 and FMA), checked at run
+            // time by `level`.
+            Level::Avx512 => return unsafe { $f512 },
+            // SAFETY: the CPU supports AVX2 and FMA, checked at run time by `level`.
+            Level::Avx2 => return unsafe { $fast },
+            Level::Portable => {}
+        }
+        $portable
+    }};
 }
 
 /// Dot product (vectorized; see the kernels' note on reproducibility).
 #[inline]
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
-    #[cfg(target_arch = "x86_64")]
-    if fast_kernels() {
-        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
-        return unsafe { fast::dot(a, b) };
-    }
-    dot_kernel::<false>(a, b)
+    dispatch!(
+        fast::dot(a, b),
+        fast::dot512(a, b),
+        dot_kernel::<false>(a, b)
+    )
 }
 
-/// Below this order the unblocked kernel is faster than the blocked one.
-const BLOCKED_MIN_N: usize = 2 * NB;
-
-/// Cholesky factorization `A = L Lᵀ` in place (row-major, lower triangle read and written;
+/// Cholesky factorization `A = L Lᵀ` in place (column-major lower triangle read and written;
 /// the strict upper triangle may be overwritten and must not be relied on). Returns false,
 /// leaving the buffer partly overwritten, when a pivot is not positive (the matrix is not
 /// numerically positive definite) or not finite.
 pub fn cholesky(a: &mut [f64], n: usize) -> bool {
-    let blocked = n >= BLOCKED_MIN_N;
-    #[cfg(target_arch = "x86_64")]
-    if fast_kernels() {
-        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
-        return unsafe {
-            if blocked {
-                fast::cholesky_blocked(a, n)
-            } else {
-                fast::cholesky(a, n)
-            }
-        };
-    }
-    if blocked {
-        cholesky_blocked_kernel::<false>(a, n)
-    } else {
-        cholesky_kernel::<false>(a, n)
-    }
+    dispatch!(
+        fast::cholesky(a, n),
+        fast::cholesky512(a, n),
+        cholesky_kernel::<false, MR_PORTABLE, false>(a, n)
+    )
 }
 
-/// The unblocked and the blocked kernel on the portable path, for tests.
+/// The portable build of [`cholesky`], for tests.
 #[cfg(test)]
-fn cholesky_portable(a: &mut [f64], n: usize, blocked: bool) -> bool {
-    if blocked {
-        cholesky_blocked_kernel::<false>(a, n)
-    } else {
-        cholesky_kernel::<false>(a, n)
-    }
+fn cholesky_portable(a: &mut [f64], n: usize) -> bool {
+    cholesky_kernel::<false, MR_PORTABLE, false>(a, n)
 }
 
-/// Solves `L z = b` in place (forward substitution).
+/// Solves `L z = b` in place (forward substitution, a sweep down the columns of L).
 pub fn forward(l: &[f64], n: usize, b: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if fast_kernels() {
-        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
-        return unsafe { fast::forward(l, n, b) };
-    }
-    forward_kernel::<false>(l, n, b)
+    dispatch!(
+        fast::forward(l, n, b),
+        fast::forward512(l, n, b),
+        forward_kernel::<false>(l, n, b)
+    )
 }
 
-/// Solves `Lᵀ x = b` in place (backward substitution, column-oriented over the rows of L).
+/// [`forward`] for two right-hand sides at once (one pass over L instead of two); each result
+/// has the same bits as [`forward`] would give it.
+pub fn forward2(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
+    dispatch!(
+        fast::forward2(l, n, b1, b2),
+        fast::forward2_512(l, n, b1, b2),
+        forward2_kernel::<false>(l, n, b1, b2)
+    )
+}
+
+/// Solves `Lᵀ x = b` in place (backward substitution, a contiguous dot product per column).
 pub fn backward(l: &[f64], n: usize, b: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if fast_kernels() {
-        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
-        return unsafe { fast::backward(l, n, b) };
-    }
-    backward_kernel::<false>(l, n, b)
+    dispatch!(
+        fast::backward(l, n, b),
+        fast::backward512(l, n, b),
+        backward_kernel::<false>(l, n, b)
+    )
 }
 
 /// `v ← exp(−v)` elementwise for `v ≥ 0`, vectorized: `exp(x) = 2^m · e^r` with
 /// `m = round(x/ln 2)`, `|r| ≤ ln2/2` and `e^r` by its degree-12 Taylor polynomial; accurate to
 /// a few ulp (tested against `f64::exp`). Arguments beyond 708 give exp(−708) ≈ 3e-308.
 pub fn exp_neg(v: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    if fast_kernels() {
-        // SAFETY: the CPU supports AVX2 and FMA (checked at run time just above).
-        return unsafe { fast::exp_neg(v) };
-    }
-    exp_neg_kernel::<false>(v)
+    dispatch!(
+        fast::exp_neg(v),
+        fast::exp_neg512(v),
+        exp_neg_kernel::<false>(v)
+    )
 }
 
 /// Solves `(L Lᵀ) x = b` in place.
@@ -524,7 +779,7 @@ mod tests {
             for i in 0..n {
                 for j in 0..=i {
                     assert!(
-                        (l[i * n + j] - lref[(i, j)]).abs() < 1e-12 * (1.0 + lref[(i, j)].abs())
+                        (l[i + j * n] - lref[(i, j)]).abs() < 1e-12 * (1.0 + lref[(i, j)].abs())
                     );
                 }
             }
@@ -570,15 +825,48 @@ mod tests {
     }
 
     #[test]
+    fn the_avx512_exp_has_the_bits_of_the_fma_kernel() {
+        #[cfg(target_arch = "x86_64")]
+        if level() == Level::Avx512 {
+            let mut xs: Vec<f64> = (0..4_001).map(|i| i as f64 * 0.1777).collect();
+            xs.extend([0.0, -0.0, 1e-300, 708.0, 709.0, f64::INFINITY, f64::NAN]);
+            let mut v = xs.clone();
+            // SAFETY: AVX-512F was detected just above.
+            unsafe { fast::exp_neg512(&mut v) };
+            let mut w = xs.clone();
+            exp_neg_kernel::<true>(&mut w);
+            for ((x, a), b) in xs.iter().zip(&v).zip(&w) {
+                assert_eq!(a.to_bits(), b.to_bits(), "exp(-{x})");
+            }
+        }
+    }
+
+    #[test]
+    fn fused_forward_solves_equal_two_single_ones() {
+        let n = 77;
+        let mut l = spd(n);
+        assert!(cholesky(&mut l, n));
+        let b1: Vec<f64> = (0..n).map(|i| 1.0 + (i as f64).cos()).collect();
+        let b2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
+        let (mut x1, mut x2) = (b1.clone(), b2.clone());
+        forward2(&l, n, &mut x1, &mut x2);
+        let (mut y1, mut y2) = (b1, b2);
+        forward(&l, n, &mut y1);
+        forward(&l, n, &mut y2);
+        assert_eq!(x1, y1);
+        assert_eq!(x2, y2);
+    }
+
+    #[test]
     fn portable_and_fast_kernels_agree() {
         for n in [3usize, 4, 9, 50] {
             let a = spd(n);
             let (mut l1, mut l2) = (a.clone(), a.clone());
-            assert!(cholesky_kernel::<false>(&mut l1, n));
+            assert!(cholesky_portable(&mut l1, n));
             assert!(cholesky(&mut l2, n));
             for i in 0..n {
                 for j in 0..=i {
-                    let (x, y) = (l1[i * n + j], l2[i * n + j]);
+                    let (x, y) = (l1[i + j * n], l2[i + j * n]);
                     assert!(
                         (x - y).abs() <= 1e-11 * (1.0 + x.abs()),
                         "{i},{j}: {x} vs {y}"
@@ -597,17 +885,28 @@ mod tests {
     }
 
     #[test]
-    fn blocked_and_unblocked_factorizations_agree() {
-        for n in [64usize, 65, 130, 200, 301] {
+    fn every_build_factors_like_nalgebra_at_all_tile_edges() {
+        for n in [7usize, 8, 9, 31, 32, 33, 40, 64, 65, 130, 200, 301] {
             let a = spd(n);
-            let (mut l1, mut l2, mut l3) = (a.clone(), a.clone(), a.clone());
-            assert!(cholesky_portable(&mut l1, n, false));
-            assert!(cholesky_portable(&mut l2, n, true));
+            let m = nalgebra::DMatrix::from_row_slice(n, n, &a);
+            let lref = nalgebra::Cholesky::new(m).expect("SPD by construction").l();
+            let (mut l2, mut l3, mut l4) = (a.clone(), a.clone(), a.clone());
+            assert!(cholesky_portable(&mut l2, n));
             assert!(cholesky(&mut l3, n));
+            // The AVX2 build too, where this machine has it (it may be running AVX-512).
+            #[cfg(target_arch = "x86_64")]
+            if level() != Level::Portable {
+                // SAFETY: AVX2 and FMA were detected (`level` is not portable).
+                assert!(unsafe { fast::cholesky(&mut l4, n) });
+            } else {
+                l4.clone_from(&l2);
+            }
+            #[cfg(not(target_arch = "x86_64"))]
+            l4.clone_from(&l2);
             for i in 0..n {
                 for j in 0..=i {
-                    let x = l1[i * n + j];
-                    for y in [l2[i * n + j], l3[i * n + j]] {
+                    let x = lref[(i, j)];
+                    for y in [l2[i + j * n], l3[i + j * n], l4[i + j * n]] {
                         assert!(
                             (x - y).abs() <= 1e-9 * (1.0 + x.abs()),
                             "n={n} {i},{j}: {x} vs {y}"
@@ -623,8 +922,7 @@ mod tests {
         assert!(!cholesky(&mut c, n));
         assert!(!cholesky_portable(
             &mut spd(n).iter().map(|v| -v).collect::<Vec<_>>(),
-            n,
-            true
+            n
         ));
     }
 

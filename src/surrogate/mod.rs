@@ -142,7 +142,7 @@ pub struct Kriging {
     mu: f64,
     sigma2: f64,
     neg_ln_like: f64,
-    /// Cholesky factor of Ψ, row-major lower.
+    /// Cholesky factor of Ψ, column-major lower (the storage of [`linalg`]).
     chol: Vec<f64>,
     /// Ψ⁻¹(y − 1μ̂).
     alpha: Vec<f64>,
