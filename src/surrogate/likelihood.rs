@@ -154,8 +154,7 @@ pub fn build_psi(
     build_psi_kernel::<false>(dist, theta, lambda, psi, colsum, full)
 }
 
-/// [`build_psi`] compiled for AVX2 (no fused operations in the distance sums: the same
-/// exponent arguments as the portable path).
+/// [`build_psi`] compiled for AVX2 + FMA (the distance sums fused, as in the AVX-512 build).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn build_psi_avx2(
@@ -171,8 +170,8 @@ fn build_psi_avx2(
 
 /// [`build_psi`] with AVX-512 intrinsics: per column, eight rows at a time, the distance sum,
 /// exp, the store and the column sums all stay in registers (the tail of a column masked).
-/// The exponent arguments are those of the portable path (no fused operations); exp is
-/// [`linalg::exp_neg`]'s in this build, bit for bit.
+/// The entries have the bits of the AVX2 build (the same fused distance sums, and exp is
+/// [`linalg::exp_neg`]'s, tested).
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx512f,avx2,fma")]
 fn build_psi_avx512(
@@ -190,42 +189,21 @@ fn build_psi_avx512(
         "buffers too small"
     );
     colsum.fill(0.0);
-    let cols = dist.cols.as_ptr();
-    let zero = _mm512_setzero_pd();
-    let one = _mm512_set1_pd(1.0);
     for j in 0..n {
-        let mut s = zero;
+        let mut s = _mm512_setzero_pd();
         let mut r0 = j + 1;
+        // Four vectors at a time while they are full: four independent exp chains to
+        // overlap (one alone waits on its own latency), the broadcasts shared.
+        while r0 + 32 <= n {
+            // SAFETY: AVX-512F is enabled for this function; rows r0..r0+32 ≤ n.
+            unsafe { psi_vectors::<4>(dist, theta, j, r0, 32, psi, colsum, &mut s) };
+            r0 += 32;
+        }
         while r0 < n {
             let rows = (n - r0).min(8);
-            let m = ((1u32 << rows) - 1) as __mmask8;
-            let mut arg = zero;
-            for (l, &th) in theta.iter().enumerate().take(k) {
-                // SAFETY: rows r0..r0+rows < n of dimension l < k exist (asserted above);
-                // masked-off lanes are not read.
-                let c = unsafe { _mm512_maskz_loadu_pd(m, cols.add(l * n + r0)) };
-                let xj = _mm512_set1_pd(dist.cols[l * n + j]);
-                let t = _mm512_set1_pd(th);
-                let term = if dist.factor[l] {
-                    // `!=` is true where either is NaN: the unordered-or-unequal compare.
-                    let ne = _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(c, xj);
-                    _mm512_mul_pd(t, _mm512_mask_blend_pd(ne, zero, one))
-                } else {
-                    let d = _mm512_sub_pd(c, xj);
-                    _mm512_mul_pd(t, _mm512_mul_pd(d, d))
-                };
-                arg = _mm512_add_pd(arg, term);
-            }
-            let v = _mm512_maskz_mov_pd(m, linalg::avx512::exp_neg_pd(arg));
-            // SAFETY: column j, rows r0..r0+rows < n, of the n × n buffer, and entries
-            // r0..r0+rows of `colsum` (length ≥ n); masked-off lanes are not touched.
-            unsafe {
-                _mm512_mask_storeu_pd(psi.as_mut_ptr().add(j * n + r0), m, v);
-                let cs = colsum.as_mut_ptr().add(r0);
-                _mm512_mask_storeu_pd(cs, m, _mm512_add_pd(_mm512_maskz_loadu_pd(m, cs), v));
-            }
-            s = _mm512_add_pd(s, v);
-            r0 += 8;
+            // SAFETY: as above, rows r0..r0+rows ≤ n.
+            unsafe { psi_vectors::<1>(dist, theta, j, r0, rows, psi, colsum, &mut s) };
+            r0 += rows;
         }
         colsum[j] += _mm512_reduce_add_pd(s);
         psi[j * n + j] = 1.0 + lambda;
@@ -233,10 +211,75 @@ fn build_psi_avx512(
     finish_psi(psi, n, colsum, lambda, full)
 }
 
+/// `Q` vectors of column j of Ψ, rows `r0..r0+rows` (`rows ≤ 8Q`; lanes beyond masked):
+/// the distance sums, exp, the store, and the column sums (`colsum` by row, `s` for column j).
+///
+/// # Safety
+/// The CPU must support AVX-512F; `r0 + rows ≤ n`, and the buffers must hold n × n (`psi`),
+/// n (`colsum`) and n·k (`dist.cols`) values, with `theta.len() ≥ k`.
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::too_many_arguments)]
+#[inline]
+#[target_feature(enable = "avx512f,avx2,fma")]
+unsafe fn psi_vectors<const Q: usize>(
+    dist: &Distances,
+    theta: &[f64],
+    j: usize,
+    r0: usize,
+    rows: usize,
+    psi: &mut [f64],
+    colsum: &mut [f64],
+    s: &mut std::arch::x86_64::__m512d,
+) {
+    use std::arch::x86_64::*;
+    let n = dist.n;
+    let zero = _mm512_setzero_pd();
+    let one = _mm512_set1_pd(1.0);
+    let mut m = [0 as __mmask8; Q];
+    for (q, mq) in m.iter_mut().enumerate() {
+        let r = rows.saturating_sub(8 * q).min(8);
+        *mq = ((1u32 << r) - 1) as __mmask8;
+    }
+    let mut arg = [zero; Q];
+    for (l, &th) in theta.iter().enumerate().take(dist.k) {
+        let base = dist.cols.as_ptr().wrapping_add(l * n + r0);
+        let xj = _mm512_set1_pd(dist.cols[l * n + j]);
+        let t = _mm512_set1_pd(th);
+        let factor = dist.factor[l];
+        for q in 0..Q {
+            // SAFETY: rows r0 + 8q + lane < r0 + rows ≤ n of dimension l < k; masked-off
+            // lanes are not read.
+            let c = unsafe { _mm512_maskz_loadu_pd(m[q], base.wrapping_add(8 * q)) };
+            let term = if factor {
+                // `!=` is true where either is NaN: the unordered-or-unequal compare.
+                let ne = _mm512_cmp_pd_mask::<_CMP_NEQ_UQ>(c, xj);
+                _mm512_mask_blend_pd(ne, zero, one)
+            } else {
+                let d = _mm512_sub_pd(c, xj);
+                _mm512_mul_pd(d, d)
+            };
+            arg[q] = _mm512_fmadd_pd(t, term, arg[q]);
+        }
+    }
+    for q in 0..Q {
+        // θ and the coordinates are finite, so no argument is NaN.
+        let v = _mm512_maskz_mov_pd(m[q], linalg::avx512::exp_neg_pd::<false>(arg[q]));
+        let r = r0 + 8 * q;
+        // SAFETY: column j, rows r..r+8 masked to < r0 + rows ≤ n, of the n × n buffer, and
+        // the same entries of `colsum`; masked-off lanes are not touched.
+        unsafe {
+            _mm512_mask_storeu_pd(psi.as_mut_ptr().wrapping_add(j * n + r), m[q], v);
+            let cs = colsum.as_mut_ptr().wrapping_add(r);
+            _mm512_mask_storeu_pd(cs, m[q], _mm512_add_pd(_mm512_maskz_loadu_pd(m[q], cs), v));
+        }
+        *s = _mm512_add_pd(*s, v);
+    }
+}
+
 /// `out[t] = Σ_l θ_l·d_l²` between point `j` and points `r0..r0+M` (`d` Hamming on factors):
 /// a fixed-length chunk, so the sum over the dimensions stays in registers.
 #[inline(always)]
-fn exponent_chunk<const M: usize>(
+fn exponent_chunk<const FMA: bool, const M: usize>(
     dist: &Distances,
     theta: &[f64],
     j: usize,
@@ -252,12 +295,12 @@ fn exponent_chunk<const M: usize>(
         let xj = dist.cols[l * n + j];
         if dist.factor[l] {
             for (r, c) in out.iter_mut().zip(col) {
-                *r += t * if *c != xj { 1.0 } else { 0.0 };
+                *r = linalg::madd::<FMA>(t, if *c != xj { 1.0 } else { 0.0 }, *r);
             }
         } else {
             for (r, c) in out.iter_mut().zip(col) {
                 let d = c - xj;
-                *r += t * (d * d);
+                *r = linalg::madd::<FMA>(t, d * d, *r);
             }
         }
     }
@@ -286,7 +329,7 @@ fn build_psi_kernel<const FMA: bool>(
         let mut r0 = j + 1;
         for (c, cs) in (&mut chunks).zip(&mut sum_chunks) {
             let out: &mut [f64; M] = c.try_into().expect("M rows");
-            exponent_chunk::<M>(dist, theta, j, r0, out);
+            exponent_chunk::<FMA, M>(dist, theta, j, r0, out);
             linalg::exp_neg_kernel::<FMA>(out);
             for t in 0..M {
                 cs[t] += out[t];
@@ -297,7 +340,7 @@ fn build_psi_kernel<const FMA: bool>(
         let rest = chunks.into_remainder();
         for (t, (v, cs)) in rest.iter_mut().zip(sum_chunks.into_remainder()).enumerate() {
             let mut one = [0.0f64; 1];
-            exponent_chunk::<1>(dist, theta, j, r0 + t, &mut one);
+            exponent_chunk::<FMA, 1>(dist, theta, j, r0 + t, &mut one);
             linalg::exp_neg_kernel::<FMA>(&mut one);
             *v = one[0];
             *cs += one[0];
@@ -508,7 +551,9 @@ mod tests {
                         };
                 }
                 let want = if i == j { 1.0 + 1e-3 } else { (-d).exp() };
-                assert!((a[i * n + j] - want).abs() <= 4.0 * f64::EPSILON * want);
+                // exp's few ulp, plus the argument's round-off (a few ulp of d), times d.
+                let tol = (4.0 + 4.0 * d) * f64::EPSILON * want;
+                assert!((a[i * n + j] - want).abs() <= tol, "{i},{j}");
             }
         }
     }

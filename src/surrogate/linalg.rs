@@ -46,7 +46,7 @@ pub fn fast_kernels() -> bool {
 
 /// `c + a·b`, fused where the kernel was compiled for FMA.
 #[inline(always)]
-fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+pub(crate) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
     if FMA { a.mul_add(b, c) } else { a * b + c }
 }
 
@@ -287,12 +287,15 @@ pub(crate) mod avx512 {
 
     /// Rows of a tile: three vectors of eight.
     pub const MR: usize = 24;
+    /// How many columns ahead the tile prefetches.
+    const PREFETCH: usize = 16;
 
-    /// `exp(−v)` on eight lanes: the operations of `exp_neg_kernel::<true>` in the same order,
-    /// so the same bits as [`super::exp_neg`] gives in this build.
+    /// `exp(−v)` on eight lanes with the bits of `exp_neg_kernel::<true>` (tested): the same
+    /// roundings, in fewer instructions. `NAN = false` drops the NaN check (a NaN lane then
+    /// gives exp(−708)), for callers whose arguments cannot be NaN.
     #[inline]
     #[target_feature(enable = "avx512f,avx2,fma")]
-    pub fn exp_neg_pd(v: __m512d) -> __m512d {
+    pub fn exp_neg_pd<const NAN: bool>(v: __m512d) -> __m512d {
         const LOG2E: f64 = std::f64::consts::LOG2_E;
         const LN2_HI: f64 = 6.931_471_803_691_238e-1;
         const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
@@ -312,34 +315,31 @@ pub(crate) mod avx512 {
             1.0,
             1.0,
         ];
-        let nan = _mm512_cmp_pd_mask::<_CMP_UNORD_Q>(v, v);
         // `min` returns its second operand where the first is NaN, as `f64::min` does here.
-        let clamped = _mm512_min_pd(v, _mm512_set1_pd(708.0));
-        // Negation by the sign bit, as the scalar `-` (also for ±0).
-        let x = _mm512_castsi512_pd(_mm512_xor_si512(
-            _mm512_castpd_si512(clamped),
-            _mm512_set1_epi64(i64::MIN),
-        ));
+        let c = _mm512_min_pd(v, _mm512_set1_pd(708.0));
+        // With x = −c: fma(x, log2 e, M) = −(c·log2 e) + M, and fma(−m, ln2_hi, x) =
+        // −(m·ln2_hi) − c, exactly (rounding to nearest is symmetric), so no negation.
         let magic = _mm512_set1_pd(MAGIC);
-        let t = _mm512_fmadd_pd(x, _mm512_set1_pd(LOG2E), magic);
+        let t = _mm512_fnmadd_pd(c, _mm512_set1_pd(LOG2E), magic);
         let m = _mm512_sub_pd(t, magic);
-        // fma(−m, c, y) is exactly −(m·c) + y.
         let r = _mm512_fnmadd_pd(
             m,
             _mm512_set1_pd(LN2_LO),
-            _mm512_fnmadd_pd(m, _mm512_set1_pd(LN2_HI), x),
+            _mm512_fnmsub_pd(m, _mm512_set1_pd(LN2_HI), c),
         );
         let mut p = _mm512_set1_pd(C[0]);
         for c in &C[1..] {
             p = _mm512_fmadd_pd(p, r, _mm512_set1_pd(*c));
         }
-        let e = _mm512_sub_epi64(
-            _mm512_castpd_si512(t),
-            _mm512_set1_epi64(MAGIC.to_bits() as i64),
-        );
-        let bits = _mm512_slli_epi64::<52>(_mm512_add_epi64(e, _mm512_set1_epi64(1023)));
-        let y = _mm512_mul_pd(p, _mm512_castsi512_pd(bits));
-        _mm512_mask_blend_pd(nan, y, _mm512_set1_pd(f64::NAN))
+        // p·2^m: m is an integer in [−1022, 0] here, so the scaling is exact, as the
+        // multiplication by the constructed power of two in the scalar kernel.
+        let y = _mm512_scalef_pd(p, m);
+        if NAN {
+            let nan = _mm512_cmp_pd_mask::<_CMP_UNORD_Q>(v, v);
+            _mm512_mask_blend_pd(nan, y, _mm512_set1_pd(f64::NAN))
+        } else {
+            y
+        }
     }
 
     /// [`super::exp_neg`] on a slice, eight lanes at a time (the tail masked).
@@ -350,7 +350,7 @@ pub(crate) mod avx512 {
             // SAFETY: `c` has exactly eight elements.
             unsafe {
                 let x = _mm512_loadu_pd(c.as_ptr());
-                _mm512_storeu_pd(c.as_mut_ptr(), exp_neg_pd(x));
+                _mm512_storeu_pd(c.as_mut_ptr(), exp_neg_pd::<true>(x));
             }
         }
         let rest = chunks.into_remainder();
@@ -359,7 +359,7 @@ pub(crate) mod avx512 {
         // are neither read nor written.
         unsafe {
             let x = _mm512_maskz_loadu_pd(m, rest.as_ptr());
-            _mm512_mask_storeu_pd(rest.as_mut_ptr(), m, exp_neg_pd(x));
+            _mm512_mask_storeu_pd(rest.as_mut_ptr(), m, exp_neg_pd::<true>(x));
         }
     }
 
@@ -394,6 +394,13 @@ pub(crate) mod avx512 {
             // for the masked-off vectors. Rows j..j+W of column p exist because j + W ≤ n.
             let col = a.cast_const().wrapping_add(p * n);
             let pa = col.wrapping_add(i);
+            // Columns lie n·8 bytes apart, beyond the hardware's stride prefetcher: fetch
+            // the rows of a column a few steps ahead.
+            let ahead = pa.wrapping_add(PREFETCH * n);
+            _mm_prefetch::<_MM_HINT_T0>(ahead.cast());
+            _mm_prefetch::<_MM_HINT_T0>(ahead.wrapping_add(8).cast());
+            _mm_prefetch::<_MM_HINT_T0>(ahead.wrapping_add(16).cast());
+            _mm_prefetch::<_MM_HINT_T0>(ahead.wrapping_add(23).cast());
             let v0 = unsafe { _mm512_maskz_loadu_pd(m[0], pa) };
             let v1 = unsafe { _mm512_maskz_loadu_pd(m[1], pa.wrapping_add(8)) };
             let v2 = unsafe { _mm512_maskz_loadu_pd(m[2], pa.wrapping_add(16)) };
@@ -404,15 +411,16 @@ pub(crate) mod avx512 {
                 acc_c[2] = _mm512_fmadd_pd(v2, b, acc_c[2]);
             }
         }
-        let mut x = [[_mm512_setzero_pd(); 3]; W];
-        for c in 0..W {
+        // The tile itself, C − Σ, in the accumulators' registers (a second array would spill).
+        for (c, acc_c) in acc.iter_mut().enumerate() {
             // SAFETY: column j + c < n; rows as for the loads above.
             let pc = a.cast_const().wrapping_add((j + c) * n + i);
-            for h in 0..3 {
-                let v = unsafe { _mm512_maskz_loadu_pd(m[h], pc.wrapping_add(8 * h)) };
-                x[c][h] = _mm512_sub_pd(v, acc[c][h]);
+            for (h, v) in acc_c.iter_mut().enumerate() {
+                let cv = unsafe { _mm512_maskz_loadu_pd(m[h], pc.wrapping_add(8 * h)) };
+                *v = _mm512_sub_pd(cv, *v);
             }
         }
+        let x = &mut acc;
         if let Some((inv, blk)) = solve {
             for c in 0..W {
                 let r = _mm512_set1_pd(inv[c]);
