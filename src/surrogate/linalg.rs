@@ -217,6 +217,11 @@ fn cholesky_kernel<const FMA: bool, const MR: usize, const X512: bool>(
     while j < n {
         let w = W.min(n - j);
         if w < W {
+            #[cfg(target_arch = "x86_64")]
+            if X512 {
+                x512_tile(a, n, j, w, j, w, j, None);
+                return factor_diagonal_block::<FMA>(a, n, j, w, &mut inv, &mut blk);
+            }
             last_group_update::<FMA>(a, n, j, w);
             return factor_diagonal_block::<FMA>(a, n, j, w, &mut inv, &mut blk);
         }
@@ -263,20 +268,52 @@ fn any_tile<const FMA: bool, const MR: usize, const X512: bool>(
 ) {
     #[cfg(target_arch = "x86_64")]
     if X512 {
-        assert!(
-            a.len() >= n * n && i + rows <= n && rows <= avx512::MR && j + W <= n && k <= j,
-            "tile out of range"
-        );
-        // SAFETY: X512 is set only in `fast::cholesky512`, which runs only where `level`
-        // detected AVX-512F; the assertion keeps every row, column and earlier column the
-        // tile touches inside the n × n buffer.
-        unsafe { avx512::tile(a.as_mut_ptr(), n, i, rows, j, k, solve) };
+        x512_tile(a, n, i, rows, j, W, k, solve);
         return;
     }
     if rows == MR {
         tile::<FMA, MR, true>(a, n, i, rows, j, k, solve);
     } else {
         tile::<FMA, MR, false>(a, n, i, rows, j, k, solve);
+    }
+}
+
+/// The AVX-512 tile for `rows` rows and the first `cols` columns of the group at `j`, with
+/// as many vectors as the rows need (a short last tile computes no empty vectors).
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn x512_tile(
+    a: &mut [f64],
+    n: usize,
+    i: usize,
+    rows: usize,
+    j: usize,
+    cols: usize,
+    k: usize,
+    solve: Option<(&[f64; W], &[[f64; W]; W])>,
+) {
+    assert!(
+        a.len() >= n * n
+            && i + rows <= n
+            && rows <= avx512::MR
+            && j + cols <= n
+            && cols <= W
+            && k <= j
+            && (k == 0 || (k - 1) * n + j + W <= n * n),
+        "tile out of range"
+    );
+    let p = a.as_mut_ptr();
+    // SAFETY: only the AVX-512 build (`fast::cholesky512`, run only where `level` detected
+    // AVX-512F) calls this; the assertion keeps every row, column and earlier column the
+    // tile touches inside the n × n buffer.
+    unsafe {
+        match rows.div_ceil(8) {
+            0 => {}
+            1 => avx512::tile::<1>(p, n, i, rows, j, cols, k, solve),
+            2 => avx512::tile::<2>(p, n, i, rows, j, cols, k, solve),
+            _ => avx512::tile::<3>(p, n, i, rows, j, cols, k, solve),
+        }
     }
 }
 
@@ -363,57 +400,63 @@ pub(crate) mod avx512 {
         }
     }
 
-    /// [`super::tile`] with AVX-512 intrinsics: 24 accumulators (8 columns × 3 vectors of 8
-    /// rows), each step of the inner loop three loads of column p and eight broadcast FMAs per
-    /// vector; a short last tile (`rows < 24`) is masked rather than padded.
+    /// [`super::tile`] with AVX-512 intrinsics: up to 24 accumulators (8 columns × `NV ≤ 3`
+    /// vectors of 8 rows), each step of the inner loop `NV` loads of column p and eight
+    /// broadcast FMAs per vector; a tile's last vector is masked rather than padded. Only the
+    /// first `cols` columns are stored (the last group of a matrix may be narrower than W).
     ///
     /// # Safety
     /// The CPU must support AVX-512F, `a` must point to an `n × n` buffer, and
-    /// `i + rows ≤ n`, `rows ≤ 24`, `j + W ≤ n`, `k ≤ j`.
+    /// `i + rows ≤ n`, `rows ≤ 8·NV`, `j + cols ≤ n`, `cols ≤ W`, `k ≤ j`, and entries
+    /// `j..j+W` of column `k − 1` must lie inside the buffer.
     #[allow(clippy::needless_range_loop)] // as in `super::tile`
+    #[allow(clippy::too_many_arguments)]
     #[target_feature(enable = "avx512f,avx2,fma")]
-    pub unsafe fn tile(
+    pub unsafe fn tile<const NV: usize>(
         a: *mut f64,
         n: usize,
         i: usize,
         rows: usize,
         j: usize,
+        cols: usize,
         k: usize,
         solve: Option<(&[f64; W], &[[f64; W]; W])>,
     ) {
-        let mask = |lo: usize| -> __mmask8 {
-            let r = rows.saturating_sub(lo).min(8);
-            ((1u32 << r) - 1) as __mmask8
-        };
-        let m = [mask(0), mask(8), mask(16)];
-        let mut acc = [[_mm512_setzero_pd(); 3]; W];
+        let mut m = [0 as __mmask8; NV];
+        for (h, mh) in m.iter_mut().enumerate() {
+            let r = rows.saturating_sub(8 * h).min(8);
+            *mh = ((1u32 << r) - 1) as __mmask8;
+        }
+        let mut acc = [[_mm512_setzero_pd(); NV]; W];
         for p in 0..k {
-            // SAFETY (all loads here): column p < k ≤ j < n; the three row vectors start at
-            // rows i, i+8, i+16 and lanes at rows ≥ i + rows are masked off (not accessed),
-            // so only rows < n are read; `wrapping_add` keeps the address arithmetic defined
-            // for the masked-off vectors. Rows j..j+W of column p exist because j + W ≤ n.
+            // SAFETY (all loads here): column p < k ≤ j < n; the row vectors start at rows
+            // i, i+8, … and lanes at rows ≥ i + rows are masked off (not accessed), so only
+            // rows < n are read; `wrapping_add` keeps the address arithmetic defined for the
+            // masked-off vectors. Entries j..j+W of column p lie inside the buffer (asserted
+            // by the caller); those of columns ≥ `cols` only feed accumulators never stored.
             let col = a.cast_const().wrapping_add(p * n);
             let pa = col.wrapping_add(i);
             // Columns lie n·8 bytes apart, beyond the hardware's stride prefetcher: fetch
-            // the rows of a column a few steps ahead.
+            // the rows of a column a few steps ahead (a hint: any address is harmless).
             let ahead = pa.wrapping_add(PREFETCH * n);
-            _mm_prefetch::<_MM_HINT_T0>(ahead.cast());
-            _mm_prefetch::<_MM_HINT_T0>(ahead.wrapping_add(8).cast());
-            _mm_prefetch::<_MM_HINT_T0>(ahead.wrapping_add(16).cast());
-            _mm_prefetch::<_MM_HINT_T0>(ahead.wrapping_add(23).cast());
-            let v0 = unsafe { _mm512_maskz_loadu_pd(m[0], pa) };
-            let v1 = unsafe { _mm512_maskz_loadu_pd(m[1], pa.wrapping_add(8)) };
-            let v2 = unsafe { _mm512_maskz_loadu_pd(m[2], pa.wrapping_add(16)) };
+            for h in 0..NV {
+                _mm_prefetch::<_MM_HINT_T0>(ahead.wrapping_add(8 * h).cast());
+            }
+            _mm_prefetch::<_MM_HINT_T0>(ahead.wrapping_add(8 * NV - 1).cast());
+            let mut v = [_mm512_setzero_pd(); NV];
+            for h in 0..NV {
+                v[h] = unsafe { _mm512_maskz_loadu_pd(m[h], pa.wrapping_add(8 * h)) };
+            }
             for (c, acc_c) in acc.iter_mut().enumerate() {
                 let b = _mm512_set1_pd(unsafe { *col.add(j + c) });
-                acc_c[0] = _mm512_fmadd_pd(v0, b, acc_c[0]);
-                acc_c[1] = _mm512_fmadd_pd(v1, b, acc_c[1]);
-                acc_c[2] = _mm512_fmadd_pd(v2, b, acc_c[2]);
+                for h in 0..NV {
+                    acc_c[h] = _mm512_fmadd_pd(v[h], b, acc_c[h]);
+                }
             }
         }
         // The tile itself, C − Σ, in the accumulators' registers (a second array would spill).
-        for (c, acc_c) in acc.iter_mut().enumerate() {
-            // SAFETY: column j + c < n; rows as for the loads above.
+        for (c, acc_c) in acc.iter_mut().enumerate().take(cols) {
+            // SAFETY: column j + c < n (c < cols ≤ n − j); rows as for the loads above.
             let pc = a.cast_const().wrapping_add((j + c) * n + i);
             for (h, v) in acc_c.iter_mut().enumerate() {
                 let cv = unsafe { _mm512_maskz_loadu_pd(m[h], pc.wrapping_add(8 * h)) };
@@ -424,23 +467,23 @@ pub(crate) mod avx512 {
         if let Some((inv, blk)) = solve {
             for c in 0..W {
                 let r = _mm512_set1_pd(inv[c]);
-                for h in 0..3 {
+                for h in 0..NV {
                     x[c][h] = _mm512_mul_pd(x[c][h], r);
                 }
                 for q in c + 1..W {
                     let f = _mm512_set1_pd(blk[c][q]);
-                    for h in 0..3 {
+                    for h in 0..NV {
                         // x_q − x_c·f, rounded once, as `madd(-x_c, f, x_q)`.
                         x[q][h] = _mm512_fnmadd_pd(x[c][h], f, x[q][h]);
                     }
                 }
             }
         }
-        for c in 0..W {
+        for (c, x_c) in x.iter().enumerate().take(cols) {
             // SAFETY: as for the loads of the tile above; masked-off lanes are not written.
             let pc = a.wrapping_add((j + c) * n + i);
-            for h in 0..3 {
-                unsafe { _mm512_mask_storeu_pd(pc.wrapping_add(8 * h), m[h], x[c][h]) };
+            for (h, v) in x_c.iter().enumerate() {
+                unsafe { _mm512_mask_storeu_pd(pc.wrapping_add(8 * h), m[h], *v) };
             }
         }
     }
