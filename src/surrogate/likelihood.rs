@@ -11,6 +11,8 @@
 //!   σ̂² is a sum of squares, so SPOT's "σ̂² < 0" branch cannot occur;
 //! - the scaled coordinates are laid out once per fit for vectorized distance sums
 //!   ([`Distances`]); a likelihood evaluation allocates nothing (it reuses a [`Workspace`]).
+//!   At n = 300, k = 6 with AVX-512 (thread CPU time) one evaluation takes about 0.24 ms:
+//!   Ψ 0.05 ms, the factorization 0.18 ms, the solves 0.01 ms.
 //!
 //! Penalties, in the reference's order (`penval = n·ln var(y) + 1e4`):
 //! - θ = 0 or θ/λ infinite → 1e4;
@@ -37,8 +39,9 @@ use crate::plan::VarType;
 /// The squared distances are recomputed in every likelihood evaluation rather than stored:
 /// the stored tensor (k·n(n−1)/2 doubles, 2.1 MB at n = 300, k = 6) has to stream from memory
 /// each time, while the coordinates stay in L1 and the recomputation vectorizes. Measured
-/// (thread CPU time, loaded machine) at n = 300: Ψ in about 0.14 ms instead of 0.16 ms. The
-/// values are bit-identical either way.
+/// (thread CPU time, loaded machine) at n = 300 with the AVX2 kernel of the time: Ψ in about
+/// 0.14 ms instead of 0.16 ms; the AVX-512 kernel now takes about 0.05 ms (the stored variant
+/// was not measured again). The values are bit-identical either way.
 #[derive(Debug, Clone)]
 pub struct Distances {
     pub n: usize,

@@ -36,9 +36,9 @@
 //! Performance (not a deviation): the MLE's DE evaluates its population in parallel (rayon)
 //! for n ≥ [`PARALLEL_MIN_N`]; bit-identical to the sequential order, because every evaluation
 //! is a pure function of its parameters and DE draws all random numbers before a generation
-//! is evaluated (tested). `RAYON_NUM_THREADS=1` turns it off. The kernels (blocked Cholesky,
-//! solves, exp) pick AVX2/FMA at run time, so the last bits of a fit may differ between
-//! machines with and without those instructions, never between runs on one machine.
+//! is evaluated (tested). `RAYON_NUM_THREADS=1` turns it off. The kernels (Ψ, Cholesky,
+//! solves, exp) pick AVX-512 or AVX2/FMA at run time, so the last bits of a fit may differ
+//! between machines with different instructions, never between runs on one machine.
 
 pub mod ei;
 pub mod likelihood;
