@@ -51,8 +51,8 @@ use rand::Rng;
 use rayon::prelude::*;
 
 /// Below this many rows the MLE evaluates its population sequentially: the benchmark's
-/// busiest-thread CPU time shows two threads gaining 1.8–2× from n = 150 on, but only
-/// 1.1–1.2× at n = 60, not worth a synchronization per generation.
+/// busiest-thread CPU time shows two threads gaining 1.7–2× from n = 150 on (AVX-512
+/// kernels), but nothing at n = 60 (0.94×), not worth a synchronization per generation.
 pub const PARALLEL_MIN_N: usize = 100;
 
 /// Settings of a Kriging fit, SPOT `modelControl`.
