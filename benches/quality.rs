@@ -6,6 +6,12 @@
 //! - 6-D Rosenbrock + N(0, 1) noise, 300 evaluations, 30 initial points × 5 replicates,
 //!   5 replicates per infill point (60 distinct points), seeds 1–5 (the baseline used 1–3).
 //!
+//! Measured (2-core AVX-512 machine, 10 seeds; Rosenbrock 5), median / worst:
+//! Branin spot 0.398234 / 0.399102, refined 0.397918 / 0.398029 (Optuna GP 0.39792 / 0.39808);
+//! Hartmann-6 spot −3.202800 / −3.199148, refined −3.203151 / −3.203111 (4 of 10 seeds in the
+//! global basin, ending at −3.32225…−3.32237; the other 6 in the −3.2032 basin);
+//! Rosenbrock spot 27.89 / 50.06, refined 23.94 / 48.55 (Optuna GP 0.61 / 1.03).
+//!
 //! Each problem runs in two configurations: `spot`, SPOT's settings (as the baselines ran the
 //! SPOT ports), and `refined`, the same plus the refinements SPOT lacks: a Nelder–Mead polish
 //! of every surrogate search (`optimizer.polish = 100·k`), the last evaluations on the
@@ -112,7 +118,10 @@ fn refined(plan: &mut Plan) {
 
 /// Optional overrides from the environment, applied to every problem, for trying settings:
 /// `QUALITY_RESTARTS`, `QUALITY_INFILL_EVALS` (per dimension), `QUALITY_TARGET` (y|s|ei),
-/// `QUALITY_MLE_BUDGET` (likelihood evaluations per hyperparameter), `QUALITY_LAMBDA` (true|false), `QUALITY_REINTERPOLATE` (true|false).
+/// `QUALITY_MLE_BUDGET` (likelihood evaluations per hyperparameter), `QUALITY_LAMBDA`
+/// (true|false), `QUALITY_LAMBDA_RANGE` (`a,b`: log10 λ bounds), `QUALITY_REINTERPOLATE`
+/// (true|false), `QUALITY_POLISH` (Nelder–Mead evaluations per dimension), `QUALITY_EXPLOIT`
+/// (`model.exploit_last`), `QUALITY_UNIFORM` (set: a uniform random initial design).
 fn overrides(plan: &mut Plan) {
     let get = |k: &str| std::env::var(k).ok();
     if let Some(r) = get("QUALITY_RESTARTS").and_then(|v| v.parse().ok()) {
