@@ -234,7 +234,7 @@ fn cholesky_kernel<const FMA: bool, const MR: usize, const X512: bool>(
             any_tile::<FMA, MR, X512>(a, n, i, r, j, j, None);
             i += r;
         }
-        if !factor_diagonal_block::<FMA>(a, n, j, W, &mut inv, &mut blk) {
+        if !any_factor_block::<FMA, X512>(a, n, j, &mut inv, &mut blk) {
             return false;
         }
         let mut i = j + W;
@@ -253,6 +253,27 @@ fn cholesky_kernel<const FMA: bool, const MR: usize, const X512: bool>(
         j += W;
     }
     true
+}
+
+/// [`factor_diagonal_block`] of a full group, or in the AVX-512 build its in-register twin
+/// (same operations, same order, so the same bits).
+#[inline(always)]
+fn any_factor_block<const FMA: bool, const X512: bool>(
+    a: &mut [f64],
+    n: usize,
+    j: usize,
+    inv: &mut [f64; W],
+    blk: &mut [[f64; W]; W],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if X512 {
+        assert!(j + W <= n && a.len() >= n * n, "block out of range");
+        // SAFETY: only the AVX-512 build (`fast::cholesky512`, run only where `level`
+        // detected AVX-512F) calls this; the assertion keeps the block's rows and columns
+        // j..j+W inside the n × n buffer.
+        return unsafe { avx512::factor_block(a.as_mut_ptr(), n, j, inv, blk) };
+    }
+    factor_diagonal_block::<FMA>(a, n, j, W, inv, blk)
 }
 
 /// [`tile`], or in the AVX-512 build its hand-written twin (same operations, same order).
@@ -398,6 +419,57 @@ pub(crate) mod avx512 {
             let x = _mm512_maskz_loadu_pd(m, rest.as_ptr());
             _mm512_mask_storeu_pd(rest.as_mut_ptr(), m, exp_neg_pd::<true>(x));
         }
+    }
+
+    /// [`super::factor_diagonal_block`] for a full `W × W` block, its eight columns held in
+    /// eight registers (lane q of `v[c]` is `L[j+q][j+c]`): every entry receives the same
+    /// operations in the same order as in the scalar code (one rounding per fused update), so
+    /// the bits agree; what changes is that the dependent chain from one pivot to the next is
+    /// a few register operations instead of loads, stores and bounds checks. The strict upper
+    /// triangle of the block is written back unchanged.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F; `a` must point to an `n × n` buffer and `j + W ≤ n`.
+    #[allow(clippy::needless_range_loop)] // lanes and columns index as in the scalar code
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub unsafe fn factor_block(
+        a: *mut f64,
+        n: usize,
+        j: usize,
+        inv: &mut [f64; W],
+        blk: &mut [[f64; W]; W],
+    ) -> bool {
+        let mut v = [_mm512_setzero_pd(); W];
+        for (c, vc) in v.iter_mut().enumerate() {
+            // SAFETY: rows j..j+W of column j+c < n lie inside the buffer.
+            *vc = unsafe { _mm512_loadu_pd(a.cast_const().add(j + (j + c) * n)) };
+        }
+        for c in 0..W {
+            let d = _mm512_cvtsd_f64(_mm512_permutexvar_pd(_mm512_set1_epi64(c as i64), v[c]));
+            if !super::pivot_ok(d) {
+                return false;
+            }
+            let s = d.sqrt();
+            let r = 1.0 / s;
+            inv[c] = r;
+            let below = (0xFFu32 << (c + 1)) as __mmask8;
+            let scaled = _mm512_mask_mul_pd(v[c], below, v[c], _mm512_set1_pd(r));
+            v[c] = _mm512_mask_mov_pd(scaled, 1 << c, _mm512_set1_pd(s));
+            for q2 in c + 1..W {
+                let f = _mm512_permutexvar_pd(_mm512_set1_epi64(q2 as i64), v[c]);
+                let from = (0xFFu32 << q2) as __mmask8;
+                // v[q2][q] − v[c][q]·f for q ≥ q2, rounded once, as `madd(-a, f, v)`.
+                v[q2] = _mm512_mask3_fnmadd_pd(v[c], f, v[q2], from);
+            }
+        }
+        for c in 0..W {
+            // SAFETY: as for the loads above.
+            unsafe { _mm512_storeu_pd(a.add(j + (j + c) * n), v[c]) };
+            let on = (0xFFu32 << c) as __mmask8;
+            // SAFETY: `blk[c]` holds exactly eight doubles.
+            unsafe { _mm512_storeu_pd(blk[c].as_mut_ptr(), _mm512_maskz_mov_pd(on, v[c])) };
+        }
+        true
     }
 
     /// [`super::tile`] with AVX-512 intrinsics: up to 24 accumulators (8 columns × `NV ≤ 3`
