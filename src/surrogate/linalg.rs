@@ -472,6 +472,84 @@ pub(crate) mod avx512 {
         true
     }
 
+    /// [`super::forward2_kernel`] by groups of `W` columns: the group's diagonal block solved
+    /// in registers (the only dependent chain, a division and an update per column), then the
+    /// rows below it updated eight at a time by the group's `W` columns. Every entry receives
+    /// the same fused updates in the same (ascending column) order and the same division as
+    /// in the column sweep, so the results have its bits; the rows below a block no longer
+    /// wait for each column's division in turn.
+    #[allow(clippy::needless_range_loop)] // lanes and columns index as in the scalar code
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub fn forward2(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
+        assert!(
+            l.len() >= n * n && b1.len() >= n && b2.len() >= n,
+            "buffers too small"
+        );
+        let (lp, p1, p2) = (l.as_ptr(), b1.as_mut_ptr(), b2.as_mut_ptr());
+        let mut j = 0;
+        while j + W <= n {
+            // SAFETY (the block): rows j..j+W ≤ n of columns j..j+W of the n × n factor, and
+            // entries j..j+W of both right-hand sides.
+            let mut col = [_mm512_setzero_pd(); W];
+            for (c, v) in col.iter_mut().enumerate() {
+                *v = unsafe { _mm512_loadu_pd(lp.add(j + (j + c) * n)) };
+            }
+            let (mut x1, mut x2) =
+                unsafe { (_mm512_loadu_pd(p1.add(j)), _mm512_loadu_pd(p2.add(j))) };
+            let (mut z1, mut z2) = ([0.0f64; W], [0.0f64; W]);
+            for c in 0..W {
+                let idx = _mm512_set1_epi64(c as i64);
+                let d = _mm512_cvtsd_f64(_mm512_permutexvar_pd(idx, col[c]));
+                z1[c] = _mm512_cvtsd_f64(_mm512_permutexvar_pd(idx, x1)) / d;
+                z2[c] = _mm512_cvtsd_f64(_mm512_permutexvar_pd(idx, x2)) / d;
+                let below = (0xFFu32 << (c + 1)) as __mmask8;
+                // b − l·z, rounded once, as `madd(-l, z, b)`.
+                x1 = _mm512_mask3_fnmadd_pd(col[c], _mm512_set1_pd(z1[c]), x1, below);
+                x2 = _mm512_mask3_fnmadd_pd(col[c], _mm512_set1_pd(z2[c]), x2, below);
+            }
+            // SAFETY: `z1`, `z2` hold W doubles; entries j..j+W of the right-hand sides.
+            unsafe {
+                _mm512_storeu_pd(p1.add(j), _mm512_loadu_pd(z1.as_ptr()));
+                _mm512_storeu_pd(p2.add(j), _mm512_loadu_pd(z2.as_ptr()));
+            }
+            let (zb1, zb2): ([__m512d; W], [__m512d; W]) = (
+                std::array::from_fn(|c| _mm512_set1_pd(z1[c])),
+                std::array::from_fn(|c| _mm512_set1_pd(z2[c])),
+            );
+            let mut i = j + W;
+            while i < n {
+                let m = ((1u32 << (n - i).min(8)) - 1) as __mmask8;
+                // SAFETY: rows i..i+8 masked to < n, of the right-hand sides and of columns
+                // j..j+W < n of the factor; masked-off lanes are neither read nor written.
+                unsafe {
+                    let mut y1 = _mm512_maskz_loadu_pd(m, p1.add(i));
+                    let mut y2 = _mm512_maskz_loadu_pd(m, p2.add(i));
+                    for c in 0..W {
+                        let lv = _mm512_maskz_loadu_pd(m, lp.add(i + (j + c) * n));
+                        y1 = _mm512_fnmadd_pd(lv, zb1[c], y1);
+                        y2 = _mm512_fnmadd_pd(lv, zb2[c], y2);
+                    }
+                    _mm512_mask_storeu_pd(p1.add(i), m, y1);
+                    _mm512_mask_storeu_pd(p2.add(i), m, y2);
+                }
+                i += 8;
+            }
+            j += W;
+        }
+        // The last columns (fewer than W), by the column sweep.
+        for j in j..n {
+            let col = &l[j * n..j * n + n];
+            let z1 = b1[j] / col[j];
+            let z2 = b2[j] / col[j];
+            b1[j] = z1;
+            b2[j] = z2;
+            for i in j + 1..n {
+                b1[i] = (-col[i]).mul_add(z1, b1[i]);
+                b2[i] = (-col[i]).mul_add(z2, b2[i]);
+            }
+        }
+    }
+
     /// [`super::tile`] with AVX-512 intrinsics: up to 24 accumulators (8 columns × `NV ≤ 3`
     /// vectors of 8 rows), each step of the inner loop `NV` loads of column p and eight
     /// broadcast FMAs per vector; a tile's last vector is masked rather than padded. Only the
@@ -695,7 +773,7 @@ mod fast {
     }
     #[target_feature(enable = "avx512f,avx2,fma")]
     pub fn forward2_512(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
-        super::forward2_kernel::<true>(l, n, b1, b2)
+        super::avx512::forward2(l, n, b1, b2)
     }
     #[target_feature(enable = "avx512f,avx2,fma")]
     pub fn exp_neg512(v: &mut [f64]) {
