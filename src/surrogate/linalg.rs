@@ -605,35 +605,62 @@ pub(crate) mod avx512 {
             }
         }
         // The tile itself, C − Σ, in the accumulators' registers (a second array would spill).
-        for (c, acc_c) in acc.iter_mut().enumerate().take(cols) {
-            // SAFETY: column j + c < n (c < cols ≤ n − j); rows as for the loads above.
-            let pc = a.cast_const().wrapping_add((j + c) * n + i);
-            for (h, v) in acc_c.iter_mut().enumerate() {
-                let cv = unsafe { _mm512_maskz_loadu_pd(m[h], pc.wrapping_add(8 * h)) };
-                *v = _mm512_sub_pd(cv, *v);
+        // Loops over all W columns with `c < cols` inside (not `take(cols)`): a constant trip
+        // count lets the compiler unroll them and keep the accumulators in registers.
+        for (c, acc_c) in acc.iter_mut().enumerate() {
+            if c < cols {
+                // SAFETY: column j + c < n (c < cols ≤ n − j); rows as for the loads above.
+                let pc = a.cast_const().wrapping_add((j + c) * n + i);
+                for (h, v) in acc_c.iter_mut().enumerate() {
+                    let cv = unsafe { _mm512_maskz_loadu_pd(m[h], pc.wrapping_add(8 * h)) };
+                    *v = _mm512_sub_pd(cv, *v);
+                }
             }
         }
         let x = &mut acc;
         if let Some((inv, blk)) = solve {
-            for c in 0..W {
-                let r = _mm512_set1_pd(inv[c]);
-                for h in 0..NV {
-                    x[c][h] = _mm512_mul_pd(x[c][h], r);
-                }
-                for q in c + 1..W {
-                    let f = _mm512_set1_pd(blk[c][q]);
-                    for h in 0..NV {
-                        // x_q − x_c·f, rounded once, as `madd(-x_c, f, x_q)`.
-                        x[q][h] = _mm512_fnmadd_pd(x[c][h], f, x[q][h]);
-                    }
+            solve_step::<NV, 0>(x, inv, blk);
+            solve_step::<NV, 1>(x, inv, blk);
+            solve_step::<NV, 2>(x, inv, blk);
+            solve_step::<NV, 3>(x, inv, blk);
+            solve_step::<NV, 4>(x, inv, blk);
+            solve_step::<NV, 5>(x, inv, blk);
+            solve_step::<NV, 6>(x, inv, blk);
+            solve_step::<NV, 7>(x, inv, blk);
+        }
+        for (c, x_c) in x.iter().enumerate() {
+            if c < cols {
+                // SAFETY: as for the loads of the tile above; masked-off lanes are not written.
+                let pc = a.wrapping_add((j + c) * n + i);
+                for (h, v) in x_c.iter().enumerate() {
+                    unsafe { _mm512_mask_storeu_pd(pc.wrapping_add(8 * h), m[h], *v) };
                 }
             }
         }
-        for (c, x_c) in x.iter().enumerate().take(cols) {
-            // SAFETY: as for the loads of the tile above; masked-off lanes are not written.
-            let pc = a.wrapping_add((j + c) * n + i);
-            for (h, v) in x_c.iter().enumerate() {
-                unsafe { _mm512_mask_storeu_pd(pc.wrapping_add(8 * h), m[h], *v) };
+    }
+
+    /// Step `C` of the tile's solve against the diagonal block: column C scaled by its
+    /// reciprocal pivot, then taken from the later columns (a constant column, so each step
+    /// unrolls into register operations).
+    #[inline(always)]
+    fn solve_step<const NV: usize, const C: usize>(
+        x: &mut [[__m512d; NV]; W],
+        inv: &[f64; W],
+        blk: &[[f64; W]; W],
+    ) {
+        // SAFETY: plain register arithmetic; AVX-512F is enabled in the caller (`tile`),
+        // into which this is inlined.
+        unsafe {
+            let r = _mm512_set1_pd(inv[C]);
+            for h in 0..NV {
+                x[C][h] = _mm512_mul_pd(x[C][h], r);
+            }
+            for q in C + 1..W {
+                let f = _mm512_set1_pd(blk[C][q]);
+                for h in 0..NV {
+                    // x_q − x_c·f, rounded once, as `madd(-x_c, f, x_q)`.
+                    x[q][h] = _mm512_fnmadd_pd(x[C][h], f, x[q][h]);
+                }
             }
         }
     }
