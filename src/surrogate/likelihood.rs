@@ -202,11 +202,18 @@ fn build_psi_avx512(
             unsafe { psi_vectors::<4>(dist, theta, j, r0, 32, psi, colsum, &mut s) };
             r0 += 32;
         }
-        while r0 < n {
-            let rows = (n - r0).min(8);
-            // SAFETY: as above, rows r0..r0+rows ≤ n.
-            unsafe { psi_vectors::<1>(dist, theta, j, r0, rows, psi, colsum, &mut s) };
-            r0 += rows;
+        // The rest of the column (under 32 rows) in one call, its vectors' exp chains
+        // overlapping too (one vector at a time would wait on each chain's latency).
+        let rows = n - r0;
+        // SAFETY: as above, rows r0..r0+rows = n.
+        unsafe {
+            match rows.div_ceil(8) {
+                0 => {}
+                1 => psi_vectors::<1>(dist, theta, j, r0, rows, psi, colsum, &mut s),
+                2 => psi_vectors::<2>(dist, theta, j, r0, rows, psi, colsum, &mut s),
+                3 => psi_vectors::<3>(dist, theta, j, r0, rows, psi, colsum, &mut s),
+                _ => psi_vectors::<4>(dist, theta, j, r0, rows, psi, colsum, &mut s),
+            }
         }
         colsum[j] += _mm512_reduce_add_pd(s);
         psi[j * n + j] = 1.0 + lambda;

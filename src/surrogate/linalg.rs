@@ -444,23 +444,18 @@ pub(crate) mod avx512 {
             // SAFETY: rows j..j+W of column j+c < n lie inside the buffer.
             *vc = unsafe { _mm512_loadu_pd(a.cast_const().add(j + (j + c) * n)) };
         }
-        for c in 0..W {
-            let d = _mm512_cvtsd_f64(_mm512_permutexvar_pd(_mm512_set1_epi64(c as i64), v[c]));
-            if !super::pivot_ok(d) {
-                return false;
-            }
-            let s = d.sqrt();
-            let r = 1.0 / s;
-            inv[c] = r;
-            let below = (0xFFu32 << (c + 1)) as __mmask8;
-            let scaled = _mm512_mask_mul_pd(v[c], below, v[c], _mm512_set1_pd(r));
-            v[c] = _mm512_mask_mov_pd(scaled, 1 << c, _mm512_set1_pd(s));
-            for q2 in c + 1..W {
-                let f = _mm512_permutexvar_pd(_mm512_set1_epi64(q2 as i64), v[c]);
-                let from = (0xFFu32 << q2) as __mmask8;
-                // v[q2][q] − v[c][q]·f for q ≥ q2, rounded once, as `madd(-a, f, v)`.
-                v[q2] = _mm512_mask3_fnmadd_pd(v[c], f, v[q2], from);
-            }
+        // One step per column, each for a constant column so that it unrolls and `v` stays
+        // in registers.
+        if !(factor_step::<0>(&mut v, inv)
+            && factor_step::<1>(&mut v, inv)
+            && factor_step::<2>(&mut v, inv)
+            && factor_step::<3>(&mut v, inv)
+            && factor_step::<4>(&mut v, inv)
+            && factor_step::<5>(&mut v, inv)
+            && factor_step::<6>(&mut v, inv)
+            && factor_step::<7>(&mut v, inv))
+        {
+            return false;
         }
         for c in 0..W {
             // SAFETY: as for the loads above.
@@ -468,6 +463,33 @@ pub(crate) mod avx512 {
             let on = (0xFFu32 << c) as __mmask8;
             // SAFETY: `blk[c]` holds exactly eight doubles.
             unsafe { _mm512_storeu_pd(blk[c].as_mut_ptr(), _mm512_maskz_mov_pd(on, v[c])) };
+        }
+        true
+    }
+
+    /// Step `C` of [`factor_block`]: pivot C (false where it is not positive and finite), its
+    /// column scaled, and the later columns updated.
+    #[inline(always)]
+    fn factor_step<const C: usize>(v: &mut [__m512d; W], inv: &mut [f64; W]) -> bool {
+        // SAFETY: plain register arithmetic; AVX-512F is enabled in the caller
+        // (`factor_block`), into which this is inlined.
+        unsafe {
+            let d = _mm512_cvtsd_f64(_mm512_permutexvar_pd(_mm512_set1_epi64(C as i64), v[C]));
+            if !super::pivot_ok(d) {
+                return false;
+            }
+            let s = d.sqrt();
+            let r = 1.0 / s;
+            inv[C] = r;
+            let below = (0xFFu32 << (C + 1)) as __mmask8;
+            let scaled = _mm512_mask_mul_pd(v[C], below, v[C], _mm512_set1_pd(r));
+            v[C] = _mm512_mask_mov_pd(scaled, 1 << C, _mm512_set1_pd(s));
+            for q2 in C + 1..W {
+                let f = _mm512_permutexvar_pd(_mm512_set1_epi64(q2 as i64), v[C]);
+                let from = (0xFFu32 << q2) as __mmask8;
+                // v[q2][q] − v[C][q]·f for q ≥ q2, rounded once, as `madd(-a, f, v)`.
+                v[q2] = _mm512_mask3_fnmadd_pd(v[C], f, v[q2], from);
+            }
         }
         true
     }
