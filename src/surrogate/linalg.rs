@@ -664,6 +664,7 @@ pub(crate) mod avx512 {
     /// Step `C` of the tile's solve against the diagonal block: column C scaled by its
     /// reciprocal pivot, then taken from the later columns (a constant column, so each step
     /// unrolls into register operations).
+    #[allow(clippy::needless_range_loop)] // as in `tile`
     #[inline(always)]
     fn solve_step<const NV: usize, const C: usize>(
         x: &mut [[__m512d; NV]; W],
