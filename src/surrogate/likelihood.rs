@@ -42,13 +42,26 @@ use crate::plan::VarType;
 /// (thread CPU time, loaded machine) at n = 300 with the AVX2 kernel of the time: Ψ in about
 /// 0.14 ms instead of 0.16 ms; the AVX-512 kernel now takes about 0.05 ms (the stored variant
 /// was not measured again). The values are bit-identical either way.
+///
+/// Exception, for the AVX-512 Ψ only: where the squared distances of every pair fit in
+/// [`STORED_MAX_BYTES`] (n ≲ 200 at k = 6, so they stay in L2), they are also stored
+/// (`sq`), and read instead of recomputed: one load and one FMA per entry and dimension
+/// instead of three operations, the same values (the same differences and squares, rounded
+/// the same way), so Ψ keeps its bits.
 #[derive(Debug, Clone)]
 pub struct Distances {
     pub n: usize,
     pub k: usize,
     pub cols: Vec<f64>,
     pub factor: Vec<bool>,
+    /// The squared distances (Hamming on factors) by column j of Ψ, in chunks of eight rows
+    /// from j+1 on, each chunk holding its k dimensions' eight values in turn (lanes beyond
+    /// n zero); empty where they would not fit in [`STORED_MAX_BYTES`] or AVX-512 is absent.
+    sq: Vec<f64>,
 }
+
+/// The most bytes the stored squared distances of [`Distances`] may take: half of a 2 MB L2.
+pub const STORED_MAX_BYTES: usize = 1 << 20;
 
 impl Distances {
     /// `xs`: n rows of k scaled coordinates (row-major).
@@ -59,10 +72,39 @@ impl Distances {
                 cols[l * n + i] = xs[i * k + l];
             }
         }
-        let factor = (0..k)
+        let factor: Vec<bool> = (0..k)
             .map(|l| types.get(l) == Some(&VarType::Factor))
             .collect();
-        Distances { n, k, cols, factor }
+        let chunks: usize = (0..n).map(|j| (n - 1 - j).div_ceil(8)).sum();
+        let mut sq = Vec::new();
+        #[cfg(target_arch = "x86_64")]
+        if linalg::level() == linalg::Level::Avx512 && chunks * 8 * k * 8 <= STORED_MAX_BYTES {
+            sq = vec![0.0; chunks * 8 * k];
+            let mut off = 0;
+            for j in 0..n {
+                for r0 in (j + 1..n).step_by(8) {
+                    for l in 0..k {
+                        let xj = cols[l * n + j];
+                        for t in 0..8.min(n - r0) {
+                            let c = cols[l * n + r0 + t];
+                            sq[off + l * 8 + t] = if factor[l] {
+                                f64::from(c != xj)
+                            } else {
+                                (c - xj) * (c - xj)
+                            };
+                        }
+                    }
+                    off += 8 * k;
+                }
+            }
+        }
+        Distances {
+            n,
+            k,
+            cols,
+            factor,
+            sq,
+        }
     }
 }
 
@@ -185,58 +227,92 @@ fn build_psi_avx512(
     colsum: &mut [f64],
     full: bool,
 ) -> f64 {
-    use std::arch::x86_64::*;
     let (n, k) = (dist.n, dist.k);
     assert!(
         psi.len() >= n * n && colsum.len() >= n && dist.cols.len() >= n * k && theta.len() >= k,
         "buffers too small"
     );
     colsum.fill(0.0);
+    if dist.sq.is_empty() {
+        psi_columns::<false>(dist, theta, lambda, psi, colsum);
+    } else {
+        psi_columns::<true>(dist, theta, lambda, psi, colsum);
+    }
+    finish_psi(psi, n, colsum, lambda, full)
+}
+
+/// The columns of [`build_psi_avx512`], the squared distances recomputed or (`STORED`) read
+/// from `dist.sq`.
+#[cfg(target_arch = "x86_64")]
+#[inline]
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn psi_columns<const STORED: bool>(
+    dist: &Distances,
+    theta: &[f64],
+    lambda: f64,
+    psi: &mut [f64],
+    colsum: &mut [f64],
+) {
+    use std::arch::x86_64::*;
+    let (n, k) = (dist.n, dist.k);
+    assert!(
+        !STORED || dist.sq.len() >= (0..n).map(|j| (n - 1 - j).div_ceil(8)).sum::<usize>() * 8 * k,
+        "stored distances too short"
+    );
+    // The offset of the current chunk in `dist.sq`.
+    let mut off = 0;
     for j in 0..n {
         let mut s = _mm512_setzero_pd();
         let mut r0 = j + 1;
         // Four vectors at a time while they are full: four independent exp chains to
         // overlap (one alone waits on its own latency), the broadcasts shared.
         while r0 + 32 <= n {
-            // SAFETY: AVX-512F is enabled for this function; rows r0..r0+32 ≤ n.
-            unsafe { psi_vectors::<4>(dist, theta, j, r0, 32, psi, colsum, &mut s) };
+            // SAFETY: AVX-512F is enabled for this function; rows r0..r0+32 ≤ n, and chunks
+            // off..off+4 of the stored distances exist (asserted above).
+            unsafe { psi_vectors::<4, STORED>(dist, theta, j, r0, 32, off, psi, colsum, &mut s) };
             r0 += 32;
+            off += 4 * 8 * k;
         }
         // The rest of the column (under 32 rows) in one call, its vectors' exp chains
         // overlapping too (one vector at a time would wait on each chain's latency).
         let rows = n - r0;
+        let o = off;
         // SAFETY: as above, rows r0..r0+rows = n.
         unsafe {
             match rows.div_ceil(8) {
                 0 => {}
-                1 => psi_vectors::<1>(dist, theta, j, r0, rows, psi, colsum, &mut s),
-                2 => psi_vectors::<2>(dist, theta, j, r0, rows, psi, colsum, &mut s),
-                3 => psi_vectors::<3>(dist, theta, j, r0, rows, psi, colsum, &mut s),
-                _ => psi_vectors::<4>(dist, theta, j, r0, rows, psi, colsum, &mut s),
+                1 => psi_vectors::<1, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
+                2 => psi_vectors::<2, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
+                3 => psi_vectors::<3, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
+                _ => psi_vectors::<4, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
             }
         }
+        off += rows.div_ceil(8) * 8 * k;
         colsum[j] += _mm512_reduce_add_pd(s);
         psi[j * n + j] = 1.0 + lambda;
     }
-    finish_psi(psi, n, colsum, lambda, full)
 }
 
 /// `Q` vectors of column j of Ψ, rows `r0..r0+rows` (`rows ≤ 8Q`; lanes beyond masked):
 /// the distance sums, exp, the store, and the column sums (`colsum` by row, `s` for column j).
 ///
+/// With `STORED`, the squared distances come from `dist.sq`, chunks from offset `off` on.
+///
 /// # Safety
 /// The CPU must support AVX-512F; `r0 + rows ≤ n`, and the buffers must hold n × n (`psi`),
-/// n (`colsum`) and n·k (`dist.cols`) values, with `theta.len() ≥ k`.
+/// n (`colsum`) and n·k (`dist.cols`) values, with `theta.len() ≥ k`; with `STORED`,
+/// `dist.sq` must hold `off + 8k·⌈rows/8⌉` values.
 #[cfg(target_arch = "x86_64")]
 #[allow(clippy::too_many_arguments)]
 #[inline]
 #[target_feature(enable = "avx512f,avx2,fma")]
-unsafe fn psi_vectors<const Q: usize>(
+unsafe fn psi_vectors<const Q: usize, const STORED: bool>(
     dist: &Distances,
     theta: &[f64],
     j: usize,
     r0: usize,
     rows: usize,
+    off: usize,
     psi: &mut [f64],
     colsum: &mut [f64],
     s: &mut std::arch::x86_64::__m512d,
@@ -251,7 +327,24 @@ unsafe fn psi_vectors<const Q: usize>(
         *mq = ((1u32 << r) - 1) as __mmask8;
     }
     let mut arg = [zero; Q];
-    for (l, &th) in theta.iter().enumerate().take(dist.k) {
+    if STORED {
+        let k = dist.k;
+        let sq = dist.sq.as_ptr().wrapping_add(off);
+        for (l, &th) in theta.iter().enumerate().take(k) {
+            let t = _mm512_set1_pd(th);
+            for (q, a) in arg.iter_mut().enumerate() {
+                // SAFETY: chunk q of the column's chunks from `off`, inside `dist.sq` (the
+                // caller's contract); a lane beyond n holds 0 and is masked off below.
+                let term = unsafe { _mm512_loadu_pd(sq.wrapping_add((q * k + l) * 8)) };
+                *a = _mm512_fmadd_pd(t, term, *a);
+            }
+        }
+    }
+    for (l, &th) in theta
+        .iter()
+        .enumerate()
+        .take(if STORED { 0 } else { dist.k })
+    {
         let base = dist.cols.as_ptr().wrapping_add(l * n + r0);
         let xj = _mm512_set1_pd(dist.cols[l * n + j]);
         let t = _mm512_set1_pd(th);
@@ -548,6 +641,14 @@ mod tests {
         // round-off (summed in another order).
         assert_eq!(a, b);
         assert!((na - nb).abs() <= 1e-13 * na);
+        // The AVX-512 build with the squared distances recomputed instead of stored (as for
+        // large n) gives the same bits too.
+        let mut recomputed = dist.clone();
+        recomputed.sq = Vec::new();
+        let (mut c, mut cc) = (vec![0.0; n * n], vec![0.0; n]);
+        let nc = build_psi(&recomputed, &theta, 1e-3, &mut c, &mut cc, true);
+        assert_eq!(a, c);
+        assert_eq!(na.to_bits(), nc.to_bits());
         for i in 0..n {
             for j in 0..n {
                 let mut d = 0.0;
