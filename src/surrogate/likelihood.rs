@@ -264,17 +264,29 @@ fn psi_columns<const STORED: bool>(
     for j in 0..n {
         let mut s = _mm512_setzero_pd();
         let mut r0 = j + 1;
-        // Four vectors at a time while they are full: four independent exp chains to
-        // overlap (one alone waits on its own latency), the broadcasts shared.
-        while r0 + 32 <= n {
-            // SAFETY: AVX-512F is enabled for this function; rows r0..r0+32 ≤ n, and chunks
-            // off..off+4 of the stored distances exist (asserted above).
-            unsafe { psi_vectors::<4, STORED>(dist, theta, j, r0, 32, off, psi, colsum, &mut s) };
-            r0 += 32;
-            off += 4 * 8 * k;
+        // Several vectors at a time while they are full: independent exp chains to overlap
+        // (one alone waits on its own latency), the broadcasts shared. Measured best (thread
+        // CPU time, n = 150 and 300): four with stored distances, eight without.
+        if STORED {
+            while r0 + 32 <= n {
+                // SAFETY: AVX-512F is enabled for this function; rows r0..r0+32 ≤ n, and
+                // chunks off..off+4 of the stored distances exist (asserted above).
+                unsafe {
+                    psi_vectors::<4, STORED>(dist, theta, j, r0, 32, off, psi, colsum, &mut s)
+                };
+                r0 += 32;
+                off += 4 * 8 * k;
+            }
+        } else {
+            while r0 + 64 <= n {
+                // SAFETY: AVX-512F is enabled for this function; rows r0..r0+64 ≤ n.
+                unsafe {
+                    psi_vectors::<8, STORED>(dist, theta, j, r0, 64, off, psi, colsum, &mut s)
+                };
+                r0 += 64;
+            }
         }
-        // The rest of the column (under 32 rows) in one call, its vectors' exp chains
-        // overlapping too (one vector at a time would wait on each chain's latency).
+        // The rest of the column in one call, its vectors' exp chains overlapping too.
         let rows = n - r0;
         let o = off;
         // SAFETY: as above, rows r0..r0+rows = n.
@@ -284,7 +296,11 @@ fn psi_columns<const STORED: bool>(
                 1 => psi_vectors::<1, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
                 2 => psi_vectors::<2, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
                 3 => psi_vectors::<3, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
-                _ => psi_vectors::<4, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
+                4 => psi_vectors::<4, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
+                5 => psi_vectors::<5, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
+                6 => psi_vectors::<6, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
+                7 => psi_vectors::<7, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
+                _ => psi_vectors::<8, STORED>(dist, theta, j, r0, rows, o, psi, colsum, &mut s),
             }
         }
         off += rows.div_ceil(8) * 8 * k;
@@ -364,9 +380,10 @@ unsafe fn psi_vectors<const Q: usize, const STORED: bool>(
             arg[q] = _mm512_fmadd_pd(t, term, arg[q]);
         }
     }
+    // θ and the coordinates are finite, so no argument is NaN.
+    let e = linalg::avx512::exp_neg_pd_many::<Q>(arg);
     for q in 0..Q {
-        // θ and the coordinates are finite, so no argument is NaN.
-        let v = _mm512_maskz_mov_pd(m[q], linalg::avx512::exp_neg_pd::<false>(arg[q]));
+        let v = _mm512_maskz_mov_pd(m[q], e[q]);
         let r = r0 + 8 * q;
         // SAFETY: column j, rows r..r+8 masked to < r0 + rows ≤ n, of the n × n buffer, and
         // the same entries of `colsum`; masked-off lanes are not touched.
@@ -622,7 +639,14 @@ mod tests {
 
     #[test]
     fn every_build_fills_the_same_psi() {
-        let (n, k) = (37, 3);
+        // 70: full eight-vector steps of the AVX-512 build without stored distances.
+        for n in [37usize, 70] {
+            every_build_fills_the_same_psi_at(n);
+        }
+    }
+
+    fn every_build_fills_the_same_psi_at(n: usize) {
+        let k = 3;
         let xs: Vec<f64> = (0..n * k)
             .map(|i| ((i * 7919) % 101) as f64 / 100.0)
             .collect();

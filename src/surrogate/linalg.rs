@@ -400,6 +400,58 @@ pub(crate) mod avx512 {
         }
     }
 
+    /// [`exp_neg_pd`] (`NAN = false`) on `Q` vectors at once, each step done for all of them
+    /// before the next (the same operations on every lane, so the same bits).
+    #[inline]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub fn exp_neg_pd_many<const Q: usize>(v: [__m512d; Q]) -> [__m512d; Q] {
+        const LOG2E: f64 = std::f64::consts::LOG2_E;
+        const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+        const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+        const MAGIC: f64 = 6_755_399_441_055_744.0;
+        const C: [f64; 13] = [
+            1.0 / 479_001_600.0,
+            1.0 / 39_916_800.0,
+            1.0 / 3_628_800.0,
+            1.0 / 362_880.0,
+            1.0 / 40_320.0,
+            1.0 / 5_040.0,
+            1.0 / 720.0,
+            1.0 / 120.0,
+            1.0 / 24.0,
+            1.0 / 6.0,
+            0.5,
+            1.0,
+            1.0,
+        ];
+        let magic = _mm512_set1_pd(MAGIC);
+        let c = v.map(|x| _mm512_min_pd(x, _mm512_set1_pd(708.0)));
+        let mut m = [_mm512_setzero_pd(); Q];
+        let mut r = [_mm512_setzero_pd(); Q];
+        for q in 0..Q {
+            let t = _mm512_fnmadd_pd(c[q], _mm512_set1_pd(LOG2E), magic);
+            m[q] = _mm512_sub_pd(t, magic);
+        }
+        for q in 0..Q {
+            r[q] = _mm512_fnmadd_pd(
+                m[q],
+                _mm512_set1_pd(LN2_LO),
+                _mm512_fnmsub_pd(m[q], _mm512_set1_pd(LN2_HI), c[q]),
+            );
+        }
+        let mut p = [_mm512_set1_pd(C[0]); Q];
+        for cf in &C[1..] {
+            for q in 0..Q {
+                p[q] = _mm512_fmadd_pd(p[q], r[q], _mm512_set1_pd(*cf));
+            }
+        }
+        let mut y = [_mm512_setzero_pd(); Q];
+        for q in 0..Q {
+            y[q] = _mm512_scalef_pd(p[q], m[q]);
+        }
+        y
+    }
+
     /// [`super::exp_neg`] on a slice, eight lanes at a time (the tail masked).
     #[target_feature(enable = "avx512f,avx2,fma")]
     pub fn exp_neg_slice(v: &mut [f64]) {
