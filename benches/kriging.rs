@@ -7,9 +7,11 @@
 //! Run: `cargo bench --bench kriging` (add `-- --quick` for one repetition).
 //! Baselines (perf-baselines.md, one core): spotpython fit 0.11 / 0.22 / 4.6 / 40.4 s.
 //! Measured here (thread CPU seconds, median of 3, a 2-core AVX-512 Xeon shared with other
-//! work): fit 0.003 / 0.011 / 0.065 / 0.34 s for n = 30 / 60 / 150 / 300 (4,100 likelihood
-//! evaluations per CPU-second at n = 300), about 120× spotpython at n = 300; with the AVX2
-//! kernels instead (forced, same machine) 0.81 s at n = 300.
+//! work; this machine's thread clock is coarse, a few ms, so small-n figures are rough):
+//! fit 0.003 / 0.008 / 0.052 / 0.31 s for n = 30 / 60 / 150 / 300 (4,500 likelihood
+//! evaluations per CPU-second at n = 300), about 88× spotpython at n = 150 and 130× at
+//! n = 300; with the AVX2 kernels instead (forced, same machine, earlier kernels) 0.81 s at
+//! n = 300.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

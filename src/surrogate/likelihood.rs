@@ -11,8 +11,9 @@
 //!   σ̂² is a sum of squares, so SPOT's "σ̂² < 0" branch cannot occur;
 //! - the scaled coordinates are laid out once per fit for vectorized distance sums
 //!   ([`Distances`]); a likelihood evaluation allocates nothing (it reuses a [`Workspace`]).
-//!   At n = 300, k = 6 with AVX-512 (thread CPU time) one evaluation takes about 0.24 ms:
-//!   Ψ 0.05 ms, the factorization 0.18 ms, the solves 0.01 ms.
+//!   With AVX-512 at k = 6 (thread CPU time, loaded 2-core Xeon) one evaluation takes about
+//!   37 µs at n = 150 (Ψ 12.5 µs, the factorization 22 µs, solves, log-determinant and the
+//!   rest 3 µs) and about 0.22 ms at n = 300 (Ψ 0.05 ms, the factorization 0.16 ms).
 //!
 //! Penalties, in the reference's order (`penval = n·ln var(y) + 1e4`):
 //! - θ = 0 or θ/λ infinite → 1e4;
@@ -36,18 +37,19 @@ use crate::plan::VarType;
 /// What the kernel distances are computed from: the scaled coordinates, dimension-major
 /// (`cols[l·n + i]`), and which dimensions are factors (Hamming distance). Built once per fit.
 ///
-/// The squared distances are recomputed in every likelihood evaluation rather than stored:
-/// the stored tensor (k·n(n−1)/2 doubles, 2.1 MB at n = 300, k = 6) has to stream from memory
-/// each time, while the coordinates stay in L1 and the recomputation vectorizes. Measured
-/// (thread CPU time, loaded machine) at n = 300 with the AVX2 kernel of the time: Ψ in about
-/// 0.14 ms instead of 0.16 ms; the AVX-512 kernel now takes about 0.05 ms (the stored variant
-/// was not measured again). The values are bit-identical either way.
+/// For large n the squared distances are recomputed in every likelihood evaluation rather
+/// than stored: the stored tensor (k·n(n−1)/2 doubles, 2.1 MB at n = 300, k = 6) has to stream
+/// from beyond L2 each time, while the coordinates stay in L1 and the recomputation
+/// vectorizes. Measured (thread CPU time, loaded 2-core AVX-512 Xeon) at n = 300: Ψ in about
+/// 0.05 ms recomputed, 0.07 ms stored (AVX-512); 0.14 ms instead of 0.16 ms with the AVX2
+/// kernel of the time.
 ///
-/// Exception, for the AVX-512 Ψ only: where the squared distances of every pair fit in
+/// For small n, and the AVX-512 Ψ only: where the squared distances of every pair fit in
 /// [`STORED_MAX_BYTES`] (n ≲ 200 at k = 6, so they stay in L2), they are also stored
 /// (`sq`), and read instead of recomputed: one load and one FMA per entry and dimension
-/// instead of three operations, the same values (the same differences and squares, rounded
-/// the same way), so Ψ keeps its bits.
+/// instead of three operations. At n = 150 Ψ takes about 12.5 µs instead of 14 µs. The values
+/// are the same either way (the same differences and squares, rounded the same way), so Ψ
+/// keeps its bits (tested).
 #[derive(Debug, Clone)]
 pub struct Distances {
     pub n: usize,
