@@ -79,7 +79,7 @@ impl Distances {
             .collect();
         let chunks: usize = (0..n).map(|j| (n - 1 - j).div_ceil(8)).sum();
         let mut sq = Vec::new();
-        #[cfg(target_arch = "x86_64")]
+        // (Only the AVX-512 Ψ reads them; `level` is never AVX-512 off x86-64.)
         if linalg::level() == linalg::Level::Avx512 && chunks * 8 * k * 8 <= STORED_MAX_BYTES {
             sq = vec![0.0; chunks * 8 * k];
             let mut off = 0;
