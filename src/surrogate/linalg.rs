@@ -234,7 +234,7 @@ fn cholesky_kernel<const FMA: bool, const MR: usize, const X512: bool>(
             any_tile::<FMA, MR, X512>(a, n, i, r, j, j, None);
             i += r;
         }
-        if !factor_diagonal_block::<FMA>(a, n, j, W, &mut inv, &mut blk) {
+        if !any_factor_block::<FMA, X512>(a, n, j, &mut inv, &mut blk) {
             return false;
         }
         let mut i = j + W;
@@ -253,6 +253,27 @@ fn cholesky_kernel<const FMA: bool, const MR: usize, const X512: bool>(
         j += W;
     }
     true
+}
+
+/// [`factor_diagonal_block`] of a full group, or in the AVX-512 build its in-register twin
+/// (same operations, same order, so the same bits).
+#[inline(always)]
+fn any_factor_block<const FMA: bool, const X512: bool>(
+    a: &mut [f64],
+    n: usize,
+    j: usize,
+    inv: &mut [f64; W],
+    blk: &mut [[f64; W]; W],
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if X512 {
+        assert!(j + W <= n && a.len() >= n * n, "block out of range");
+        // SAFETY: only the AVX-512 build (`fast::cholesky512`, run only where `level`
+        // detected AVX-512F) calls this; the assertion keeps the block's rows and columns
+        // j..j+W inside the n × n buffer.
+        return unsafe { avx512::factor_block(a.as_mut_ptr(), n, j, inv, blk) };
+    }
+    factor_diagonal_block::<FMA>(a, n, j, W, inv, blk)
 }
 
 /// [`tile`], or in the AVX-512 build its hand-written twin (same operations, same order).
@@ -379,6 +400,58 @@ pub(crate) mod avx512 {
         }
     }
 
+    /// [`exp_neg_pd`] (`NAN = false`) on `Q` vectors at once, each step done for all of them
+    /// before the next (the same operations on every lane, so the same bits).
+    #[inline]
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub fn exp_neg_pd_many<const Q: usize>(v: [__m512d; Q]) -> [__m512d; Q] {
+        const LOG2E: f64 = std::f64::consts::LOG2_E;
+        const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+        const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+        const MAGIC: f64 = 6_755_399_441_055_744.0;
+        const C: [f64; 13] = [
+            1.0 / 479_001_600.0,
+            1.0 / 39_916_800.0,
+            1.0 / 3_628_800.0,
+            1.0 / 362_880.0,
+            1.0 / 40_320.0,
+            1.0 / 5_040.0,
+            1.0 / 720.0,
+            1.0 / 120.0,
+            1.0 / 24.0,
+            1.0 / 6.0,
+            0.5,
+            1.0,
+            1.0,
+        ];
+        let magic = _mm512_set1_pd(MAGIC);
+        let c = v.map(|x| _mm512_min_pd(x, _mm512_set1_pd(708.0)));
+        let mut m = [_mm512_setzero_pd(); Q];
+        let mut r = [_mm512_setzero_pd(); Q];
+        for q in 0..Q {
+            let t = _mm512_fnmadd_pd(c[q], _mm512_set1_pd(LOG2E), magic);
+            m[q] = _mm512_sub_pd(t, magic);
+        }
+        for q in 0..Q {
+            r[q] = _mm512_fnmadd_pd(
+                m[q],
+                _mm512_set1_pd(LN2_LO),
+                _mm512_fnmsub_pd(m[q], _mm512_set1_pd(LN2_HI), c[q]),
+            );
+        }
+        let mut p = [_mm512_set1_pd(C[0]); Q];
+        for cf in &C[1..] {
+            for q in 0..Q {
+                p[q] = _mm512_fmadd_pd(p[q], r[q], _mm512_set1_pd(*cf));
+            }
+        }
+        let mut y = [_mm512_setzero_pd(); Q];
+        for q in 0..Q {
+            y[q] = _mm512_scalef_pd(p[q], m[q]);
+        }
+        y
+    }
+
     /// [`super::exp_neg`] on a slice, eight lanes at a time (the tail masked).
     #[target_feature(enable = "avx512f,avx2,fma")]
     pub fn exp_neg_slice(v: &mut [f64]) {
@@ -397,6 +470,157 @@ pub(crate) mod avx512 {
         unsafe {
             let x = _mm512_maskz_loadu_pd(m, rest.as_ptr());
             _mm512_mask_storeu_pd(rest.as_mut_ptr(), m, exp_neg_pd::<true>(x));
+        }
+    }
+
+    /// [`super::factor_diagonal_block`] for a full `W × W` block, its eight columns held in
+    /// eight registers (lane q of `v[c]` is `L[j+q][j+c]`): every entry receives the same
+    /// operations in the same order as in the scalar code (one rounding per fused update), so
+    /// the bits agree; what changes is that the dependent chain from one pivot to the next is
+    /// a few register operations instead of loads, stores and bounds checks. The strict upper
+    /// triangle of the block is written back unchanged.
+    ///
+    /// # Safety
+    /// The CPU must support AVX-512F; `a` must point to an `n × n` buffer and `j + W ≤ n`.
+    #[allow(clippy::needless_range_loop)] // lanes and columns index as in the scalar code
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub unsafe fn factor_block(
+        a: *mut f64,
+        n: usize,
+        j: usize,
+        inv: &mut [f64; W],
+        blk: &mut [[f64; W]; W],
+    ) -> bool {
+        let mut v = [_mm512_setzero_pd(); W];
+        for (c, vc) in v.iter_mut().enumerate() {
+            // SAFETY: rows j..j+W of column j+c < n lie inside the buffer.
+            *vc = unsafe { _mm512_loadu_pd(a.cast_const().add(j + (j + c) * n)) };
+        }
+        // One step per column, each for a constant column so that it unrolls and `v` stays
+        // in registers.
+        if !(factor_step::<0>(&mut v, inv)
+            && factor_step::<1>(&mut v, inv)
+            && factor_step::<2>(&mut v, inv)
+            && factor_step::<3>(&mut v, inv)
+            && factor_step::<4>(&mut v, inv)
+            && factor_step::<5>(&mut v, inv)
+            && factor_step::<6>(&mut v, inv)
+            && factor_step::<7>(&mut v, inv))
+        {
+            return false;
+        }
+        for c in 0..W {
+            // SAFETY: as for the loads above.
+            unsafe { _mm512_storeu_pd(a.add(j + (j + c) * n), v[c]) };
+            let on = (0xFFu32 << c) as __mmask8;
+            // SAFETY: `blk[c]` holds exactly eight doubles.
+            unsafe { _mm512_storeu_pd(blk[c].as_mut_ptr(), _mm512_maskz_mov_pd(on, v[c])) };
+        }
+        true
+    }
+
+    /// Step `C` of [`factor_block`]: pivot C (false where it is not positive and finite), its
+    /// column scaled, and the later columns updated.
+    #[inline(always)]
+    fn factor_step<const C: usize>(v: &mut [__m512d; W], inv: &mut [f64; W]) -> bool {
+        // SAFETY: plain register arithmetic; AVX-512F is enabled in the caller
+        // (`factor_block`), into which this is inlined.
+        unsafe {
+            let d = _mm512_cvtsd_f64(_mm512_permutexvar_pd(_mm512_set1_epi64(C as i64), v[C]));
+            if !super::pivot_ok(d) {
+                return false;
+            }
+            let s = d.sqrt();
+            let r = 1.0 / s;
+            inv[C] = r;
+            let below = (0xFFu32 << (C + 1)) as __mmask8;
+            let scaled = _mm512_mask_mul_pd(v[C], below, v[C], _mm512_set1_pd(r));
+            v[C] = _mm512_mask_mov_pd(scaled, 1 << C, _mm512_set1_pd(s));
+            for q2 in C + 1..W {
+                let f = _mm512_permutexvar_pd(_mm512_set1_epi64(q2 as i64), v[C]);
+                let from = (0xFFu32 << q2) as __mmask8;
+                // v[q2][q] − v[C][q]·f for q ≥ q2, rounded once, as `madd(-a, f, v)`.
+                v[q2] = _mm512_mask3_fnmadd_pd(v[C], f, v[q2], from);
+            }
+        }
+        true
+    }
+
+    /// [`super::forward2_kernel`] by groups of `W` columns: the group's diagonal block solved
+    /// in registers (the only dependent chain, a division and an update per column), then the
+    /// rows below it updated eight at a time by the group's `W` columns. Every entry receives
+    /// the same fused updates in the same (ascending column) order and the same division as
+    /// in the column sweep, so the results have its bits; the rows below a block no longer
+    /// wait for each column's division in turn.
+    #[allow(clippy::needless_range_loop)] // lanes and columns index as in the scalar code
+    #[target_feature(enable = "avx512f,avx2,fma")]
+    pub fn forward2(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
+        assert!(
+            l.len() >= n * n && b1.len() >= n && b2.len() >= n,
+            "buffers too small"
+        );
+        let (lp, p1, p2) = (l.as_ptr(), b1.as_mut_ptr(), b2.as_mut_ptr());
+        let mut j = 0;
+        while j + W <= n {
+            // SAFETY (the block): rows j..j+W ≤ n of columns j..j+W of the n × n factor, and
+            // entries j..j+W of both right-hand sides.
+            let mut col = [_mm512_setzero_pd(); W];
+            for (c, v) in col.iter_mut().enumerate() {
+                *v = unsafe { _mm512_loadu_pd(lp.add(j + (j + c) * n)) };
+            }
+            let (mut x1, mut x2) =
+                unsafe { (_mm512_loadu_pd(p1.add(j)), _mm512_loadu_pd(p2.add(j))) };
+            let (mut z1, mut z2) = ([0.0f64; W], [0.0f64; W]);
+            for c in 0..W {
+                let idx = _mm512_set1_epi64(c as i64);
+                let d = _mm512_cvtsd_f64(_mm512_permutexvar_pd(idx, col[c]));
+                z1[c] = _mm512_cvtsd_f64(_mm512_permutexvar_pd(idx, x1)) / d;
+                z2[c] = _mm512_cvtsd_f64(_mm512_permutexvar_pd(idx, x2)) / d;
+                let below = (0xFFu32 << (c + 1)) as __mmask8;
+                // b − l·z, rounded once, as `madd(-l, z, b)`.
+                x1 = _mm512_mask3_fnmadd_pd(col[c], _mm512_set1_pd(z1[c]), x1, below);
+                x2 = _mm512_mask3_fnmadd_pd(col[c], _mm512_set1_pd(z2[c]), x2, below);
+            }
+            // SAFETY: `z1`, `z2` hold W doubles; entries j..j+W of the right-hand sides.
+            unsafe {
+                _mm512_storeu_pd(p1.add(j), _mm512_loadu_pd(z1.as_ptr()));
+                _mm512_storeu_pd(p2.add(j), _mm512_loadu_pd(z2.as_ptr()));
+            }
+            let (zb1, zb2): ([__m512d; W], [__m512d; W]) = (
+                std::array::from_fn(|c| _mm512_set1_pd(z1[c])),
+                std::array::from_fn(|c| _mm512_set1_pd(z2[c])),
+            );
+            let mut i = j + W;
+            while i < n {
+                let m = ((1u32 << (n - i).min(8)) - 1) as __mmask8;
+                // SAFETY: rows i..i+8 masked to < n, of the right-hand sides and of columns
+                // j..j+W < n of the factor; masked-off lanes are neither read nor written.
+                unsafe {
+                    let mut y1 = _mm512_maskz_loadu_pd(m, p1.add(i));
+                    let mut y2 = _mm512_maskz_loadu_pd(m, p2.add(i));
+                    for c in 0..W {
+                        let lv = _mm512_maskz_loadu_pd(m, lp.add(i + (j + c) * n));
+                        y1 = _mm512_fnmadd_pd(lv, zb1[c], y1);
+                        y2 = _mm512_fnmadd_pd(lv, zb2[c], y2);
+                    }
+                    _mm512_mask_storeu_pd(p1.add(i), m, y1);
+                    _mm512_mask_storeu_pd(p2.add(i), m, y2);
+                }
+                i += 8;
+            }
+            j += W;
+        }
+        // The last columns (fewer than W), by the column sweep.
+        for j in j..n {
+            let col = &l[j * n..j * n + n];
+            let z1 = b1[j] / col[j];
+            let z2 = b2[j] / col[j];
+            b1[j] = z1;
+            b2[j] = z2;
+            for i in j + 1..n {
+                b1[i] = (-col[i]).mul_add(z1, b1[i]);
+                b2[i] = (-col[i]).mul_add(z2, b2[i]);
+            }
         }
     }
 
@@ -455,35 +679,63 @@ pub(crate) mod avx512 {
             }
         }
         // The tile itself, C − Σ, in the accumulators' registers (a second array would spill).
-        for (c, acc_c) in acc.iter_mut().enumerate().take(cols) {
-            // SAFETY: column j + c < n (c < cols ≤ n − j); rows as for the loads above.
-            let pc = a.cast_const().wrapping_add((j + c) * n + i);
-            for (h, v) in acc_c.iter_mut().enumerate() {
-                let cv = unsafe { _mm512_maskz_loadu_pd(m[h], pc.wrapping_add(8 * h)) };
-                *v = _mm512_sub_pd(cv, *v);
+        // Loops over all W columns with `c < cols` inside (not `take(cols)`): a constant trip
+        // count lets the compiler unroll them and keep the accumulators in registers.
+        for (c, acc_c) in acc.iter_mut().enumerate() {
+            if c < cols {
+                // SAFETY: column j + c < n (c < cols ≤ n − j); rows as for the loads above.
+                let pc = a.cast_const().wrapping_add((j + c) * n + i);
+                for (h, v) in acc_c.iter_mut().enumerate() {
+                    let cv = unsafe { _mm512_maskz_loadu_pd(m[h], pc.wrapping_add(8 * h)) };
+                    *v = _mm512_sub_pd(cv, *v);
+                }
             }
         }
         let x = &mut acc;
         if let Some((inv, blk)) = solve {
-            for c in 0..W {
-                let r = _mm512_set1_pd(inv[c]);
-                for h in 0..NV {
-                    x[c][h] = _mm512_mul_pd(x[c][h], r);
-                }
-                for q in c + 1..W {
-                    let f = _mm512_set1_pd(blk[c][q]);
-                    for h in 0..NV {
-                        // x_q − x_c·f, rounded once, as `madd(-x_c, f, x_q)`.
-                        x[q][h] = _mm512_fnmadd_pd(x[c][h], f, x[q][h]);
-                    }
+            solve_step::<NV, 0>(x, inv, blk);
+            solve_step::<NV, 1>(x, inv, blk);
+            solve_step::<NV, 2>(x, inv, blk);
+            solve_step::<NV, 3>(x, inv, blk);
+            solve_step::<NV, 4>(x, inv, blk);
+            solve_step::<NV, 5>(x, inv, blk);
+            solve_step::<NV, 6>(x, inv, blk);
+            solve_step::<NV, 7>(x, inv, blk);
+        }
+        for (c, x_c) in x.iter().enumerate() {
+            if c < cols {
+                // SAFETY: as for the loads of the tile above; masked-off lanes are not written.
+                let pc = a.wrapping_add((j + c) * n + i);
+                for (h, v) in x_c.iter().enumerate() {
+                    unsafe { _mm512_mask_storeu_pd(pc.wrapping_add(8 * h), m[h], *v) };
                 }
             }
         }
-        for (c, x_c) in x.iter().enumerate().take(cols) {
-            // SAFETY: as for the loads of the tile above; masked-off lanes are not written.
-            let pc = a.wrapping_add((j + c) * n + i);
-            for (h, v) in x_c.iter().enumerate() {
-                unsafe { _mm512_mask_storeu_pd(pc.wrapping_add(8 * h), m[h], *v) };
+    }
+
+    /// Step `C` of the tile's solve against the diagonal block: column C scaled by its
+    /// reciprocal pivot, then taken from the later columns (a constant column, so each step
+    /// unrolls into register operations).
+    #[allow(clippy::needless_range_loop)] // as in `tile`
+    #[inline(always)]
+    fn solve_step<const NV: usize, const C: usize>(
+        x: &mut [[__m512d; NV]; W],
+        inv: &[f64; W],
+        blk: &[[f64; W]; W],
+    ) {
+        // SAFETY: plain register arithmetic; AVX-512F is enabled in the caller (`tile`),
+        // into which this is inlined.
+        unsafe {
+            let r = _mm512_set1_pd(inv[C]);
+            for h in 0..NV {
+                x[C][h] = _mm512_mul_pd(x[C][h], r);
+            }
+            for q in C + 1..W {
+                let f = _mm512_set1_pd(blk[C][q]);
+                for h in 0..NV {
+                    // x_q − x_c·f, rounded once, as `madd(-x_c, f, x_q)`.
+                    x[q][h] = _mm512_fnmadd_pd(x[C][h], f, x[q][h]);
+                }
             }
         }
     }
@@ -623,7 +875,7 @@ mod fast {
     }
     #[target_feature(enable = "avx512f,avx2,fma")]
     pub fn forward2_512(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
-        super::forward2_kernel::<true>(l, n, b1, b2)
+        super::avx512::forward2(l, n, b1, b2)
     }
     #[target_feature(enable = "avx512f,avx2,fma")]
     pub fn exp_neg512(v: &mut [f64]) {
