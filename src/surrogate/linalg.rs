@@ -354,25 +354,7 @@ pub(crate) mod avx512 {
     #[inline]
     #[target_feature(enable = "avx512f,avx2,fma")]
     pub fn exp_neg_pd<const NAN: bool>(v: __m512d) -> __m512d {
-        const LOG2E: f64 = std::f64::consts::LOG2_E;
-        const LN2_HI: f64 = 6.931_471_803_691_238e-1;
-        const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-        const MAGIC: f64 = 6_755_399_441_055_744.0;
-        const C: [f64; 13] = [
-            1.0 / 479_001_600.0,
-            1.0 / 39_916_800.0,
-            1.0 / 3_628_800.0,
-            1.0 / 362_880.0,
-            1.0 / 40_320.0,
-            1.0 / 5_040.0,
-            1.0 / 720.0,
-            1.0 / 120.0,
-            1.0 / 24.0,
-            1.0 / 6.0,
-            0.5,
-            1.0,
-            1.0,
-        ];
+        use super::exp_consts::*;
         // `min` returns its second operand where the first is NaN, as `f64::min` does here.
         let c = _mm512_min_pd(v, _mm512_set1_pd(708.0));
         // With x = −c: fma(x, log2 e, M) = −(c·log2 e) + M, and fma(−m, ln2_hi, x) =
@@ -405,25 +387,7 @@ pub(crate) mod avx512 {
     #[inline]
     #[target_feature(enable = "avx512f,avx2,fma")]
     pub fn exp_neg_pd_many<const Q: usize>(v: [__m512d; Q]) -> [__m512d; Q] {
-        const LOG2E: f64 = std::f64::consts::LOG2_E;
-        const LN2_HI: f64 = 6.931_471_803_691_238e-1;
-        const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-        const MAGIC: f64 = 6_755_399_441_055_744.0;
-        const C: [f64; 13] = [
-            1.0 / 479_001_600.0,
-            1.0 / 39_916_800.0,
-            1.0 / 3_628_800.0,
-            1.0 / 362_880.0,
-            1.0 / 40_320.0,
-            1.0 / 5_040.0,
-            1.0 / 720.0,
-            1.0 / 120.0,
-            1.0 / 24.0,
-            1.0 / 6.0,
-            0.5,
-            1.0,
-            1.0,
-        ];
+        use super::exp_consts::*;
         let magic = _mm512_set1_pd(MAGIC);
         let c = v.map(|x| _mm512_min_pd(x, _mm512_set1_pd(708.0)));
         let mut m = [_mm512_setzero_pd(); Q];
@@ -781,20 +745,17 @@ fn backward_kernel<const FMA: bool>(l: &[f64], n: usize, b: &mut [f64]) {
         b[i] = s / col[i];
     }
 }
-/// `v ← exp(−v)` for every `v ≥ 0` (a correlation `exp(−Σθd²)`), branch-free so it
-/// vectorizes: `exp(x) = 2^m · e^r` with `m = round(x/ln 2)`, `|r| ≤ ln2/2`, `e^r` by its
-/// Taylor polynomial to degree 12 (truncation < 2e-17 relative), 2^m by building the
-/// exponent bits. Accurate to a few ulp (tested against `f64::exp`); arguments beyond 708
-/// give exp(−708) ≈ 3e-308 instead of a subnormal or 0, a difference far below any tolerance
-/// of a correlation matrix whose diagonal is 1. NaN stays NaN.
-#[inline(always)]
-pub(crate) fn exp_neg_kernel<const FMA: bool>(v: &mut [f64]) {
-    const LOG2E: f64 = std::f64::consts::LOG2_E;
-    const LN2_HI: f64 = 6.931_471_803_691_238e-1;
-    const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
-    const MAGIC: f64 = 6_755_399_441_055_744.0; // 1.5 · 2^52: rounds to an integer in the low bits
-    // 1/i! for i = 12 down to 0.
-    const C: [f64; 13] = [
+/// The constants of the vectorized exp, shared by the scalar kernel and the AVX-512 one so
+/// that both keep the same bits: `exp(x) = 2^m · e^r`, `m = round(x·log2 e)` by the magic-number
+/// trick, `r = x − m·ln 2` in two parts (Cody–Waite), `e^r` by its Taylor polynomial.
+mod exp_consts {
+    pub const LOG2E: f64 = std::f64::consts::LOG2_E;
+    pub const LN2_HI: f64 = 6.931_471_803_691_238e-1;
+    pub const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
+    /// 1.5 · 2^52: adding it rounds to an integer held in the low bits.
+    pub const MAGIC: f64 = 6_755_399_441_055_744.0;
+    /// 1/i! for i = 12 down to 0 (Horner order).
+    pub const C: [f64; 13] = [
         1.0 / 479_001_600.0,
         1.0 / 39_916_800.0,
         1.0 / 3_628_800.0,
@@ -809,6 +770,17 @@ pub(crate) fn exp_neg_kernel<const FMA: bool>(v: &mut [f64]) {
         1.0,
         1.0,
     ];
+}
+
+/// `v ← exp(−v)` for every `v ≥ 0` (a correlation `exp(−Σθd²)`), branch-free so it
+/// vectorizes: `exp(x) = 2^m · e^r` with `m = round(x/ln 2)`, `|r| ≤ ln2/2`, `e^r` by its
+/// Taylor polynomial to degree 12 (truncation < 2e-17 relative), 2^m by building the
+/// exponent bits. Accurate to a few ulp (tested against `f64::exp`); arguments beyond 708
+/// give exp(−708) ≈ 3e-308 instead of a subnormal or 0, a difference far below any tolerance
+/// of a correlation matrix whose diagonal is 1. NaN stays NaN.
+#[inline(always)]
+pub(crate) fn exp_neg_kernel<const FMA: bool>(v: &mut [f64]) {
+    use exp_consts::*;
     for e in v.iter_mut() {
         let nan = e.is_nan();
         let x = -(e.min(708.0));
