@@ -99,78 +99,27 @@ pub fn plan(with_validation: bool) -> Plan {
     fixed.insert("episodes".to_string(), Value::Int(50));
     let mut vfixed = IndexMap::new();
     vfixed.insert("episodes".to_string(), Value::Int(100));
-    Plan {
-        version: PLAN_VERSION,
-        experiment: Experiment {
-            name: "hand-made".to_string(),
-            objective: "test".to_string(),
-            command: None,
+    // Every control not set here is box_plan's (the Chapter 11 call's).
+    let mut plan = spotlang::engine::box_plan("test", &[], &[], 12);
+    plan.experiment.name = "hand-made".to_string();
+    plan.dimensions = dimensions;
+    plan.fixed = fixed;
+    let c = &mut plan.control;
+    (c.noise, c.replicates, c.seed_spot, c.plots) = (true, 2, 7, true);
+    (c.design.size, c.design.replicates) = (4, 2);
+    (c.optimizer.fun_evals, c.optimizer.population) = (100, 50);
+    plan.validation = with_validation.then(|| Validation {
+        replicates: 6,
+        fixed: vfixed,
+        seed_start: 13,
+        severity: Severity {
+            alpha: 0.05,
+            beta: 0.2,
+            delta: Some(1.0),
         },
-        dimensions,
-        fixed,
-        relative: vec![],
-        control: Control {
-            fun_evals: 12,
-            noise: true,
-            replicates: 2,
-            seed_spot: 7,
-            seed_fun: 1,
-            max_time: None,
-            plots: true,
-            jobs: None,
-            batch: 1,
-            design: DesignControl {
-                kind: DesignKind::Lhd,
-                size: 4,
-                replicates: 2,
-                retries: 10,
-                include_defaults: false,
-            },
-            model: ModelControl {
-                kind: ModelKind::Kriging,
-                target: Target::Ei,
-                use_lambda: true,
-                reinterpolate: false,
-                log10_theta: (-4.0, 2.0),
-                log10_lambda: (-6.0, 0.0),
-                budget_per_parameter: 200,
-                exploit_last: 0,
-            },
-            optimizer: OptimizerControl {
-                kind: OptimizerKind::De,
-                fun_evals: 100,
-                population: 50,
-                f: 0.8,
-                cr: 0.5,
-                restarts: 1,
-                polish: 0,
-            },
-            imputation: Imputation {
-                method: ImputeMethod::Max,
-                penalty: 3.0,
-            },
-        },
-        budget: Budget {
-            fun_evals: 12,
-            initial_configs: 4,
-            initial_replicates: 2,
-            initial_evaluations: 8,
-            sequential_evaluations: 4,
-            max_iterations: 2,
-            validation_evaluations: if with_validation { 12 } else { 0 },
-        },
-        validation: with_validation.then(|| Validation {
-            replicates: 6,
-            fixed: vfixed,
-            seed_start: 13,
-            severity: Severity {
-                alpha: 0.05,
-                beta: 0.2,
-                delta: Some(1.0),
-            },
-        }),
-        deviations: vec![],
-    }
+    });
+    spotlang::engine::refresh_budget(&mut plan);
+    plan
 }
 
 /// Deterministic and cheap: (x1 − 2)² + seed- and episode-dependent terms; fails for
