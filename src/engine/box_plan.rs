@@ -106,7 +106,7 @@ pub fn refresh_budget(plan: &mut Plan) {
     let initial_configs = c.design.size + defaults;
     let initial_evaluations = (initial_configs * c.design.replicates).min(c.fun_evals);
     let sequential = c.fun_evals - initial_evaluations;
-    let per_iteration = if c.noise { c.replicates.max(1) } else { 1 } * c.batch.max(1);
+    let per_iteration = c.evaluations_per_new_point() * c.batch.max(1);
     plan.budget = Budget {
         fun_evals: c.fun_evals,
         initial_configs,

@@ -107,13 +107,8 @@ pub fn propose<R: Rng + ?Sized>(plan: &Plan, archive: &Archive, rng: &mut R) -> 
             lied.best_mean().map(|b| b.mean)
         })
         .flatten();
-    // Evaluations each earlier point of the batch will take (new points with noise get all
-    // their replicates).
-    let per = if plan.control.noise {
-        plan.control.replicates.max(1)
-    } else {
-        1
-    };
+    // Evaluations each earlier point of the batch will take.
+    let per = plan.control.evaluations_per_new_point();
     let mut out = Vec::with_capacity(q);
     for k in 0..q {
         let p = match Kriging::fit(&x, &y, &cfg, rng) {

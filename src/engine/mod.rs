@@ -337,7 +337,10 @@ fn expand(plan: &Plan, archive: &Archive, points: Vec<Vec<f64>>) -> Vec<Vec<f64>
     for (i, p) in points.iter().enumerate() {
         let repeated = archive.contains(p) || points[..i].iter().any(|q| archive::same(q, p));
         if !repeated {
-            copies.extend(std::iter::repeat_n(p.clone(), c.replicates.max(1) - 1));
+            copies.extend(std::iter::repeat_n(
+                p.clone(),
+                c.evaluations_per_new_point() - 1,
+            ));
         }
     }
     let mut rows = points;

@@ -128,11 +128,7 @@ pub fn compile(spec: CheckedSpec) -> Plan {
     let initial_configs = c.design.size + usize::from(c.design.include_defaults);
     let initial_evaluations = initial_configs.saturating_mul(c.design.replicates);
     let sequential = c.fun_evals.saturating_sub(initial_evaluations);
-    let per_iteration = if c.noise {
-        c.replicates * c.batch
-    } else {
-        c.batch
-    };
+    let per_iteration = c.evaluations_per_new_point() * c.batch;
     let validation = spec.validation.map(|v| Validation {
         replicates: v.replicates,
         fixed: v.fixed,

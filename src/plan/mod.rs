@@ -290,6 +290,17 @@ pub enum DecodeError {
     },
 }
 
+impl Control {
+    /// Evaluations a new infill point gets: `replicates` with noise (SPOT §1.2), else one.
+    pub fn evaluations_per_new_point(&self) -> usize {
+        if self.noise {
+            self.replicates.max(1)
+        } else {
+            1
+        }
+    }
+}
+
 impl Plan {
     /// Number of tuned variables (SPOT's `dim`, k).
     pub fn dim(&self) -> usize {
