@@ -69,21 +69,29 @@ pub fn neg_log10_ei(mean: f64, sd: f64, min: f64) -> f64 {
 mod tests {
     use super::*;
 
-    /// EI by quadrature of E[max(m − Y, 0)], Y ~ N(ŷ, s²): the definition, not the closed form.
-    fn ei_by_quadrature(mean: f64, sd: f64, min: f64) -> f64 {
-        let (a, b, steps) = (mean - 12.0 * sd, min.min(mean + 12.0 * sd), 200_000);
-        if b <= a {
-            return 0.0;
-        }
+    /// ∫_a^b g by Simpson's rule on `steps` (even) intervals.
+    fn simpson(g: impl Fn(f64) -> f64, a: f64, b: f64, steps: usize) -> f64 {
         let h = (b - a) / steps as f64;
-        let g = |y: f64| (min - y) * norm_pdf((y - mean) / sd) / sd;
-        // Simpson's rule.
         let mut s = g(a) + g(b);
         for i in 1..steps {
             let w = if i % 2 == 1 { 4.0 } else { 2.0 };
             s += w * g(a + i as f64 * h);
         }
         s * h / 3.0
+    }
+
+    /// EI by quadrature of E[max(m − Y, 0)], Y ~ N(ŷ, s²): the definition, not the closed form.
+    fn ei_by_quadrature(mean: f64, sd: f64, min: f64) -> f64 {
+        let (a, b) = (mean - 12.0 * sd, min.min(mean + 12.0 * sd));
+        if b <= a {
+            return 0.0;
+        }
+        simpson(
+            |y| (min - y) * norm_pdf((y - mean) / sd) / sd,
+            a,
+            b,
+            200_000,
+        )
     }
 
     #[test]
@@ -120,14 +128,7 @@ mod tests {
         for &z in &[-10.0f64, -20.0, -40.0] {
             let t = -z;
             // ∫_t^∞ (y − t) φ(y)/φ(t) dy with y = t + u: ∫_0^∞ u·exp(−t·u − u²/2) du.
-            let (steps, top) = (400_000, 40.0 / t);
-            let h = top / steps as f64;
-            let g = |u: f64| u * (-t * u - 0.5 * u * u).exp();
-            let mut s = g(0.0) + g(top);
-            for i in 1..steps {
-                s += if i % 2 == 1 { 4.0 } else { 2.0 } * g(i as f64 * h);
-            }
-            let ratio = s * h / 3.0;
+            let ratio = simpson(|u| u * (-t * u - 0.5 * u * u).exp(), 0.0, 40.0 / t, 400_000);
             let want = -(ratio.ln() - 0.5 * t * t - 0.5 * (2.0 * std::f64::consts::PI).ln())
                 / std::f64::consts::LN_10;
             let got = neg_log10_ei(0.0, 1.0, z);
