@@ -119,15 +119,13 @@ pub fn nelder_mead(
             simplex[k] = (xr, yr);
         } else {
             // Contract towards the better of the reflected and the worst point.
-            let (xc, yc) = if yr < simplex[k].1 {
-                let xc = along(&c, &xr, RHO);
-                let yc = eval(&xc, &mut evaluations);
-                (xc, yc)
+            let toward = if yr < simplex[k].1 {
+                &xr
             } else {
-                let xc = along(&c, &simplex[k].0, RHO);
-                let yc = eval(&xc, &mut evaluations);
-                (xc, yc)
+                &simplex[k].0
             };
+            let xc = along(&c, toward, RHO);
+            let yc = eval(&xc, &mut evaluations);
             if yc < simplex[k].1.min(yr) {
                 simplex[k] = (xc, yc);
             } else {
