@@ -139,7 +139,7 @@ def ei_search(model, seed):
 def parse_rust(path):
     """The per-n rows of `cargo bench --bench kriging`'s table: {n: dict}."""
     cell = r"([0-9.]+) \[([0-9.]+)\]"
-    row = re.compile(rf"^\s*(\d+)\s+{cell}\s+{cell}\s+{cell}\s+(\d+)")
+    row = re.compile(rf"^\s*(\d+)\s+{cell}\s+{cell}\s+{cell}\s+(\S+)")  # lik./CPU-s may be inf
     evals = re.compile(r"\(NegLnLike .* (\d+) likelihood evaluations\)")
     out, last = {}, None
     with open(path, encoding="utf-8") as fh:
@@ -248,12 +248,21 @@ def main():
         rust = parse_rust(args.rust_output)
         print()
         print("spotlang vs spotpython, same run; CPU seconds (thread CPU for spotlang, process")
-        print("CPU for spotpython), wall seconds in brackets; ratio = spotpython / spotlang")
+        print("CPU for spotpython), wall seconds in brackets; ratio = spotpython / spotlang.")
+        print("spotlang's thread clock is coarse (a few ms, 0 for short sections): where its CPU")
+        print("figure is under ~10 ms, read the wall ratios on the second line instead.")
         print(
             f"{'n':>5} {'fit py':>16} {'fit rs':>16} {'fit x':>7} {'fit+EI x':>9} "
             f"{'pred x':>7} {'py lik':>6} {'rs lik':>6} {'s/lik py':>9} {'s/lik rs':>9} "
             f"{'lik x':>6}"
         )
+
+        def ratio(a, b, width):
+            return f"{a / b:>{width - 1}.0f}x" if b > 0 else f"{'n/a':>{width}}"
+
+        def per(a, b):
+            return f"{a / b:>9.2e}" if a > 0 and b > 0 else f"{'n/a':>9}"
+
         for n, p in results.items():
             if n not in rust:
                 print(f"{n:>5} (not in the Rust output)")
@@ -263,23 +272,25 @@ def main():
             def pair(a):
                 return f"{a[1]:.4f} [{a[0]:.4f}]"
 
-            fit_x = p["fit"][1] / q["fit"][1]
-            both_x = (p["fit"][1] + p["ei"][1]) / (q["fit"][1] + q["ei"][1])
-            pred_x = p["predict"][1] / q["predict"][1]
             spl_py = p["fit"][1] / p["evals"]
             spl_rs = q["fit"][1] / q["evals"]
             print(
-                f"{n:>5} {pair(p['fit']):>16} {pair(q['fit']):>16} {fit_x:>6.0f}x "
-                f"{both_x:>8.0f}x {pred_x:>6.0f}x {p['evals']:>6.0f} {q['evals']:>6} "
-                f"{spl_py:>9.2e} {spl_rs:>9.2e} {spl_py / spl_rs:>5.0f}x"
+                f"{n:>5} {pair(p['fit']):>16} {pair(q['fit']):>16} "
+                f"{ratio(p['fit'][1], q['fit'][1], 7)} "
+                f"{ratio(p['fit'][1] + p['ei'][1], q['fit'][1] + q['ei'][1], 9)} "
+                f"{ratio(p['predict'][1], q['predict'][1], 7)} {p['evals']:>6.0f} {q['evals']:>6} "
+                f"{per(p['fit'][1], p['evals'])} {per(q['fit'][1], q['evals'])} "
+                f"{ratio(spl_py, spl_rs, 6)}"
             )
             print(
-                f"      wall: fit {p['fit'][0] / q['fit'][0]:.0f}x, fit+EI "
-                f"{(p['fit'][0] + p['ei'][0]) / (q['fit'][0] + q['ei'][0]):.0f}x; "
-                f"EI py {pair(p['ei'])} rs {pair(q['ei'])}; predict py {pair(p['predict'])} "
-                f"rs {pair(q['predict'])}"
+                f"      wall: fit {ratio(p['fit'][0], q['fit'][0], 1)}, fit+EI "
+                f"{ratio(p['fit'][0] + p['ei'][0], q['fit'][0] + q['ei'][0], 1)}, predict "
+                f"{ratio(p['predict'][0], q['predict'][0], 1)}, s/lik py "
+                f"{per(p['fit'][0], p['evals']).strip()} rs "
+                f"{per(q['fit'][0], q['evals']).strip()} "
+                f"({ratio(p['fit'][0] / p['evals'], q['fit'][0] / q['evals'], 1)}); "
+                f"EI py {pair(p['ei'])} rs {pair(q['ei'])}"
             )
-
 
 if __name__ == "__main__":
     main()
