@@ -6,6 +6,8 @@
 //!
 //! Run: `cargo bench --bench kriging` (add `-- --quick` for one repetition).
 //! Baselines (perf-baselines.md, one core): spotpython fit 0.11 / 0.22 / 4.6 / 40.4 s.
+//! To measure spotpython beside it in one run (same load; not part of CI), see
+//! `benches/baselines/side_by_side.sh` and `benches/baselines/spotpython_kriging.py`.
 //! Measured here (thread CPU seconds, median of 3, a 2-core AVX-512 Xeon shared with other
 //! work; this machine's thread clock is coarse, a few ms, so small-n figures are rough):
 //! fit 0.003 / 0.008 / 0.052 / 0.31 s for n = 30 / 60 / 150 / 300 (4,500 likelihood
