@@ -166,6 +166,51 @@ fn warnings_are_not_errors() {
     assert!(out.diags.iter().all(|d| d.code.level() == Level::Warning));
 }
 
+/// `model.escape` is a fraction in [0, 1) (0: off); outside it, or not a number, is an error
+/// at the value, and with a target other than `ei` a warning that it is ignored.
+#[test]
+fn escape_is_a_checked_fraction() {
+    let spec = |model: &str| {
+        format!(
+            "[experiment]\nname = \"t\"\nobjective = \"sphere\"\n\
+             [tunevars.x1]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\
+             [control]\nfun_evals = 30\nmodel = {{ type = \"kriging\"{model} }}\n"
+        )
+    };
+    let ok = compile_str(&spec(", target = \"ei\", escape = 1e-3"), Format::Toml);
+    assert!(ok.diags.is_empty(), "{:?}", ok.diags);
+    assert_eq!(ok.plan.expect("valid spec").control.model.escape, 1e-3);
+    let off = compile_str(&spec(", target = \"ei\", escape = 0"), Format::Toml);
+    let plan = off.plan.expect("0 switches it off");
+    assert_eq!(plan.control.model.escape, 0.0);
+    // Off, it leaves the plan's JSON (and so its fingerprint) as it was before the key.
+    let json = serde_json::to_string(&plan).unwrap();
+    assert!(!json.contains("escape"), "{json}");
+    for (model, code, value) in [
+        (", escape = -0.1", "spotlang::value::out_of_range", "-0.1"),
+        (", escape = 1", "spotlang::value::out_of_range", "1"),
+        (", escape = true", "spotlang::value::wrong_type", "true"),
+    ] {
+        let src = spec(model);
+        let out = compile_str(&src, Format::Toml);
+        assert!(out.plan.is_none(), "{src}");
+        let d = out
+            .diags
+            .iter()
+            .find(|d| d.code.as_str() == code)
+            .unwrap_or_else(|| panic!("{code} for {model}: {:?}", out.diags));
+        let span = d.labels.first().expect("a labelled span").span;
+        assert_eq!(&src[span.start..span.end], value, "{src}");
+    }
+    let src = spec(", target = \"y\", escape = 0.01");
+    let out = compile_str(&src, Format::Toml);
+    assert!(out.plan.is_some(), "a warning only");
+    let codes: Vec<&str> = out.diags.iter().map(|d| d.code.as_str()).collect();
+    assert_eq!(codes, ["spotlang::model::escape_without_ei"]);
+    let span = out.diags[0].labels[0].span;
+    assert_eq!(&src[span.start..span.end], "0.01");
+}
+
 /// The refinements SPOT lacks (`optimizer.polish`, `model.exploit_last`) are counts that may
 /// be 0 (off) or an expression over `dim`; anything else is a diagnostic with its span.
 #[test]

@@ -608,3 +608,65 @@ fn polished_runs_are_reproducible_and_resume() {
     run(&plan, dir.path(), f.as_ref(), opts_jobs(1));
     assert_eq!(journal_of(dir.path()), want);
 }
+
+/// `model.escape` sets converged basins aside: the run is SPOT's until the first one, the
+/// proposal that follows lies outside the zone, and the run stays the same for any job count
+/// and across kills, basins included.
+#[test]
+fn escaping_runs_set_basins_aside_reproducibly() {
+    let mut plan = small("branin", &[-5.0, 0.0], &[10.0, 15.0], 24);
+    plan.control.model.escape = 1e-3;
+    let f = builtin(&plan);
+    let (a, b, c) = (
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+    );
+    let out = run(&plan, a.path(), f.as_ref(), opts_jobs(1));
+    assert!(!out.escapes.is_empty(), "no basin was set aside");
+    let types = [VarType::Numeric; 2];
+    for e in &out.escapes {
+        let next = &out.archive.x[e.evaluations];
+        let r = e.zone.correlation(&types, next);
+        assert!(
+            r < engine::ESCAPE_CORRELATION,
+            "proposal {next:?} after setting aside {:?}: correlation {r}",
+            e.zone.center()
+        );
+        // The zone is centred on the best point of the data at the time.
+        let best = out.archive.x[..e.evaluations]
+            .iter()
+            .zip(&out.archive.y)
+            .filter(|(x, _)| {
+                out.escapes
+                    .iter()
+                    .take_while(|o| !std::ptr::eq(*o, e))
+                    .all(|o| o.zone.correlation(&types, x) < engine::ESCAPE_CORRELATION)
+            })
+            .min_by(|p, q| p.1.unwrap().total_cmp(&q.1.unwrap()))
+            .unwrap();
+        assert_eq!(e.zone.center(), best.0.as_slice());
+        assert_eq!(e.best, best.1.unwrap());
+    }
+    let want = journal_of(a.path());
+    run(&plan, b.path(), f.as_ref(), opts_jobs(2));
+    assert_eq!(want, journal_of(b.path()));
+    let mut plain = plan.clone();
+    plain.control.model.escape = 0.0;
+    run(&plain, c.path(), f.as_ref(), opts_jobs(1));
+    let first = out.escapes[0].evaluations;
+    let spot = journal_of(c.path());
+    assert_eq!(want[..first], spot[..first]);
+    assert_ne!(want[first], spot[first]);
+    let dir = tempfile::tempdir().unwrap();
+    for n in [first - 2, 3] {
+        let opts = Options {
+            stop_after: Some(n),
+            ..Options::default()
+        };
+        run(&plan, dir.path(), f.as_ref(), opts);
+    }
+    let resumed = run(&plan, dir.path(), f.as_ref(), opts_jobs(1));
+    assert_eq!(journal_of(dir.path()), want);
+    assert_eq!(resumed.escapes, out.escapes);
+}

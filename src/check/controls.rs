@@ -425,6 +425,22 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
     let exploit_last = opt(s.get("exploit_last"), 0, |n| {
         cx.count_or_zero("exploit_last", n, dim)
     });
+    let escape = opt(s.get("escape"), 0.0, |n| {
+        match cx.number("escape", n, dim)? {
+            x if (0.0..1.0).contains(&x) => Some(x),
+            x => {
+                cx.push(d::out_of_range("escape", n.span, x, "[0, 1)"));
+                None
+            }
+        }
+    });
+    if let (Some(e), Some(t), Some(n)) = (escape, target, s.get("escape"))
+        && e > 0.0
+        && t != Target::Ei
+    {
+        let name = if t == Target::Y { "y" } else { "s" };
+        cx.push(d::escape_without_ei(n.span, name));
+    }
     let ordered = |cx: &mut Cx, lo: Option<f64>, hi: Option<f64>, key: &str| match (lo, hi) {
         (Some(a), Some(b)) if a >= b => {
             let span = s
@@ -457,6 +473,7 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
         log10_lambda: lambda?,
         budget_per_parameter: budget?,
         exploit_last: exploit_last?,
+        escape: escape?,
     })
 }
 

@@ -39,6 +39,7 @@ pub const MODEL: &[&str] = &[
     "lambda_upper",
     "budget_per_parameter",
     "exploit_last",
+    "escape",
 ];
 pub const OPTIMIZER: &[&str] = &[
     "type",

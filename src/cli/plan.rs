@@ -234,6 +234,13 @@ pub fn to_text(p: &Plan) -> String {
             )
         } else {
             String::new()
+        } + &if c.model.escape > 0.0 {
+            format!(
+                ", basins set aside below EI {} × range of y",
+                fmt_num(c.model.escape)
+            )
+        } else {
+            String::new()
         }
     );
     let _ = writeln!(

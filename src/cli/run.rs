@@ -215,6 +215,14 @@ pub fn run(args: Args) -> ExitCode {
                     natural(&plan, &b.x)
                 );
             }
+            for e in &out.escapes {
+                println!(
+                    "basin set aside after {} evaluations (model.escape): best {} at {}",
+                    e.evaluations,
+                    e.best,
+                    natural(&plan, e.zone.center())
+                );
+            }
             ExitCode::from(EXIT_OK)
         }
         Err(e) => {

@@ -27,6 +27,9 @@ fn object(props: Value, required: &[&str]) -> Value {
 pub fn json_schema() -> Value {
     let transforms: Vec<&str> = crate::transform::Transform::all_names().collect();
     let value = json!({ "type": ["string", "number", "integer"] });
+    let fraction = json!({ "anyOf": [
+        { "type": "number", "minimum": 0, "exclusiveMaximum": 1 }, { "type": "string" }
+    ] });
     json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "$id": "https://spotlang.invalid/spec.schema.json",
@@ -83,7 +86,8 @@ pub fn json_schema() -> Value {
                     "theta_lower": number(), "theta_upper": number(),
                     "lambda_lower": number(), "lambda_upper": number(),
                     "budget_per_parameter": count(),
-                    "exploit_last": count()
+                    "exploit_last": count(),
+                    "escape": fraction
                 }), &[]) ] },
                 "optimizer": { "anyOf": [ { "enum": ["lhd", "de"] }, object(json!({
                     "type": { "enum": ["lhd", "de"] },

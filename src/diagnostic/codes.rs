@@ -543,6 +543,16 @@ Fixed:
     noise = true
     replicates = 5
 ";
+    ModelEscapeWithoutEi => "spotlang::model::escape_without_ei", Warning,
+"`escape` acts on the expected-improvement search: it sets a basin aside when the best EI
+found is negligible, so with target `y` or `s` it never triggers.
+
+Wrong:
+    model = { type = \"kriging\", target = \"y\", escape = 0.001 }
+
+Fixed:
+    model = { type = \"kriging\", target = \"ei\", escape = 0.001 }
+";
     ValidationNotFixed => "spotlang::validation::not_fixed", Error,
 "Validation may override fixed variables (e.g. more episodes), but only ones the experiment
 fixes; anything else would change the search space between tuning and validation.

@@ -791,6 +791,15 @@ pub fn replicates_without_noise(span: Span, reps: usize) -> Diag {
     .help("SPOT evaluates new points once when noise is off; set `noise = true` or remove `replicates`")
 }
 
+pub fn escape_without_ei(span: Span, target: &str) -> Diag {
+    Diag::new(
+        Code::ModelEscapeWithoutEi,
+        format!("`escape` has no effect with target `{target}`"),
+    )
+    .label(span, "ignored")
+    .help("basins are only set aside by the EI search; set `target = \"ei\"` or remove `escape`")
+}
+
 pub fn validation_not_fixed(name: &str, span: Span) -> Diag {
     Diag::new(
         Code::ValidationNotFixed,

@@ -68,6 +68,7 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
                 log10_lambda: (-6.0, 0.0),
                 budget_per_parameter: 200,
                 exploit_last: 0,
+                escape: 0.0,
             },
             optimizer: OptimizerControl {
                 kind: OptimizerKind::De,

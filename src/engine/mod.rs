@@ -30,6 +30,7 @@ pub mod run_dir;
 
 pub use archive::{Archive, BestMean};
 pub use box_plan::{box_plan, refresh_budget};
+pub use infill::{ESCAPE_CORRELATION, Escaped, Zone};
 pub use run_dir::{Prepared, RunDirError, RunStatus, State, Termination};
 
 use crate::design;
@@ -80,6 +81,8 @@ pub struct Outcome {
     /// The best configuration by mean over its replicates (D7).
     pub best_mean: Option<BestMean>,
     pub archive: Archive,
+    /// The basins `model.escape` set aside, in order.
+    pub escapes: Vec<infill::Escaped>,
 }
 
 #[derive(Debug, thiserror::Error)]
@@ -385,6 +388,7 @@ pub fn tune(
     let mut rng = ChaCha8Rng::seed_from_u64(c.seed_spot);
     let mut sequential_seconds = 0.0;
     let mut iterations = 0;
+    let mut escapes: Vec<infill::Escaped> = Vec::new();
     let save = |s: &Session, status, termination, iterations, seconds| {
         State {
             fingerprint: fingerprint.clone(),
@@ -430,7 +434,7 @@ pub fn tune(
         iterations += 1;
         let live_before = s.fresh;
         let t0 = Instant::now();
-        let points = infill::propose(plan, &s.archive, &mut rng);
+        let points = infill::propose(plan, &s.archive, &mut escapes, &mut rng);
         let points = if c.noise {
             points
         } else {
@@ -464,5 +468,6 @@ pub fn tune(
         best,
         best_mean: s.archive.best_mean(),
         archive: s.archive,
+        escapes,
     })
 }

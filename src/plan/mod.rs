@@ -172,6 +172,12 @@ pub struct ModelControl {
     /// fingerprint.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub exploit_last: usize,
+    /// With target `ei`: when the best expected improvement a search finds is below this
+    /// fraction of the observed range of y, the best point's basin is set aside and later
+    /// searches look outside it (docs/engine.md). 0 (the default, SPOT's behaviour) never
+    /// does; not serialized when 0.
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub escape: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -214,6 +220,10 @@ pub struct OptimizerControl {
 
 fn is_zero(n: &usize) -> bool {
     *n == 0
+}
+
+fn is_zero_f64(x: &f64) -> bool {
+    *x == 0.0
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

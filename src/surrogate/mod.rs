@@ -371,6 +371,21 @@ impl Kriging {
             .collect()
     }
 
+    /// The fitted θ in the units of the inputs: the kernel is exp(−Σ w_l d_l²) with d_l the
+    /// difference of two (rounded) coordinates, or for a factor 0 or 1 (its w_l is θ_l).
+    /// This lets a caller keep a correlation neighbourhood after the model is gone.
+    pub fn kernel_weights(&self) -> Vec<f64> {
+        (0..self.k)
+            .map(|l| {
+                if self.types.get(l) == Some(&VarType::Factor) {
+                    self.theta[l]
+                } else {
+                    self.theta[l] / (self.x_range[l] * self.x_range[l])
+                }
+            })
+            .collect()
+    }
+
     fn infill_value(target: Target, p: Prediction, best: f64) -> f64 {
         match target {
             Target::Y => p.mean,
