@@ -7,18 +7,26 @@
 //!   5 replicates per infill point (60 distinct points), seeds 1–5 (the baseline used 1–3).
 //!
 //! Measured (2-core AVX-512 machine, 10 seeds; Rosenbrock 5), median / worst:
-//! Branin spot 0.398234 / 0.399102, refined 0.397918 / 0.398029 (Optuna GP 0.39792 / 0.39808);
-//! Hartmann-6 spot −3.202800 / −3.199148, refined −3.203151 / −3.203111 (4 of 10 seeds in the
-//! global basin, ending at −3.32225…−3.32237; the other 6 in the −3.2032 basin);
-//! Rosenbrock spot 27.89 / 50.06, refined 23.94 / 48.55 (Optuna GP 0.61 / 1.03).
+//! Branin spot 0.398234 / 0.399102, refined 0.397898 / 0.397977 (Optuna GP 0.39792 / 0.39808);
+//! Hartmann-6 spot −3.202800 / −3.199148 (4 of 10 seeds in the global basin, 6 in the −3.2032
+//! one), refined −3.322304 / −3.319957 (10 of 10; seeds 11–20: −3.322263 / −3.308202, 10 of
+//! 10) (Optuna GP −3.32231 / −3.31985 on 5 seeds; re-run here on 10,
+//! `baselines/optuna_reference.out.txt`: −3.32229 / −2.86855, 7 of 10); Rosenbrock spot
+//! 27.89 / 50.06, refined 23.94 / 48.55 (Optuna GP 0.61 / 1.03 with 300 distinct points; with
+//! 60 points of 5-replicate means, as here, re-run: median 26.2; `model.escape` never
+//! triggers there, the noise keeps EI above the threshold).
 //!
 //! Each problem runs in two configurations: `spot`, SPOT's settings (as the baselines ran the
 //! SPOT ports), and `refined`, the same plus the refinements SPOT lacks: a Nelder–Mead polish
-//! of every surrogate search (`optimizer.polish = 100·k`), the last evaluations on the
-//! predicted minimum (`model.exploit_last`: 2 without noise, 2 points × 5 replicates with), and
-//! without noise a tiny fitted nugget (`lambda` in [1e-10, 1e-6]) instead of none, which keeps
-//! Ψ conditioned when proposals cluster (with `use_lambda = false` the rcond penalty then
-//! forces short length scales and the model degrades late in a run).
+//! of every surrogate search (`optimizer.polish = 100·k`), converged basins set aside
+//! (`model.escape = 1e-3`), the last evaluations on the predicted minimum
+//! (`model.exploit_last`: 8 without noise, 2 points × 5 replicates with), and without noise a
+//! tiny fitted nugget (`lambda` in [1e-10, 1e-6]) instead of none, which keeps Ψ conditioned
+//! when proposals cluster (with `use_lambda = false` the rcond penalty then forces short
+//! length scales and the model degrades late in a run). The escape and exploit settings were
+//! picked from a handful tried on Hartmann-6 seeds 1–20; on seeds 21–30, not looked at before
+//! (`QUALITY_FIRST_SEED=21`), refined gives −3.322177 / −3.321396 (10 of 10 global), spot
+//! −3.318554 / −3.202188 (6 of 10).
 //!
 //! The score of a run is the noise-free value at the recommended point: the best evaluation
 //! without noise, the best configuration by mean over its replicates with noise (D7).
@@ -107,10 +115,11 @@ fn problems() -> Vec<Problem> {
 /// The `refined` configuration (module docs).
 fn refined(plan: &mut Plan) {
     plan.control.optimizer.polish = 100 * plan.dim();
+    plan.control.model.escape = 1e-3;
     if plan.control.noise {
         plan.control.model.exploit_last = 2 * plan.control.replicates;
     } else {
-        plan.control.model.exploit_last = 2;
+        plan.control.model.exploit_last = 8;
         plan.control.model.use_lambda = true;
         plan.control.model.log10_lambda = (-10.0, -6.0);
     }
@@ -121,7 +130,9 @@ fn refined(plan: &mut Plan) {
 /// `QUALITY_MLE_BUDGET` (likelihood evaluations per hyperparameter), `QUALITY_LAMBDA`
 /// (true|false), `QUALITY_LAMBDA_RANGE` (`a,b`: log10 λ bounds), `QUALITY_REINTERPOLATE`
 /// (true|false), `QUALITY_POLISH` (Nelder–Mead evaluations per dimension), `QUALITY_EXPLOIT`
-/// (`model.exploit_last`), `QUALITY_UNIFORM` (set: a uniform random initial design).
+/// (`model.exploit_last`), `QUALITY_ESCAPE` (`model.escape`), `QUALITY_UNIFORM` (set: a
+/// uniform random initial design), `QUALITY_FIRST_SEED` (default 1: seeds N, N+1, …, to
+/// check a setting on seeds it was not chosen on).
 fn overrides(plan: &mut Plan) {
     let get = |k: &str| std::env::var(k).ok();
     if let Some(r) = get("QUALITY_RESTARTS").and_then(|v| v.parse().ok()) {
@@ -153,6 +164,9 @@ fn overrides(plan: &mut Plan) {
     }
     if let Some(e) = get("QUALITY_EXPLOIT").and_then(|v| v.parse().ok()) {
         plan.control.model.exploit_last = e;
+    }
+    if let Some(e) = get("QUALITY_ESCAPE").and_then(|v| v.parse().ok()) {
+        plan.control.model.escape = e;
     }
     if get("QUALITY_UNIFORM").is_some() {
         plan.control.design.kind = spotlang::plan::DesignKind::Uniform;
@@ -194,9 +208,13 @@ fn main() {
         }
         let objective = functions::build(&p.plan.experiment.objective).expect("built-in");
         let seeds = cap.map_or(p.seeds, |c| c.min(p.seeds));
+        let first = std::env::var("QUALITY_FIRST_SEED")
+            .ok()
+            .and_then(|s| s.parse::<u64>().ok())
+            .unwrap_or(1);
         let mut scores = Vec::new();
         let mut walls = Vec::new();
-        for seed in 1..=seeds {
+        for seed in first..first + seeds {
             let mut plan = p.plan.clone();
             overrides(&mut plan);
             plan.control.seed_spot = seed;
