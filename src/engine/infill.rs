@@ -54,9 +54,10 @@ fn search<R: Rng + ?Sized>(plan: &Plan, model: &Kriging, target: Target, rng: &m
 }
 
 /// Kernel correlation with a set-aside basin's best point from which on a point counts as
-/// inside that basin. Measured on Hartmann-6 (refined bench configuration, seeds 1–10):
-/// 0.5 leaves the basin's shoulders outside, so the next phase converges on them again
-/// (1 of 6 runs escaped to the global basin); 0.05 gave 3 of 6, 0.01 5 of 6.
+/// inside that basin. Measured on Hartmann-6 (`cargo bench --bench quality`, refined
+/// configuration, seeds 1–10), runs ending in the global basin: 8 of 10 at 0.5, whose zone
+/// leaves the basin's shoulders outside so the next phase can settle on them again; 10 of 10
+/// at 0.05 (worst −3.3099) and at 0.01 (worst −3.3200, seeds 11–20: worst −3.3082).
 pub const ESCAPE_CORRELATION: f64 = 0.01;
 
 /// Basins one proposal may set aside before it falls back to SPOT's search: each costs a
