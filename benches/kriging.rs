@@ -11,9 +11,12 @@
 //! Measured here (thread CPU seconds, median of 3, a 2-core AVX-512 Xeon shared with other
 //! work; this machine's thread clock is coarse, a few ms, so small-n figures are rough):
 //! fit 0.003 / 0.008 / 0.052 / 0.31 s for n = 30 / 60 / 150 / 300 (4,500 likelihood
-//! evaluations per CPU-second at n = 300), about 88× spotpython at n = 150 and 130× at
-//! n = 300; with the AVX2 kernels instead (forced, same machine, earlier kernels) 0.81 s at
-//! n = 300.
+//! evaluations per CPU-second at n = 300); with the AVX2 kernels instead (forced, same
+//! machine, earlier kernels) 0.81 s at n = 300. Against perf-baselines.md's figures that is
+//! about 88× at n = 150 and 130× at n = 300; against spotpython measured beside it
+//! (`side_by_side.sh`, three runs, `baselines/side_by_side.out.txt`: fit 10.6–11.1 / 48–51 s
+//! CPU at n = 150 / 300, its scipy DE running 3,200–3,900 likelihood evaluations per fit)
+//! 181–207× and 133–163×, and fit + EI search 268–292× and 207–271×.
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
