@@ -166,6 +166,19 @@ fn warnings_are_not_errors() {
     assert!(out.diags.iter().all(|d| d.code.level() == Level::Warning));
 }
 
+/// The spec text under the first label of the diagnostic `code`, which must reject `src`.
+fn rejected_at<'a>(src: &'a str, code: &str) -> &'a str {
+    let out = compile_str(src, Format::Toml);
+    assert!(out.plan.is_none(), "{src}");
+    let d = out
+        .diags
+        .iter()
+        .find(|d| d.code.as_str() == code)
+        .unwrap_or_else(|| panic!("{code} for {src}: {:?}", out.diags));
+    let span = d.labels.first().expect("a labelled span").span;
+    &src[span.start..span.end]
+}
+
 /// `model.escape` is a fraction in [0, 1) (0: off); outside it, or not a number, is an error
 /// at the value, and with a target other than `ei` a warning that it is ignored.
 #[test]
@@ -192,15 +205,7 @@ fn escape_is_a_checked_fraction() {
         (", escape = true", "spotlang::value::wrong_type", "true"),
     ] {
         let src = spec(model);
-        let out = compile_str(&src, Format::Toml);
-        assert!(out.plan.is_none(), "{src}");
-        let d = out
-            .diags
-            .iter()
-            .find(|d| d.code.as_str() == code)
-            .unwrap_or_else(|| panic!("{code} for {model}: {:?}", out.diags));
-        let span = d.labels.first().expect("a labelled span").span;
-        assert_eq!(&src[span.start..span.end], value, "{src}");
+        assert_eq!(rejected_at(&src, code), value, "{src}");
     }
     let src = spec(", target = \"y\", escape = 0.01");
     let out = compile_str(&src, Format::Toml);
@@ -246,15 +251,7 @@ fn polish_and_exploit_last_are_checked_counts() {
         (", exploit_last = true", "", "spotlang::value::wrong_type"),
     ] {
         let src = spec(model, optimizer);
-        let out = compile_str(&src, Format::Toml);
-        assert!(out.plan.is_none(), "{src}");
-        let d = out
-            .diags
-            .iter()
-            .find(|d| d.code.as_str() == code)
-            .unwrap_or_else(|| panic!("{code} for {model}{optimizer}: {:?}", out.diags));
-        let span = d.labels.first().expect("a labelled span").span;
         let want = if model.is_empty() { "-5" } else { &model[16..] };
-        assert_eq!(&src[span.start..span.end], want.trim(), "{src}");
+        assert_eq!(rejected_at(&src, code), want.trim(), "{src}");
     }
 }
