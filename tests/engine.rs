@@ -669,4 +669,16 @@ fn escaping_runs_set_basins_aside_reproducibly() {
     let resumed = run(&plan, dir.path(), f.as_ref(), opts_jobs(1));
     assert_eq!(journal_of(dir.path()), want);
     assert_eq!(resumed.escapes, out.escapes);
+    // With the constant liar (two points per iteration) as well; a basin is centred on an
+    // evaluated point, never on a pending proposal.
+    let mut batched = plan.clone();
+    batched.control.batch = 2;
+    let (d, e) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    let out = run(&batched, d.path(), f.as_ref(), opts_jobs(1));
+    run(&batched, e.path(), f.as_ref(), opts_jobs(2));
+    assert_eq!(journal_of(d.path()), journal_of(e.path()));
+    assert!(!out.escapes.is_empty());
+    for b in &out.escapes {
+        assert!(out.archive.x[..b.evaluations].iter().any(|x| x == b.zone.center()));
+    }
 }

@@ -109,7 +109,7 @@ impl Zone {
 #[derive(Debug, Clone, PartialEq)]
 pub struct Escaped {
     pub zone: Zone,
-    /// Rows of model data when it was set aside.
+    /// Evaluations done when it was set aside.
     pub evaluations: usize,
     /// The best mean of y inside it then.
     pub best: f64,
@@ -175,8 +175,9 @@ fn search_in<R: Rng + ?Sized>(
     (repaired(plan, &x), y)
 }
 
-/// The index of the first row of the unique point with the smallest mean of `y`.
-fn best_by_mean(x: &[Vec<f64>], y: &[f64]) -> Option<usize> {
+/// The index of the first row of the unique point with the smallest mean of `y`, and that
+/// mean.
+fn best_by_mean(x: &[Vec<f64>], y: &[f64]) -> Option<(usize, f64)> {
     let mut groups: Vec<(usize, f64, usize)> = Vec::new();
     for (i, (p, v)) in x.iter().zip(y).enumerate() {
         match groups.iter_mut().find(|g| same(&x[g.0], p)) {
@@ -191,7 +192,6 @@ fn best_by_mean(x: &[Vec<f64>], y: &[f64]) -> Option<usize> {
         .iter()
         .map(|&(i, sum, n)| (i, sum / n as f64))
         .min_by(|a, b| a.1.total_cmp(&b.1))
-        .map(|(i, _)| i)
 }
 
 /// The EI search of `model.escape` (docs/engine.md, "Leaving a converged basin"). A search
@@ -207,6 +207,7 @@ fn search_escaping<R: Rng + ?Sized>(
     model: &Kriging,
     x: &[Vec<f64>],
     y: &[f64],
+    evaluated: usize,
     escapes: &mut Vec<Escaped>,
     rng: &mut R,
 ) -> Vec<f64> {
@@ -219,16 +220,15 @@ fn search_escaping<R: Rng + ?Sized>(
     let threshold = plan.control.model.escape * (hi - lo);
     for _ in 0..=ESCAPES_PER_ITERATION {
         let zones: Vec<&Zone> = escapes.iter().map(|e| &e.zone).collect();
-        let (ox, oy): (Vec<Vec<f64>>, Vec<f64>) = x
-            .iter()
-            .zip(y)
-            .filter(|(p, _)| {
+        let outside: Vec<usize> = (0..x.len())
+            .filter(|&i| {
                 zones
                     .iter()
-                    .all(|z| z.correlation(&types, p) < ESCAPE_CORRELATION)
+                    .all(|z| z.correlation(&types, &x[i]) < ESCAPE_CORRELATION)
             })
-            .map(|(p, v)| (p.clone(), *v))
-            .unzip();
+            .collect();
+        let ox: Vec<Vec<f64>> = outside.iter().map(|&i| x[i].clone()).collect();
+        let oy: Vec<f64> = outside.iter().map(|&i| y[i]).collect();
         let local;
         let m = if zones.is_empty() {
             model
@@ -252,13 +252,15 @@ fn search_escaping<R: Rng + ?Sized>(
         if 10f64.powf(-v) >= threshold {
             return p;
         }
-        let Some(b) = best_by_mean(&ox, &oy) else {
+        // The basin's centre is evaluated data, never a constant liar's pending point.
+        let real = outside.partition_point(|&i| i < evaluated);
+        let Some((b, best)) = best_by_mean(&ox[..real], &oy[..real]) else {
             break;
         };
         escapes.push(Escaped {
             zone: Zone::around(m, &ox[b]),
-            evaluations: x.len(),
-            best: m.best_mean(),
+            evaluations: evaluated,
+            best,
         });
     }
     search(plan, model, Target::Ei, rng)
@@ -294,7 +296,7 @@ pub fn propose<R: Rng + ?Sized>(
         let p = match Kriging::fit(&x, &y, &cfg, rng) {
             Ok(model) => match target_for(plan, archive.len() + k * per) {
                 Target::Ei if plan.control.model.escape > 0.0 => {
-                    search_escaping(plan, &model, &x, &y, escapes, rng)
+                    search_escaping(plan, &model, &x, &y, archive.len(), escapes, rng)
                 }
                 t => search(plan, &model, t, rng),
             },
@@ -344,8 +346,8 @@ mod tests {
     fn best_by_mean_groups_replicates() {
         let (a, b) = (vec![0.0, 1.0], vec![2.0, 3.0]);
         let x = vec![a.clone(), a.clone(), b.clone(), a];
-        assert_eq!(best_by_mean(&x, &[0.0, 10.0, 4.0, 5.0]), Some(2));
-        assert_eq!(best_by_mean(&x, &[0.0, 1.0, 4.0, 2.0]), Some(0));
+        assert_eq!(best_by_mean(&x, &[0.0, 10.0, 4.0, 5.0]), Some((2, 4.0)));
+        assert_eq!(best_by_mean(&x, &[0.0, 1.0, 4.0, 2.0]), Some((0, 1.0)));
         assert_eq!(best_by_mean(&[], &[]), None);
     }
 
