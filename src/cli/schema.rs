@@ -15,6 +15,14 @@ fn count() -> Value {
     })
 }
 
+/// A count where 0 means "off" (`polish`, `exploit_last`).
+fn count_or_zero() -> Value {
+    json!({
+        "description": "0 (off), a positive integer, or an expression over `dim` such as \"100 * dim\"",
+        "anyOf": [ { "type": "integer", "minimum": 0 }, { "type": "string" } ]
+    })
+}
+
 fn number() -> Value {
     json!({ "anyOf": [ { "type": "number" }, { "type": "string" } ] })
 }
@@ -86,14 +94,14 @@ pub fn json_schema() -> Value {
                     "theta_lower": number(), "theta_upper": number(),
                     "lambda_lower": number(), "lambda_upper": number(),
                     "budget_per_parameter": count(),
-                    "exploit_last": count(),
+                    "exploit_last": count_or_zero(),
                     "escape": fraction
                 }), &[]) ] },
                 "optimizer": { "anyOf": [ { "enum": ["lhd", "de"] }, object(json!({
                     "type": { "enum": ["lhd", "de"] },
                     "fun_evals": count(), "population": count(),
                     "f": number(), "cr": number(), "restarts": count(),
-                    "polish": count()
+                    "polish": count_or_zero()
                 }), &[]) ] },
                 "imputation": object(json!({
                     "method": { "enum": ["max", "mean"] },
