@@ -679,6 +679,10 @@ fn escaping_runs_set_basins_aside_reproducibly() {
     assert_eq!(journal_of(d.path()), journal_of(e.path()));
     assert!(!out.escapes.is_empty());
     for b in &out.escapes {
-        assert!(out.archive.x[..b.evaluations].iter().any(|x| x == b.zone.center()));
+        assert!(
+            out.archive.x[..b.evaluations]
+                .iter()
+                .any(|x| x == b.zone.center())
+        );
     }
 }
