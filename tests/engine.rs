@@ -648,6 +648,19 @@ fn escaping_runs_set_basins_aside_reproducibly() {
         assert_eq!(e.zone.center(), best.0.as_slice());
         assert_eq!(e.best, best.1.unwrap());
     }
+    // state.json keeps them for the reader of the run folder.
+    let state = State::read(a.path()).unwrap().expect("state.json");
+    let kept: Vec<(usize, f64, &[f64])> = state
+        .escapes
+        .iter()
+        .map(|e| (e.evaluations, e.best, e.x.as_slice()))
+        .collect();
+    let made: Vec<(usize, f64, &[f64])> = out
+        .escapes
+        .iter()
+        .map(|e| (e.evaluations, e.best, e.zone.center()))
+        .collect();
+    assert_eq!(kept, made);
     let want = journal_of(a.path());
     run(&plan, b.path(), f.as_ref(), opts_jobs(2));
     assert_eq!(want, journal_of(b.path()));

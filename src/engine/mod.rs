@@ -31,7 +31,7 @@ pub mod run_dir;
 pub use archive::{Archive, BestMean};
 pub use box_plan::{box_plan, refresh_budget};
 pub use infill::{ESCAPE_CORRELATION, Escaped, Zone};
-pub use run_dir::{Prepared, RunDirError, RunStatus, State, Termination};
+pub use run_dir::{Prepared, RunDirError, RunStatus, SetAside, State, Termination};
 
 use crate::design;
 use crate::exec::{self, Outcome as ExecOutcome, Task};
@@ -389,17 +389,26 @@ pub fn tune(
     let mut sequential_seconds = 0.0;
     let mut iterations = 0;
     let mut escapes: Vec<infill::Escaped> = Vec::new();
-    let save = |s: &Session, status, termination, iterations, seconds| {
-        State {
-            fingerprint: fingerprint.clone(),
-            status,
-            termination,
-            evaluations: s.archive.len(),
-            iterations,
-            sequential_seconds: seconds,
-        }
-        .write(dir)
-    };
+    let save =
+        |s: &Session, escapes: &[infill::Escaped], status, termination, iterations, seconds| {
+            State {
+                fingerprint: fingerprint.clone(),
+                status,
+                termination,
+                evaluations: s.archive.len(),
+                iterations,
+                sequential_seconds: seconds,
+                escapes: escapes
+                    .iter()
+                    .map(|e| SetAside {
+                        evaluations: e.evaluations,
+                        best: e.best,
+                        x: e.zone.center().to_vec(),
+                    })
+                    .collect(),
+            }
+            .write(dir)
+        };
 
     let design = initial_design(plan, &mut rng);
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(design.len() * c.design.replicates);
@@ -413,7 +422,14 @@ pub fn tune(
             break None;
         }
         s.opts.progress.iteration(&s.update(iterations));
-        save(&s, RunStatus::Running, None, iterations, sequential_seconds)?;
+        save(
+            &s,
+            &escapes,
+            RunStatus::Running,
+            None,
+            iterations,
+            sequential_seconds,
+        )?;
         if s.archive.len() >= c.fun_evals {
             break Some(Termination::Budget);
         }
@@ -452,7 +468,14 @@ pub fn tune(
     } else {
         RunStatus::Interrupted
     };
-    save(&s, status, termination, iterations, sequential_seconds)?;
+    save(
+        &s,
+        &escapes,
+        status,
+        termination,
+        iterations,
+        sequential_seconds,
+    )?;
     let last = s.update(iterations);
     let reason = termination.map_or("interrupted", Termination::describe);
     s.opts.progress.finish(&last, reason);

@@ -185,6 +185,21 @@ pub struct State {
     /// Wall-clock seconds of the sequential phase, summed over sessions (approximate: an
     /// iteration cut short by a kill is not counted).
     pub sequential_seconds: f64,
+    /// The basins `model.escape` has set aside so far, for the reader of the run (a resume
+    /// rebuilds them by replaying the journal, not from here). Absent when there are none.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub escapes: Vec<SetAside>,
+}
+
+/// One basin set aside (`model.escape`): its centre and best mean when it was set aside.
+#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+pub struct SetAside {
+    /// Evaluations done at the time.
+    pub evaluations: usize,
+    /// The best mean of y in the basin then.
+    pub best: f64,
+    /// The basin's best point, tuning scale, in dimension order (as the journal's `x`).
+    pub x: Vec<f64>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
