@@ -26,7 +26,7 @@ fn repaired(plan: &Plan, x: &[f64]) -> Vec<f64> {
 /// One uniform random point of the tuning box, repaired.
 pub fn random_point<R: Rng + ?Sized>(plan: &Plan, rng: &mut R) -> Vec<f64> {
     let (lower, upper) = plan.bounds();
-    let types: Vec<VarType> = plan.dimensions.iter().map(|d| d.var_type).collect();
+    let types = plan.types();
     let p = design::uniform(rng, &lower, &upper, &types, 1)
         .pop()
         .expect("design::uniform returns `size` points and size is 1");
@@ -126,7 +126,7 @@ fn search_in<R: Rng + ?Sized>(
 ) -> (Vec<f64>, f64) {
     let oc = &plan.control.optimizer;
     let (l, u) = plan.bounds();
-    let types: Vec<VarType> = plan.dimensions.iter().map(|d| d.var_type).collect();
+    let types = plan.types();
     let (lower, upper) = optim::search_bounds(&l, &u, &types);
     // Batch evaluation lets the model predict a whole DE generation at once (in parallel
     // for large ones); points are repaired first, as the candidate will be.
@@ -211,7 +211,7 @@ fn search_escaping<R: Rng + ?Sized>(
     escapes: &mut Vec<Escaped>,
     rng: &mut R,
 ) -> Vec<f64> {
-    let types: Vec<VarType> = plan.dimensions.iter().map(|d| d.var_type).collect();
+    let types = plan.types();
     let (lo, hi) = y
         .iter()
         .fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), v| {

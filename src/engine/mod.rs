@@ -37,7 +37,7 @@ use crate::design;
 use crate::exec::{self, Outcome as ExecOutcome, Task};
 use crate::journal::{self, Phase, Record, Status};
 use crate::objective::{EvalError, Objective};
-use crate::plan::{DesignKind, Plan, VarType};
+use crate::plan::{DesignKind, Plan};
 use crate::value::Params;
 use progress::{Progress, Quiet, Update};
 use rand::SeedableRng;
@@ -308,7 +308,7 @@ fn roundtrip(y: f64) -> f64 {
 pub fn initial_design(plan: &Plan, rng: &mut ChaCha8Rng) -> Vec<Vec<f64>> {
     let d = &plan.control.design;
     let (lower, upper) = plan.bounds();
-    let types: Vec<VarType> = plan.dimensions.iter().map(|d| d.var_type).collect();
+    let types = plan.types();
     let start: Vec<Vec<f64>> = if d.include_defaults {
         plan.default_x().into_iter().collect()
     } else {

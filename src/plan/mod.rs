@@ -322,6 +322,12 @@ impl Plan {
         self.dimensions.iter().map(|d| (d.lower, d.upper)).unzip()
     }
 
+    /// Variable types, in dimension order (what the design, the model and the searches need
+    /// to round and compare coordinates).
+    pub fn types(&self) -> Vec<VarType> {
+        self.dimensions.iter().map(|d| d.var_type).collect()
+    }
+
     /// The default configuration in the tuning scale, if every dimension has a default.
     pub fn default_x(&self) -> Option<Vec<f64>> {
         self.dimensions

@@ -73,7 +73,7 @@ impl KrigingConfig {
     pub fn from_plan(plan: &Plan) -> KrigingConfig {
         let m = &plan.control.model;
         KrigingConfig {
-            types: plan.dimensions.iter().map(|d| d.var_type).collect(),
+            types: plan.types(),
             log10_theta: m.log10_theta,
             log10_lambda: m.log10_lambda,
             use_lambda: m.use_lambda,
