@@ -6,7 +6,7 @@
 //! each proposal the model is refitted with the proposal added at the best mean observed so
 //! far, which pushes the next search away from it.
 
-use super::archive::{Archive, same};
+use super::archive::{Archive, BestMean, same};
 use crate::design;
 use crate::optim::{self, DeConfig, SPOT_RETRIES};
 use crate::plan::{OptimizerKind, Plan, Target, VarType};
@@ -103,6 +103,11 @@ impl Zone {
         }
         (-s).exp()
     }
+
+    /// Whether `p` lies in the basin: correlation at least [`ESCAPE_CORRELATION`].
+    pub fn contains(&self, types: &[VarType], p: &[f64]) -> bool {
+        self.correlation(types, p) >= ESCAPE_CORRELATION
+    }
 }
 
 /// A basin [`search_escaping`] set aside, for the record of a run.
@@ -137,9 +142,7 @@ fn search_in<R: Rng + ?Sized>(
             .zip(model.infill_many(target, &fixed))
             .zip(&fixed)
         {
-            let excluded = zones
-                .iter()
-                .any(|z| z.correlation(&types, p) >= ESCAPE_CORRELATION);
+            let excluded = zones.iter().any(|z| z.contains(&types, p));
             *o = if v.is_nan() || excluded {
                 f64::INFINITY
             } else {
@@ -175,23 +178,14 @@ fn search_in<R: Rng + ?Sized>(
     (repaired(plan, &x), y)
 }
 
-/// The index of the first row of the unique point with the smallest mean of `y`, and that
-/// mean.
-fn best_by_mean(x: &[Vec<f64>], y: &[f64]) -> Option<(usize, f64)> {
-    let mut groups: Vec<(usize, f64, usize)> = Vec::new();
-    for (i, (p, v)) in x.iter().zip(y).enumerate() {
-        match groups.iter_mut().find(|g| same(&x[g.0], p)) {
-            Some(g) => {
-                g.1 += v;
-                g.2 += 1;
-            }
-            None => groups.push((i, *v, 1)),
-        }
+/// The unique point with the smallest mean of `y` (first on ties), as the archive ranks
+/// configurations.
+fn best_by_mean(x: &[Vec<f64>], y: &[f64]) -> Option<BestMean> {
+    let mut a = Archive::default();
+    for (p, v) in x.iter().zip(y) {
+        a.push(p.clone(), Some(*v));
     }
-    groups
-        .iter()
-        .map(|&(i, sum, n)| (i, sum / n as f64))
-        .min_by(|a, b| a.1.total_cmp(&b.1))
+    a.best_mean()
 }
 
 /// The EI search of `model.escape` (docs/engine.md, "Leaving a converged basin"). A search
@@ -221,11 +215,7 @@ fn search_escaping<R: Rng + ?Sized>(
     for _ in 0..=ESCAPES_PER_ITERATION {
         let zones: Vec<&Zone> = escapes.iter().map(|e| &e.zone).collect();
         let outside: Vec<usize> = (0..x.len())
-            .filter(|&i| {
-                zones
-                    .iter()
-                    .all(|z| z.correlation(&types, &x[i]) < ESCAPE_CORRELATION)
-            })
+            .filter(|&i| !zones.iter().any(|z| z.contains(&types, &x[i])))
             .collect();
         let ox: Vec<Vec<f64>> = outside.iter().map(|&i| x[i].clone()).collect();
         let oy: Vec<f64> = outside.iter().map(|&i| y[i]).collect();
@@ -254,13 +244,13 @@ fn search_escaping<R: Rng + ?Sized>(
         }
         // The basin's centre is evaluated data, never a constant liar's pending point.
         let real = outside.partition_point(|&i| i < evaluated);
-        let Some((b, best)) = best_by_mean(&ox[..real], &oy[..real]) else {
+        let Some(b) = best_by_mean(&ox[..real], &oy[..real]) else {
             break;
         };
         escapes.push(Escaped {
-            zone: Zone::around(m, &ox[b]),
+            zone: Zone::around(m, &b.x),
             evaluations: evaluated,
-            best,
+            best: b.mean,
         });
     }
     search(plan, model, Target::Ei, rng)
@@ -346,9 +336,10 @@ mod tests {
     fn best_by_mean_groups_replicates() {
         let (a, b) = (vec![0.0, 1.0], vec![2.0, 3.0]);
         let x = vec![a.clone(), a.clone(), b.clone(), a];
-        assert_eq!(best_by_mean(&x, &[0.0, 10.0, 4.0, 5.0]), Some((2, 4.0)));
-        assert_eq!(best_by_mean(&x, &[0.0, 1.0, 4.0, 2.0]), Some((0, 1.0)));
-        assert_eq!(best_by_mean(&[], &[]), None);
+        let best = |y: &[f64]| best_by_mean(&x, y).map(|g| (g.x, g.mean));
+        assert_eq!(best(&[0.0, 10.0, 4.0, 5.0]), Some((b, 4.0)));
+        assert_eq!(best(&[0.0, 1.0, 4.0, 2.0]), Some((vec![0.0, 1.0], 1.0)));
+        assert!(best_by_mean(&[], &[]).is_none());
     }
 
     /// A zone is the kernel's correlation under the θ it was made with: 1 at its centre,
