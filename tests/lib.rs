@@ -8,6 +8,7 @@ mod engine;
 mod fuzz_parsers;
 mod numerics;
 mod pendulum;
+mod r_worker;
 mod report;
 mod run_folder;
 mod smoke;
