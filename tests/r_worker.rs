@@ -194,7 +194,11 @@ fn r_example_runs_identically_with_one_and_two_jobs() {
     let one = journal_without_timing(&d1);
     let tune = one.iter().filter(|r| r.phase == Phase::Tune).count();
     assert_eq!(tune, 40);
-    assert_eq!(one.len() - tune, 20, "10 validation replicates of tuned and default");
+    assert_eq!(
+        one.len() - tune,
+        20,
+        "10 validation replicates of tuned and default"
+    );
     for rec in &one {
         assert_eq!(rec.status, Status::Ok, "{:?}", rec.error);
         let y = rec.y.unwrap();
@@ -230,7 +234,10 @@ fn r_example_runs_identically_with_one_and_two_jobs() {
         );
     }
     let printed = String::from_utf8_lossy(&snippet.stdout);
-    assert!(printed.contains("$minsplit") && printed.contains("$p_value"), "{printed}");
+    assert!(
+        printed.contains("$minsplit") && printed.contains("$p_value"),
+        "{printed}"
+    );
 }
 
 /// tests/fixtures/workers/r_faults.toml: one configuration, seeds 1..8, through `spotlang run`.
@@ -262,12 +269,18 @@ fn r_helper_faults_are_journalled_with_their_reasons() {
         assert_eq!(one[seed - 1].status, Status::Failed, "seed {seed}");
         assert_eq!(one[seed - 1].y, None);
     }
-    assert_eq!(reason(2), "program reported an error: Error: refusing seed 2");
+    assert_eq!(
+        reason(2),
+        "program reported an error: Error: refusing seed 2"
+    );
     assert_eq!(
         reason(3),
         "program reported an error: Warning: seed 3 looks suspicious"
     );
-    assert_eq!(reason(5), "program reported an error: the objective returned NaN");
+    assert_eq!(
+        reason(5),
+        "program reported an error: the objective returned NaN"
+    );
     assert!(
         reason(6).starts_with("program crashed (exit status 3) before replying; last stderr")
             && reason(6).ends_with("about to quit"),
@@ -294,7 +307,10 @@ fn r_helper_faults_are_journalled_with_their_reasons() {
     // Stray print/cat output went to stderr, not to the protocol; the error's calls too.
     assert_eq!(log.matches("stray cat output").count(), 8, "{log}");
     assert!(log.contains("[1] \"relu\""), "{log}");
-    assert!(log.contains("Error: refusing seed 2\n  at f(params, seed)"), "{log}");
+    assert!(
+        log.contains("Error: refusing seed 2\n  at f(params, seed)"),
+        "{log}"
+    );
     assert!(log.contains("Warning: seed 3 looks suspicious"), "{log}");
     // Errors, warnings and NaN keep the worker; the exit, the kill and the garbage do not, and
     // a fresh one takes each following request.
@@ -345,11 +361,17 @@ fn r_helper_serves_a_function_in_both_forms() {
         let b = obj.evaluate(&p, 12).unwrap();
         assert_eq!(b.y, expected(1.5, 3, "relu", 12));
         let again = obj.evaluate(&p, 11).unwrap();
-        assert_eq!(again.y, a.y, "the same seed, the same draw in a reused worker");
+        assert_eq!(
+            again.y, a.y,
+            "the same seed, the same draw in a reused worker"
+        );
         draws.push(a.y);
         assert_eq!(obj.processes_started(), 1, "errors cost no restart");
     }
-    assert_eq!(draws[0], draws[1], "the same seed, the same draw in another process");
+    assert_eq!(
+        draws[0], draws[1],
+        "the same seed, the same draw in another process"
+    );
     assert!((0.0..1.0).contains(&draws[0]));
 
     let lenient = objective(
@@ -357,7 +379,10 @@ fn r_helper_serves_a_function_in_both_forms() {
         CommandMode::Worker,
         &[("R_HELPER_WARNINGS", "log")],
     );
-    assert_eq!(lenient.evaluate(&p, 3).unwrap().y, expected(1.5, 3, "relu", 3));
+    assert_eq!(
+        lenient.evaluate(&p, 3).unwrap().y,
+        expected(1.5, 3, "relu", 3)
+    );
 }
 
 #[test]
@@ -370,7 +395,10 @@ fn r_helper_in_per_eval_mode() {
         let got = obj.evaluate(&params(0.5, 1, "ab"), seed);
         match seed {
             1 => assert_eq!(got.unwrap().y, expected(0.5, 1, "ab", 1)),
-            _ => assert_eq!(failure(&got), "program reported an error: Error: refusing seed 2"),
+            _ => assert_eq!(
+                failure(&got),
+                "program reported an error: Error: refusing seed 2"
+            ),
         }
     }
     assert_eq!(obj.processes_started(), 2);
@@ -385,7 +413,10 @@ fn r_helper_exits_when_spotlang_dies_mid_evaluation() {
     let Some(r) = rscript("r_helper_exits_when_spotlang_dies_mid_evaluation") else {
         return;
     };
-    let mut stand_in = Command::new("sleep").arg("120").spawn().expect("sleep runs");
+    let mut stand_in = Command::new("sleep")
+        .arg("120")
+        .spawn()
+        .expect("sleep runs");
     let mut worker = Command::new(r)
         .arg("r_helper.R")
         .current_dir(fixtures())
@@ -432,6 +463,9 @@ fn r_helper_exits_when_spotlang_dies_mid_evaluation() {
         let _ = worker.wait();
     }
     // Gone because of the watcher (a second or two), not because its evaluation ended (60 s).
-    assert!(status.is_some(), "orphaned R worker still running after 20 s");
+    assert!(
+        status.is_some(),
+        "orphaned R worker still running after 20 s"
+    );
     drop(stdin);
 }
