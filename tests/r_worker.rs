@@ -305,7 +305,8 @@ fn r_helper_faults_are_journalled_with_their_reasons() {
     );
     let log = &worker_logs(&d1)[0];
     // Stray print/cat output went to stderr, not to the protocol; the error's calls too.
-    assert_eq!(log.matches("stray cat output").count(), 8, "{log}");
+    let cat_lines = log.lines().filter(|l| *l == "stray cat output").count();
+    assert_eq!(cat_lines, 8, "{log}");
     assert!(log.contains("[1] \"relu\""), "{log}");
     assert!(
         log.contains("Error: refusing seed 2\n  at f(params, seed)"),
