@@ -207,3 +207,56 @@ fn load_is_the_contract_run_uses() {
     let ext = load(&root.join("Cargo.toml.bak")).unwrap_err();
     assert!(ext.io && ext.rendered.contains("spotlang::file::unknown_extension"));
 }
+
+/// TOML 1.0 (what Python's `tomllib`, and most tools, read) has no newline inside an inline
+/// table; the `toml` crate also reads TOML 1.1, so the shipped TOML specs are checked here.
+#[test]
+fn shipped_toml_specs_are_toml_1_0() {
+    fn walk(
+        v: &toml::de::DeValue<'_>,
+        span: std::ops::Range<usize>,
+        src: &str,
+        bad: &mut Vec<String>,
+    ) {
+        match v {
+            toml::de::DeValue::Table(t) => {
+                let text = &src[span.clone()];
+                if text.starts_with('{') && text.contains('\n') {
+                    bad.push(text.lines().next().unwrap_or("").to_string());
+                }
+                for (_, x) in t.iter() {
+                    walk(x.get_ref(), x.span(), src, bad);
+                }
+            }
+            toml::de::DeValue::Array(a) => {
+                for x in a.iter() {
+                    walk(x.get_ref(), x.span(), src, bad);
+                }
+            }
+            _ => {}
+        }
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let mut seen = 0;
+    for dir in ["specs", "examples/python"] {
+        for entry in std::fs::read_dir(root.join(dir)).expect("folder exists") {
+            let path = entry.expect("dir entry").path();
+            if path.extension().and_then(|e| e.to_str()) != Some("toml") {
+                continue;
+            }
+            let src = std::fs::read_to_string(&path).expect("readable");
+            let table = toml::de::DeTable::parse(&src).expect("parses");
+            let mut bad = Vec::new();
+            for (_, v) in table.get_ref().iter() {
+                walk(v.get_ref(), v.span(), &src, &mut bad);
+            }
+            assert!(
+                bad.is_empty(),
+                "{}: multi-line inline tables {bad:?}",
+                path.display()
+            );
+            seen += 1;
+        }
+    }
+    assert!(seen >= 6, "found {seen} TOML specs");
+}
