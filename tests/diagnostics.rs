@@ -70,10 +70,12 @@ fn enough_bad_specs_in_both_syntaxes() {
     }
     assert!(toml + spot >= 25, "{toml} + {spot} bad specs");
     assert!(toml >= 10 && spot >= 10, "{toml} TOML, {spot} .spot");
-    // Codes no spec text can trigger: file problems and the internal-bug guard.
+    // Codes no spec text can trigger: file problems, a command that cannot start (found on
+    // the file system, tested in tests/ux.rs) and the internal-bug guard.
     let untriggerable = [
         Code::FileUnknownExtension,
         Code::FileUnreadable,
+        Code::CommandUnrunnable,
         Code::InternalBug,
     ];
     for c in Code::ALL {
@@ -254,4 +256,48 @@ fn polish_and_exploit_last_are_checked_counts() {
         let want = if model.is_empty() { "-5" } else { &model[16..] };
         assert_eq!(rejected_at(&src, code), want.trim(), "{src}");
     }
+}
+
+/// An unclosed array swallows the rest of the file: the parser's recovery then finds an error
+/// on nearly every later line. The first one is the cause, and it comes alone.
+#[test]
+fn a_syntax_error_comes_first_and_alone() {
+    let mut src = String::from(
+        "[experiment]\nname = \"q\"\nobjective = \"sphere\"\n\n[tunevars.x1]\ntype = \"factor\"\nlevels = [\"a\", \"b\"\n",
+    );
+    for i in 2..12 {
+        src.push_str(&format!(
+            "\n[tunevars.x{i}]\ntype = \"numeric\"\nlower = 0\nupper = 1\ndefault = 0.5\n"
+        ));
+    }
+    src.push_str("\n[control]\nfun_evals = 40\n");
+    let out = compile_str(&src, Format::Toml);
+    assert_eq!(out.diags.len(), 1, "{:#?}", out.diags);
+    let d = &out.diags[0];
+    assert_eq!(d.code, Code::SyntaxToml);
+    let at = d.labels[0].span.start;
+    let line = src[..at].matches('\n').count() + 1;
+    assert!(
+        line <= 9,
+        "points at line {line}, not near the unclosed array on line 7"
+    );
+    // .spot: a syntax error is reported alone as well.
+    let spot = "experiment e {\n  objective sphere\n  tune x1 : numeric [0, 1\n  tune x2 : numeric [0, 1]\n}\n";
+    let out = compile_str(spot, Format::Spot);
+    assert_eq!(out.diags.len(), 1, "{:#?}", out.diags);
+    assert_eq!(out.diags[0].code, Code::SyntaxSpot);
+}
+
+/// A misspelt key of a tuned variable is one error, not also a default "out of bounds" that
+/// only follows from the transform being ignored.
+#[test]
+fn a_misspelt_key_does_not_cascade() {
+    let src = "[experiment]\nname = \"q\"\nobjective = \"ddpg_pendulum\"\n\n[tunevars.critic_lr]\ntype = \"numeric\"\nlower = -5\nupper = -1\ntranform = \"10^x\"\ndefault = 0.002\n";
+    let out = compile_str(src, Format::Toml);
+    let codes: Vec<&str> = out.diags.iter().map(|d| d.code.as_str()).collect();
+    assert_eq!(codes, ["spotlang::key::unknown"], "{:#?}", out.diags);
+    assert_eq!(
+        out.diags[0].help.as_deref(),
+        Some("did you mean `transform`?")
+    );
 }

@@ -52,6 +52,12 @@ fn one_tuned(
     schema: Option<&Schema>,
 ) -> Option<Dimension> {
     cx.keys(t, keys::TUNEVAR, &format!("tuned variable `{name}`"));
+    // A misspelt key (`tranform`) already has its error; checking the default against bounds
+    // read without that key would only add a second, misleading one.
+    let misspelt = t
+        .entries
+        .iter()
+        .any(|e| !keys::TUNEVAR.contains(&e.key.as_str()));
     let var_type = match t.get("type") {
         None => {
             cx.push(d::missing_key(
@@ -139,8 +145,15 @@ fn one_tuned(
     }
     let mut ok = true;
     if let Some(p) = &param {
+        let mut probe = Cx {
+            diags: Vec::new(),
+            src: cx.src,
+        };
+        // With a misspelt key the bounds may be read without their transform: their fit to
+        // the objective's domain is not checked until the key is fixed.
+        let target = if misspelt { &mut probe } else { &mut *cx };
         ok &= objective::tuned_fits(
-            cx,
+            target,
             name,
             p,
             var_type,
@@ -165,7 +178,15 @@ fn one_tuned(
     match t.entry("default") {
         Some(e) => {
             let v = cx.literal("default", &e.value)?;
-            dim.default = Some(numeric_default(cx, &dim, v, e.value.span)?);
+            if misspelt {
+                let mut probe = Cx {
+                    diags: Vec::new(),
+                    src: cx.src,
+                };
+                dim.default = numeric_default(&mut probe, &dim, v, e.value.span);
+            } else {
+                dim.default = Some(numeric_default(cx, &dim, v, e.value.span)?);
+            }
         }
         None => {
             if let Some(v) = param

@@ -54,10 +54,18 @@ pub fn compile_str(src: &str, format: Format) -> Outcome {
             diags,
         };
     };
-    let syntax_ok = !diags.iter().any(Diag::is_error);
+    // A syntax error comes alone: checking a document the parser had to repair would only
+    // bury it under consequences (a missing key, a default out of bounds, …).
+    if diags.iter().any(Diag::is_error) {
+        return Outcome {
+            doc: Some(doc),
+            plan: None,
+            diags,
+        };
+    }
     let (checked, more) = crate::check::check(&doc, src);
     diags.extend(more);
-    let plan = checked.filter(|_| syntax_ok).map(compile);
+    let plan = checked.map(compile);
     Outcome {
         doc: Some(doc),
         plan,

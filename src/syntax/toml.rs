@@ -7,8 +7,11 @@ use toml::de::{DeTable, DeValue};
 
 pub fn parse(src: &str) -> (Option<Doc>, Vec<Diag>) {
     let (table, errors) = DeTable::parse_recoverable(src);
+    // The parser recovers and goes on, but after the first error its later ones are mostly
+    // consequences (an unclosed array swallows every line after it): report the first alone.
     let diags: Vec<Diag> = errors
         .iter()
+        .take(1)
         .map(|e| {
             let span = e
                 .span()
