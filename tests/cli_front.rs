@@ -4,10 +4,25 @@
 use std::path::Path;
 use std::process::{Command, Output};
 
+/// The binary, started from a folder other than the repository root: arguments naming a
+/// repository file are passed as absolute paths.
 fn spotlang(args: &[&str]) -> Output {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let elsewhere = std::env::temp_dir();
+    let args: Vec<std::ffi::OsString> = args
+        .iter()
+        .map(|a| {
+            let p = root.join(a);
+            if !a.starts_with('-') && p.exists() {
+                p.into_os_string()
+            } else {
+                a.into()
+            }
+        })
+        .collect();
     Command::new(env!("CARGO_BIN_EXE_spotlang"))
-        .args(args)
-        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args(&args)
+        .current_dir(elsewhere)
         .output()
         .expect("the binary runs")
 }
@@ -70,7 +85,7 @@ fn plan_json_is_identical_for_twins() {
 }
 
 #[test]
-fn fmt_converts_and_refuses_bad_specs() {
+fn fmt_converts_and_refuses_syntax_errors() {
     let dir = tempfile::tempdir().unwrap();
     let out = dir.path().join("ch11.spot");
     let out_s = out.to_str().unwrap();
@@ -92,9 +107,15 @@ fn fmt_converts_and_refuses_bad_specs() {
         String::from_utf8_lossy(&r.stdout)
             .contains("minbucket = \"round(max(0.3 * minsplit, 1))\"")
     );
+    // A syntax error stops the formatter; a semantic one does not (fixing it is what the
+    // formatted file is for).
+    assert_eq!(
+        code(&spotlang(&["fmt", "tests/bad-specs/syntax-toml.toml"])),
+        1
+    );
     assert_eq!(
         code(&spotlang(&["fmt", "tests/bad-specs/key-unknown.toml"])),
-        1
+        0
     );
     assert!(Path::new(out_s).exists());
 }

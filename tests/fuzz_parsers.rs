@@ -62,6 +62,12 @@ const TOKENS: &[&str] = &[
 fn exercise(src: &str, format: Format) {
     let out = compile_str(src, format);
     let _ = spotlang::diagnostic::render(&out.diags, "fuzz", src, false);
+    // `fmt` formats whatever parses, checked or not: it may refuse, never panic.
+    if out.plan.is_none() {
+        for to in [Format::Toml, Format::Spot] {
+            let _ = format_source("fuzz", src, format, to, false);
+        }
+    }
     // Whatever compiles converts to both forms, and the conversion keeps the plan.
     if let Some(plan) = out.plan {
         for to in [Format::Toml, Format::Spot] {

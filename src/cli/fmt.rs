@@ -1,8 +1,9 @@
-//! `spotlang fmt FILE [--to spot|toml]`: canonical formatting, and conversion between the two
-//! forms. Comments are carried along (moved above their parent where the target form cannot
-//! hold them in place). The spec must check without errors: formatting never guesses.
+//! `spotlang fmt FILE [--to spot|toml] [--check | --in-place | -o OUT]`: canonical
+//! formatting, and conversion between the two forms. Comments are carried along (moved above
+//! their parent where the target form cannot hold them in place). The spec must parse; it
+//! need not check (formatting a spec with, say, a default out of bounds is how one fixes it).
 
-use crate::plan::compile::{color, compile_str, read};
+use crate::plan::compile::{color, read};
 use crate::syntax::Format;
 use std::path::PathBuf;
 use std::process::ExitCode;
@@ -21,11 +22,18 @@ pub struct Args {
     #[arg(long)]
     pub to: Option<Target>,
     /// Write the result to this file instead of standard output.
-    #[arg(short, long)]
+    #[arg(short, long, conflicts_with_all = ["check", "in_place"])]
     pub output: Option<PathBuf>,
+    /// Change nothing; exit 1 (naming the file) when it is not formatted canonically.
+    #[arg(long, conflicts_with_all = ["in_place", "to"])]
+    pub check: bool,
+    /// Rewrite the file in place (in its own form).
+    #[arg(short, long, conflicts_with = "to")]
+    pub in_place: bool,
 }
 
-/// Formats `src` into `to`; `Err` holds the rendered diagnostics or the reason.
+/// Formats `src` into `to`; `Err` holds the rendered diagnostics or the reason. Only syntax
+/// errors stop it: the checker's findings are for `spotlang check`.
 pub fn format_source(
     name: &str,
     src: &str,
@@ -33,11 +41,11 @@ pub fn format_source(
     to: Format,
     color: bool,
 ) -> Result<String, String> {
-    let out = compile_str(src, from);
-    if out.has_errors() {
-        return Err(crate::diagnostic::render(&out.diags, name, src, color));
+    let (doc, diags) = crate::syntax::parse(src, from);
+    if diags.iter().any(crate::diagnostic::Diag::is_error) {
+        return Err(crate::diagnostic::render(&diags, name, src, color));
     }
-    let doc = out.doc.ok_or("the spec did not parse")?;
+    let doc = doc.ok_or("the spec did not parse")?;
     match to {
         Format::Toml => crate::syntax::print::to_toml(&doc),
         Format::Spot => crate::syntax::print::to_spot(&doc),
@@ -58,10 +66,27 @@ pub fn run(args: Args) -> ExitCode {
         Some(Target::Toml) => Format::Toml,
         None => from,
     };
-    match format_source(&args.file.display().to_string(), &src, from, to, color()) {
+    let name = args.file.display().to_string();
+    match format_source(&name, &src, from, to, color()) {
+        Ok(text) if args.check => {
+            if text == src {
+                ExitCode::from(super::EXIT_OK)
+            } else {
+                eprintln!("{name}: not formatted (`spotlang fmt --in-place {name}` formats it)");
+                ExitCode::from(super::EXIT_ERRORS)
+            }
+        }
         Ok(text) => {
-            match &args.output {
+            let target = if args.in_place {
+                Some(&args.file)
+            } else {
+                args.output.as_ref()
+            };
+            match target {
                 Some(path) => {
+                    if args.in_place && text == src {
+                        return ExitCode::from(super::EXIT_OK);
+                    }
                     if let Err(e) = std::fs::write(path, text) {
                         eprintln!("cannot write `{}`: {e}", path.display());
                         return ExitCode::from(super::EXIT_USAGE);

@@ -120,6 +120,15 @@ fn walk(
 ) {
     for entry in &mut table.entries {
         let line = line_of(entry.key_span.start);
+        // `[tunevars.x]` (or the first `tune x …` line) names the outer table and its first
+        // variable on one line: the end-of-line comment there is the variable's.
+        let header_of_child = match &entry.value.kind {
+            super::tree::NodeKind::Table(t) => t.entries.iter().any(|c| {
+                line_of(c.key_span.start) == line
+                    && matches!(c.value.kind, super::tree::NodeKind::Table(_))
+            }),
+            _ => false,
+        };
         for (i, c) in comments.iter().enumerate() {
             if claimed[i] {
                 continue;
@@ -127,7 +136,11 @@ fn walk(
             if c.whole_line && c.line < line {
                 entry.comments.push(c.text.clone());
                 claimed[i] = true;
-            } else if !c.whole_line && c.line == line && entry.trailing.is_none() {
+            } else if !c.whole_line
+                && c.line == line
+                && entry.trailing.is_none()
+                && !header_of_child
+            {
                 entry.trailing = Some(c.text.clone());
                 claimed[i] = true;
             }

@@ -200,12 +200,12 @@ pub fn to_spot(doc: &Doc) -> Result<String, PrintError> {
                     comments(&mut out, &x.comments, ind);
                     if x.key == "objective" {
                         let obj = x.value.as_str().ok_or("the objective is not a name")?;
-                        if let Some(cmd) = root.get("objective").and_then(Node::as_table) {
-                            let mut lead = Vec::new();
-                            nested_comments(
-                                &Node::new(NodeKind::Table(cmd.clone()), x.value.span),
-                                &mut lead,
-                            );
+                        let table = root.entry("objective");
+                        if let Some(cmd) = table.and_then(|t| t.value.as_table()) {
+                            // The block's entries print their own comments; only the table's
+                            // (above `[objective]`, or at the end of that line) go here.
+                            let mut lead = table.map(|t| t.comments.clone()).unwrap_or_default();
+                            lead.extend(table.and_then(|t| t.trailing.clone()));
                             comments(&mut out, &lead, ind);
                             let _ = write!(out, "{ind}objective {obj} {{");
                             trailing(&mut out, &x.trailing);
