@@ -876,11 +876,13 @@ fn spotlang_run_refuses_a_missing_program() {
     assert_eq!(out.status.code(), Some(1));
     let stderr = String::from_utf8_lossy(&out.stderr);
     assert!(
-        stderr.contains("objective `command` cannot start: `./train.sh` does not exist"),
+        stderr.contains("the command cannot start: `./train.sh` does not exist"),
         "{stderr}"
     );
-    let journal = journal::read(&dir.path().join("run/journal.jsonl")).unwrap();
-    assert!(journal.is_empty());
+    assert!(
+        !dir.path().join("run").exists(),
+        "refused before the run folder is made"
+    );
 }
 
 /// Workers sit in their own process group, so Ctrl-C does not reach them; the Python helper

@@ -614,6 +614,21 @@ Fixed:
     [experiment]
     objective = \"command\"
 ";
+    CommandUnrunnable => "spotlang::command::unrunnable", Error,
+"The program of a `command` objective must exist and be executable, and its working folder
+must exist, before a run starts. Relative paths (`./train.sh`, `cwd = \"work\"`) are resolved
+against the spec file's folder, whichever folder spotlang is started from; a bare name
+(`python3`) is looked up on PATH. `spotlang check` looks at the file system for this; nothing
+is started.
+
+Wrong:
+    [objective]
+    command = [\"./trian.sh\"]
+
+Fixed:
+    [objective]
+    command = [\"./train.sh\"]   # beside the spec, and `chmod +x train.sh`
+";
     InternalBug => "spotlang::internal::bug", Error,
 "spotlang reached a state it should not. Please report the spec that triggered it.
 

@@ -839,6 +839,12 @@ pub fn command_empty(span: Span) -> Diag {
         .help("give the program and its arguments, e.g. `[\"python3\", \"train.py\"]`")
 }
 
+pub fn command_unrunnable(span: Span, what: &str, reason: &str) -> Diag {
+    Diag::new(Code::CommandUnrunnable, format!("the command cannot start: {reason}"))
+        .label(span, format!("this {what}"))
+        .help("relative paths are resolved against the spec file's folder; fix the path, or `chmod +x` the program")
+}
+
 pub fn command_unexpected(span: Span, objective: &str) -> Diag {
     Diag::new(
         Code::CommandUnexpected,

@@ -62,25 +62,8 @@ impl CommandObjective {
     /// `cwd` relative to the spec folder, or the spec folder itself, so relative arguments
     /// such as `train.py` name files beside the spec.
     pub fn new(spec: &CommandSpec, ctx: &Context) -> Result<CommandObjective, BuildError> {
-        let Some((argv0, args)) = spec.argv.split_first() else {
-            return Err(unavailable("`command` is empty".into()));
-        };
-        let path_var = spec
-            .env
-            .get("PATH")
-            .map(OsString::from)
-            .or_else(|| std::env::var_os("PATH"));
-        let program = resolve_program(argv0, &ctx.spec_dir, path_var).map_err(unavailable)?;
-        let cwd = absolute(&match &spec.cwd {
-            Some(c) => ctx.spec_dir.join(c),
-            None => ctx.spec_dir.clone(),
-        });
-        if !cwd.is_dir() {
-            return Err(unavailable(format!(
-                "working directory `{}` does not exist",
-                cwd.display()
-            )));
-        }
+        let (program, cwd) = preflight(spec, &ctx.spec_dir).map_err(|p| unavailable(p.reason))?;
+        let args = spec.argv.get(1..).unwrap_or_default();
         if let Some(t) = spec.timeout
             && !(t.is_finite() && t > 0.0)
         {
@@ -194,6 +177,58 @@ impl Objective for CommandObjective {
     }
 }
 
+/// Which key of the `[objective]` table a [`Preflight`] problem is about.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum PreflightKey {
+    Command,
+    Cwd,
+}
+
+/// Why a command cannot start, found without starting it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Preflight {
+    pub key: PreflightKey,
+    pub reason: String,
+}
+
+/// What can be known about a command before anything runs: the program (resolved as
+/// [`resolve_program`] does) and the working directory (`cwd` relative to the spec's folder,
+/// or that folder), both absolute. `spotlang check` and `spotlang run` call it before a run
+/// folder is made. An empty `spec_dir` is the current folder (`spec.toml` has the parent "").
+pub fn preflight(spec: &CommandSpec, spec_dir: &Path) -> Result<(PathBuf, PathBuf), Preflight> {
+    let problem = |key, reason| Preflight { key, reason };
+    let Some(argv0) = spec.argv.first() else {
+        return Err(problem(PreflightKey::Command, "`command` is empty".into()));
+    };
+    let spec_dir = if spec_dir.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        spec_dir
+    };
+    let path_var = spec
+        .env
+        .get("PATH")
+        .map(OsString::from)
+        .or_else(|| std::env::var_os("PATH"));
+    let program = resolve_program(argv0, spec_dir, path_var)
+        .map_err(|r| problem(PreflightKey::Command, r))?;
+    let cwd = absolute(&match &spec.cwd {
+        Some(c) => spec_dir.join(c),
+        None => spec_dir.to_path_buf(),
+    });
+    if !cwd.is_dir() {
+        return Err(problem(
+            PreflightKey::Cwd,
+            format!(
+                "working directory `{}` does not exist (`cwd` is relative to the spec file's \
+                 folder)",
+                cwd.display()
+            ),
+        ));
+    }
+    Ok((program, cwd))
+}
+
 /// Finds the program `argv0` names, as an absolute path, or says why it cannot be run.
 ///
 /// Public so that a static check (`spotlang check`) can report a missing program without
@@ -245,6 +280,11 @@ pub fn resolve_program(
 /// must not stay relative: the child changes into its working directory before the program is
 /// executed, and a relative path would then be looked up from there.
 fn absolute(p: &Path) -> PathBuf {
+    let p = if p.as_os_str().is_empty() {
+        Path::new(".")
+    } else {
+        p
+    };
     let p = std::path::absolute(p).unwrap_or_else(|_| p.to_path_buf());
     p.components()
         .filter(|c| !matches!(c, std::path::Component::CurDir))
