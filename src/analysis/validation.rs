@@ -62,25 +62,74 @@ fn slot(arms: &Arms, seed_start: u64, eval: usize) -> (&'static str, &[f64], u64
     }
 }
 
+/// What one validation session did, for the user to read.
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Session {
+    /// The configurations compared (`None` when the plan has no validation block).
+    pub arms: Option<Arms>,
+    /// Evaluations of an earlier tuned configuration, left aside because tuning went on and
+    /// found another best by mean (the default's evaluations are kept: same point, same seeds).
+    pub superseded: usize,
+    /// Failed evaluations of an earlier session, run again.
+    pub retried: usize,
+    /// Evaluations run in this session, and how many of them failed.
+    pub ran: usize,
+    pub failed: usize,
+    /// Evaluations of the validation in all (2 × replicates).
+    pub total: usize,
+}
+
 /// Runs (or resumes) the validation of `run_dir`; a plan without a validation block has
 /// nothing to validate.
+///
+/// A failed evaluation of an earlier session is run again (it may have failed for a reason
+/// since fixed, such as a program started from the wrong folder); the new record follows the
+/// old one in the journal and replaces it. When tuning went on after a validation and the best
+/// configuration by mean changed, the tuned arm's old records are superseded and its
+/// replicates run again for the new configuration.
 pub fn validate(
     plan: &Plan,
     run_dir: &Path,
     objective: &dyn Objective,
     jobs: usize,
-) -> Result<(), AnalysisError> {
+) -> Result<Session, AnalysisError> {
+    validate_with(plan, run_dir, objective, jobs, &mut |_, _, _| {})
+}
+
+/// [`validate`], calling `progress(done, total, failure)` after each evaluation of this
+/// session (`done` counts the journal's earlier ones too).
+pub fn validate_with(
+    plan: &Plan,
+    run_dir: &Path,
+    objective: &dyn Objective,
+    jobs: usize,
+    progress: &mut dyn FnMut(usize, usize, Option<&str>),
+) -> Result<Session, AnalysisError> {
     let Some(v) = &plan.validation else {
-        return Ok(());
+        return Ok(Session::default());
     };
     let path = run_dir.join("journal.jsonl");
     let records = journal::read(&path)?;
     let arms = arms(plan, &records)?;
-    let done: BTreeMap<usize, &Record> = records
-        .iter()
-        .filter(|r| r.phase == Phase::Validate)
-        .map(|r| (r.eval, r))
-        .collect();
+    let mut session = Session {
+        total: 2 * v.replicates,
+        ..Session::default()
+    };
+    // The last record of each evaluation counts (the journal is sorted stably by eval).
+    let mut done: BTreeMap<usize, &Record> = BTreeMap::new();
+    for r in records.iter().filter(|r| r.phase == Phase::Validate) {
+        let (config, x, seed) = slot(&arms, v.seed_start, r.eval);
+        if r.eval < 2 * v.replicates
+            && config == TUNED
+            && r.config.as_deref() == Some(TUNED)
+            && r.seed == seed
+            && r.x.as_slice() != x
+        {
+            session.superseded += 1;
+            continue;
+        }
+        done.insert(r.eval, r);
+    }
     for (&eval, r) in &done {
         let (config, x, seed) = slot(&arms, v.seed_start, eval);
         if eval >= 2 * v.replicates
@@ -99,6 +148,8 @@ pub fn validate(
             )));
         }
     }
+    session.retried = done.values().filter(|r| r.status == Status::Failed).count();
+    done.retain(|_, r| r.status == Status::Ok);
     let mut evals = Vec::new();
     let mut tasks = Vec::new();
     for eval in (0..2 * v.replicates).filter(|e| !done.contains_key(e)) {
@@ -109,11 +160,13 @@ pub fn validate(
         evals.push(eval);
         tasks.push(Task { params, seed });
     }
+    session.arms = Some(arms.clone());
     if tasks.is_empty() {
-        return Ok(());
+        return Ok(session);
     }
     let mut writer = journal::Writer::open(&path)?;
     let mut failure: Option<std::io::Error> = None;
+    let before = done.len();
     exec::evaluate_all(objective, &tasks, jobs, |i, outcome| {
         let eval = evals[i];
         let (config, x, seed) = slot(&arms, v.seed_start, eval);
@@ -136,7 +189,12 @@ pub fn validate(
             info,
         };
         match writer.append(&record) {
-            Ok(()) => true,
+            Ok(()) => {
+                session.ran += 1;
+                session.failed += usize::from(record.error.is_some());
+                progress(before + session.ran, session.total, record.error.as_deref());
+                true
+            }
             Err(e) => {
                 failure = Some(e);
                 false
@@ -145,7 +203,7 @@ pub fn validate(
     });
     match failure {
         Some(e) => Err(e.into()),
-        None => Ok(()),
+        None => Ok(session),
     }
 }
 
@@ -161,9 +219,23 @@ pub struct Samples {
 }
 
 impl Samples {
+    /// The samples of the validation of the current best configuration by mean: tuned
+    /// records of an earlier best (tuning went on after a validation) are left out, and of
+    /// an evaluation run more than once the last record counts.
     pub fn from_records(records: &[Record]) -> Samples {
         let mut s = Samples::default();
+        let current = best_by_mean(records).map(|b| b.x);
+        let mut last: BTreeMap<usize, &Record> = BTreeMap::new();
         for r in records.iter().filter(|r| r.phase == Phase::Validate) {
+            let stale = r.eval.is_multiple_of(2)
+                && current
+                    .as_ref()
+                    .is_some_and(|x| x.as_slice() != r.x.as_slice());
+            if !stale {
+                last.insert(r.eval, r);
+            }
+        }
+        for r in last.into_values() {
             let i = r.eval / 2;
             let (arm, done) = if r.eval.is_multiple_of(2) {
                 (&mut s.tuned, &mut s.tuned_done)

@@ -34,6 +34,16 @@ pub struct Summary {
     pub initial_evaluations: usize,
     pub deviations: Vec<String>,
     pub validation: Option<ValidationSummary>,
+    /// The search space as `spotlang plan` shows it (header row first); for the reports,
+    /// not for `summary.json` (the plan is in `plan.json`).
+    #[serde(skip)]
+    pub search_space: Vec<Vec<String>>,
+    /// Factor levels, fixed and relative variables, as text lines.
+    #[serde(skip)]
+    pub search_space_notes: String,
+    /// The controls with SPOT's defaults filled in, as text lines.
+    #[serde(skip)]
+    pub controls: String,
 }
 
 /// The best configuration by mean over its replicates (D7).
@@ -168,6 +178,16 @@ pub fn summarize(plan: &Plan, records: &[Record]) -> Summary {
         initial_evaluations: plan.budget.initial_evaluations,
         deviations: plan.deviations.clone(),
         validation,
+        search_space: crate::cli::plan::search_space_rows(plan),
+        search_space_notes: {
+            let full = crate::cli::plan::search_space(plan);
+            let table_lines = plan.dimensions.len() + 1;
+            full.lines()
+                .skip(table_lines)
+                .map(|l| format!("{l}\n"))
+                .collect()
+        },
+        controls: crate::cli::plan::controls(plan),
     }
 }
 
@@ -185,7 +205,9 @@ fn validation_summary(
             .find(|r| r.phase == Phase::Validate && r.config.as_deref() == Some(config))
             .map(|r| r.x.clone())
     };
-    let tuned_x = val_x(validation::TUNED).or_else(|| by_mean.map(|b| b.x.clone()));
+    let tuned_x = by_mean
+        .map(|b| b.x.clone())
+        .or_else(|| val_x(validation::TUNED));
     let rows = plan
         .dimensions
         .iter()
