@@ -262,6 +262,10 @@ pub(super) fn control(
     let model = model(cx, t, dim);
     let optimizer = optimizer(cx, t, dim);
     let imputation = imputation(cx, t, dim);
+    // Not in SPOT: how many failed evaluations in a row end a run early (0: never).
+    let stop_after_failures = opt(t.get("stop_after_failures"), None, |n| {
+        cx.count_or_zero("stop_after_failures", n, dim).map(Some)
+    });
 
     if let (Some(false), Some(r)) = (noise, replicates)
         && r > 1
@@ -303,6 +307,7 @@ pub(super) fn control(
         model: model?,
         optimizer: optimizer?,
         imputation: imputation?,
+        stop_after_failures: stop_after_failures?,
     })
 }
 

@@ -20,6 +20,7 @@ pub const CONTROL: &[&str] = &[
     "seed_fun",
     "max_time",
     "plots",
+    "stop_after_failures",
     "jobs",
     "batch",
     "design",

@@ -79,7 +79,8 @@ pub fn parse_params(schema: Option<&Schema>, args: &[String]) -> Result<Params, 
                 None if s.open => by_look(text),
                 None if s.vector.as_ref().is_some_and(|v| {
                     name.strip_prefix(v.prefix.as_str())
-                        .is_some_and(|i| i.parse::<usize>().is_ok())
+                        .and_then(|i| i.parse::<usize>().ok())
+                        .is_some_and(|i| i >= 1 && v.max.is_none_or(|m| i <= m))
                 }) =>
                 {
                     text.parse::<f64>()
@@ -87,7 +88,16 @@ pub fn parse_params(schema: Option<&Schema>, args: &[String]) -> Result<Params, 
                         .map_err(|_| format!("`{name}` takes a number, got `{text}`"))?
                 }
                 None => {
-                    let known: Vec<&str> = s.params.iter().map(|p| p.name.as_str()).collect();
+                    let mut known: Vec<String> = Vec::new();
+                    if let Some(v) = &s.vector {
+                        known.push(match v.max {
+                            Some(m) if m == v.min => format!("{p}1 … {p}{m}", p = v.prefix),
+                            Some(m) => format!("{p}1 … {p}k (k ≤ {m})", p = v.prefix),
+                            None => format!("{p}1 … {p}k", p = v.prefix),
+                        });
+                    }
+                    known.extend(s.params.iter().map(|p| p.name.clone()));
+                    let known: Vec<&str> = known.iter().map(String::as_str).collect();
                     let hint = known
                         .iter()
                         .map(|k| (strsim::jaro_winkler(k, name), *k))

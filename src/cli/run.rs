@@ -11,6 +11,9 @@
 //! `--jobs` is not: it never changes a result.
 
 use super::{EXIT_ERRORS, EXIT_OK, EXIT_USAGE};
+
+/// Exit code of a run stopped by Ctrl-C (128 + SIGINT, as shells report it).
+pub const EXIT_INTERRUPTED: u8 = 130;
 use crate::engine::{self, Options, progress};
 use crate::objective::{self, Context};
 use crate::plan::Plan;
@@ -81,12 +84,22 @@ pub fn execute(
     jobs: usize,
     progress: Box<dyn progress::Progress>,
 ) -> Result<engine::Outcome, RunError> {
+    let quiet = progress.is_quiet();
     let prepared = engine::run_dir::prepare(dir, plan, source).map_err(|e| match e {
         engine::RunDirError::Io { .. } => RunError::Usage(e.to_string()),
         _ => RunError::Failed(e.to_string()),
     })?;
     if prepared == engine::Prepared::Resumed {
         eprintln!("spotlang: resuming {}", dir.display());
+    }
+    if plan.experiment.command.is_some() {
+        // `spotlang validate DIR` resolves the program from here, whatever folder it runs in.
+        super::validate::write_origin(dir, spec_dir).map_err(|e| {
+            RunError::Usage(format!(
+                "{}: {e}",
+                dir.join(super::validate::ORIGIN_FILE).display()
+            ))
+        })?;
     }
     let ctx = Context {
         spec_dir: spec_dir.to_path_buf(),
@@ -99,30 +112,85 @@ pub fn execute(
         stop_after: None,
         progress,
     };
-    let outcome = engine::tune(plan, dir, objective.as_ref(), opts).map_err(|e| match e {
-        engine::EngineError::Journal { .. } => RunError::Usage(e.to_string()),
-        _ => RunError::Failed(e.to_string()),
-    })?;
-    // A failed validation still gets the report of the tuning it follows.
-    let validation = match plan.validation {
-        Some(_) => crate::analysis::validate(plan, dir, objective.as_ref(), jobs)
-            .map_err(|e| RunError::Failed(format!("validation: {e}"))),
-        None => Ok(()),
+    let outcome = match engine::tune(plan, dir, objective.as_ref(), opts) {
+        Ok(o) => o,
+        Err(e @ engine::EngineError::Journal { .. }) => return Err(RunError::Usage(e.to_string())),
+        Err(e @ engine::EngineError::Failing { .. }) => {
+            // What was journalled is still worth a report (every failure with its reason).
+            let _ = crate::report::write_all(dir);
+            return Err(RunError::Failed(e.to_string()));
+        }
+        Err(e) => return Err(RunError::Failed(e.to_string())),
     };
+    // An interrupted tuning is not validated: its best is not the run's result yet.
+    let validation = match (&plan.validation, outcome.termination) {
+        (Some(_), Some(_)) => {
+            let mut show = super::validate::progress_printer(quiet);
+            crate::analysis::validation::validate_with(
+                plan,
+                dir,
+                objective.as_ref(),
+                jobs,
+                &mut show,
+            )
+            .map_err(|e| RunError::Failed(format!("validation: {e}")))
+            .and_then(|s| match s.failed {
+                0 => Ok(()),
+                n => Err(RunError::Failed(format!(
+                    "validation: {n} of {} evaluations failed (reasons in results.csv); \
+                     `spotlang validate {}` runs them again",
+                    s.ran,
+                    dir.display()
+                ))),
+            })
+        }
+        _ => Ok(()),
+    };
+    // A failed validation still gets the report of the tuning it follows.
     crate::report::write_all(dir).map_err(|e| RunError::Failed(format!("report: {e}")))?;
     validation?;
     Ok(outcome)
 }
 
-/// The tuned variables of a tuning-scale point, natural scale, as `name = value` pairs.
-fn natural(plan: &Plan, x: &[f64]) -> String {
-    plan.dimensions
-        .iter()
-        .zip(x)
-        .map(|(d, v)| format!("{} = {}", d.name, d.decode(*v)))
-        .collect::<Vec<_>>()
-        .join(", ")
+/// A value for reading: numbers to six significant digits (full precision stays in the
+/// journal, `results.csv` and `summary.json`).
+pub fn short_value(v: &crate::value::Value) -> String {
+    match v {
+        crate::value::Value::Num(x) => short(*x),
+        other => other.to_string(),
+    }
 }
+
+pub use crate::engine::progress::short;
+
+use super::validate::natural;
+
+/// Ctrl-C: the first asks the run to stop after the running evaluations (the state then says
+/// `interrupted`), the second stops at once.
+#[cfg(unix)]
+fn catch_interrupt() {
+    extern "C" fn on_sigint(_: libc::c_int) {
+        if progress::interrupted() {
+            // SAFETY: `_exit` is async-signal-safe.
+            unsafe { libc::_exit(130) };
+        }
+        progress::interrupt();
+        let msg = b"\nspotlang: interrupted; finishing the running evaluations (Ctrl-C again to stop at once)\n";
+        // SAFETY: `write` is async-signal-safe; the buffer is a static byte string.
+        unsafe {
+            libc::write(2, msg.as_ptr().cast(), msg.len());
+        }
+    }
+    let handler: extern "C" fn(libc::c_int) = on_sigint;
+    // SAFETY: installs a handler that only touches an atomic and calls async-signal-safe
+    // functions.
+    unsafe {
+        libc::signal(libc::SIGINT, handler as libc::sighandler_t);
+    }
+}
+
+#[cfg(not(unix))]
+fn catch_interrupt() {}
 
 /// The default run folder of an experiment: `runs/<name>`, with path separators and other
 /// characters that do not belong in a folder name replaced.
@@ -170,11 +238,14 @@ pub fn run(args: Args) -> ExitCode {
         Some("spot") => "spot",
         _ => "toml",
     };
-    let spec_dir = args
-        .spec
-        .parent()
-        .map(Path::to_path_buf)
-        .unwrap_or_default();
+    let spec_dir = super::check::spec_folder(&args.spec);
+    // A program that cannot start is refused before any run folder is made.
+    if let Some(rendered) = super::check::render_command_problem(&plan, &args.spec, &loaded.source)
+    {
+        eprint!("{rendered}");
+        return ExitCode::from(EXIT_ERRORS);
+    }
+    catch_interrupt();
     let progress: Box<dyn progress::Progress> = if args.quiet {
         Box::new(progress::Quiet)
     } else {
@@ -188,12 +259,24 @@ pub fn run(args: Args) -> ExitCode {
         jobs,
         progress,
     ) {
+        Ok(out) if out.termination.is_none() => {
+            eprintln!(
+                "spotlang run: interrupted after {} of {} evaluations; {} says `interrupted`. \
+                 Resume with: spotlang run {} --out {}",
+                out.evaluations,
+                plan.control.fun_evals,
+                dir.join(engine::run_dir::STATE_FILE).display(),
+                args.spec.display(),
+                dir.display()
+            );
+            ExitCode::from(EXIT_INTERRUPTED)
+        }
         Ok(out) => {
             let reason = out
                 .termination
                 .map_or("interrupted", engine::Termination::describe);
-            // The report ends the run the way a reader wants it: tuning result, Tables 11.2
-            // and 11.3, deviations. It is written by `report::write_all` just before.
+            // One summary: the report (tuning result, validation tables, deviations; written
+            // by `report::write_all` just before), then where it is and how tuning ended.
             if let Ok(text) = std::fs::read_to_string(dir.join("report.txt")) {
                 println!("{}", text.trim_end());
                 println!();
@@ -203,23 +286,11 @@ pub fn run(args: Args) -> ExitCode {
                 "evaluations: {} ({} iterations, {reason})",
                 out.evaluations, out.iterations
             );
-            if let Some((x, y)) = &out.best {
-                println!("best evaluation: y = {y} at {}", natural(&plan, x));
-            }
-            if let Some(b) = &out.best_mean {
-                println!(
-                    "best by mean: {} (n = {}, sd = {}) at {}",
-                    b.mean,
-                    b.n,
-                    b.sd,
-                    natural(&plan, &b.x)
-                );
-            }
             for e in &out.escapes {
                 println!(
                     "basin set aside after {} evaluations (model.escape): best {} at {}",
                     e.evaluations,
-                    e.best,
+                    short(e.best),
                     natural(&plan, e.zone.center())
                 );
             }

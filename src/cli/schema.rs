@@ -81,6 +81,7 @@ pub fn json_schema() -> Value {
                 "plots": { "type": "boolean" },
                 "jobs": count(),
                 "batch": count(),
+                "stop_after_failures": count_or_zero(),
                 "design": { "anyOf": [ { "enum": ["lhd", "uniform"] }, object(json!({
                     "type": { "enum": ["lhd", "uniform"] },
                     "size": count(), "replicates": count(), "retries": count(),

@@ -99,7 +99,16 @@ pub enum EngineError {
          written by a different spotlang version or edited by hand; use a new --out folder"
     )]
     Mismatch { eval: usize, what: String },
+    /// `control.stop_after_failures` evaluations in a row failed in this session.
+    #[error(
+        "stopped: the last {count} evaluations all failed (control.stop_after_failures), the \
+         last one with: {reason}. Fix the objective, then start again in a new --out folder"
+    )]
+    Failing { count: usize, reason: String },
 }
+
+/// `control.stop_after_failures` when a spec does not set it.
+pub const DEFAULT_STOP_AFTER_FAILURES: usize = 5;
 
 /// The rows of one batch, in evaluation order.
 struct Row {
@@ -118,6 +127,14 @@ struct Session<'a> {
     archive: Archive,
     replayed: usize,
     fresh: usize,
+    /// Evaluations of the running batch finished so far (replayed ones included).
+    batch_done: usize,
+    /// The best successful value seen, replayed or run (the archive lags a batch behind).
+    best_seen: Option<f64>,
+    /// Failed evaluations in a row run in this session, and the last reason.
+    streak: usize,
+    last_reason: String,
+    failing: bool,
 }
 
 impl Session<'_> {
@@ -126,7 +143,14 @@ impl Session<'_> {
             done: self.archive.len(),
             budget: self.plan.control.fun_evals,
             iteration,
-            best: self.archive.best_single().map(|(_, y)| y),
+            best: self.best_seen,
+            replayed: self.replayed,
+        }
+    }
+
+    fn see(&mut self, y: Option<f64>) {
+        if let Some(v) = y.filter(|v| v.is_finite()) {
+            self.best_seen = Some(self.best_seen.map_or(v, |b| b.min(v)));
         }
     }
 
@@ -154,6 +178,7 @@ impl Session<'_> {
     fn run_batch(&mut self, points: Vec<Vec<f64>>, iteration: usize) -> Result<bool, EngineError> {
         let rows = self.rows(points);
         let base = self.archive.len();
+        self.batch_done = 0;
         let mut results: Vec<Option<Option<f64>>> = vec![None; rows.len()];
         let mut tasks: Vec<(usize, Task)> = Vec::new();
         let mut broken: Vec<(usize, Params, String)> = Vec::new();
@@ -176,11 +201,14 @@ impl Session<'_> {
                         ),
                     });
                 }
-                results[i] = Some(match rec.status {
+                let y = match rec.status {
                     Status::Ok => rec.y,
                     Status::Failed => None,
-                });
+                };
+                results[i] = Some(y);
                 self.replayed += 1;
+                self.batch_done += 1;
+                self.see(y);
                 continue;
             }
             match self.plan.params(&row.x, None) {
@@ -243,7 +271,9 @@ impl Session<'_> {
     }
 
     fn stop_reached(&self) -> bool {
-        self.opts.stop_after.is_some_and(|n| self.fresh >= n)
+        self.failing
+            || progress::interrupted()
+            || self.opts.stop_after.is_some_and(|n| self.fresh >= n)
     }
 
     /// Journals one finished evaluation (flushed before anything else happens) and returns
@@ -281,13 +311,25 @@ impl Session<'_> {
                 source,
             })?;
         self.fresh += 1;
+        self.batch_done += 1;
         // The archive holds the value as it reads back from the journal, so a replay sees
         // bit for bit what this session saw.
         let y = y.map(roundtrip);
+        self.see(y);
         let mut u = self.update(iteration);
-        u.done += 1;
-        if let Some(v) = y {
-            u.best = Some(u.best.map_or(v, |b| b.min(v)));
+        u.done += self.batch_done;
+        if let Some(reason) = &rec.error {
+            self.opts.progress.failure(&u, eval, reason);
+            self.streak += 1;
+            self.last_reason.clone_from(reason);
+            let limit = self
+                .plan
+                .control
+                .stop_after_failures
+                .unwrap_or(DEFAULT_STOP_AFTER_FAILURES);
+            self.failing |= limit > 0 && self.streak >= limit;
+        } else {
+            self.streak = 0;
         }
         self.opts.progress.evaluation(&u);
         Ok(y)
@@ -383,6 +425,11 @@ pub fn tune(
         archive: Archive::default(),
         replayed: 0,
         fresh: 0,
+        batch_done: 0,
+        best_seen: None,
+        streak: 0,
+        last_reason: String::new(),
+        failing: false,
     };
     let c = &plan.control;
     let mut rng = ChaCha8Rng::seed_from_u64(c.seed_spot);
@@ -476,9 +523,22 @@ pub fn tune(
         iterations,
         sequential_seconds,
     )?;
-    let last = s.update(iterations);
-    let reason = termination.map_or("interrupted", Termination::describe);
+    let mut last = s.update(iterations);
+    if termination.is_none() {
+        last.done += s.batch_done;
+    }
+    let reason = match termination {
+        Some(t) => t.describe(),
+        None if s.failing => "stopped after failures",
+        None => "interrupted",
+    };
     s.opts.progress.finish(&last, reason);
+    if s.failing {
+        return Err(EngineError::Failing {
+            count: s.streak,
+            reason: s.last_reason,
+        });
+    }
     let best = s
         .archive
         .best_single()

@@ -102,6 +102,23 @@ pub fn differences(old: &serde_json::Value, new: &serde_json::Value) -> Vec<Stri
     out
 }
 
+/// The differences the user made in the spec first, then those derived from them (the
+/// budget breakdown, the validation seeds, the deviation texts), marked as such.
+fn user_first(diffs: Vec<String>) -> Vec<String> {
+    let derived = |d: &str| {
+        ["budget.", "deviations", "validation.seed_start", "version"]
+            .iter()
+            .any(|p| d.starts_with(p))
+    };
+    let (user, rest): (Vec<String>, Vec<String>) = diffs.into_iter().partition(|d| !derived(d));
+    user.into_iter()
+        .chain(
+            rest.into_iter()
+                .map(|d| format!("{d} (follows from the above)")),
+        )
+        .collect()
+}
+
 /// What [`prepare`] found.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Prepared {
@@ -126,7 +143,7 @@ pub fn prepare(
                     path: plan_path.clone(),
                     reason: format!("not a plan: {e}"),
                 })?;
-            let diffs = differences(&comparable_json(old), &comparable(plan));
+            let diffs = user_first(differences(&comparable_json(old), &comparable(plan)));
             if !diffs.is_empty() {
                 return Err(RunDirError::Changed {
                     dir: dir.to_path_buf(),

@@ -131,6 +131,10 @@ pub struct Control {
     pub model: ModelControl,
     pub optimizer: OptimizerControl,
     pub imputation: Imputation,
+    /// Failed evaluations in a row after which a run stops (0: never); `None`: the engine's
+    /// default, `engine::DEFAULT_STOP_AFTER_FAILURES`. Left out of the JSON when not set.
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub stop_after_failures: Option<usize>,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
