@@ -141,8 +141,8 @@ fn every_file_table_and_plot_of_a_validated_run() {
 
     let text = read(d, "report.txt");
     for needle in [
-        "Table 11.2",
-        "Table 11.3",
+        "Default and tuned configuration",
+        "tuned (candidate), paired z test",
         "Best configuration by mean",
         "severity",
     ] {
@@ -221,7 +221,10 @@ fn every_file_table_and_plot_of_a_validated_run() {
         "self-contained"
     );
     assert!(!html.contains("<script") && !html.contains("<link"));
-    assert!(html.contains("Table 11.2") && html.contains("Table 11.3"));
+    assert!(
+        html.contains("Default and tuned configuration")
+            && html.contains("tuned (candidate), paired z test")
+    );
     assert_well_formed_xml(html.trim_start_matches("<!DOCTYPE html>"), "report.html");
 }
 
@@ -237,7 +240,9 @@ fn a_run_without_validation_has_no_validation_tables_or_plots() {
         serde_json::from_str(&read(d, "summary.json")).expect("parses");
     assert!(summary["validation"].is_null());
     let text = read(d, "report.txt");
-    assert!(!text.contains("Table 11.3") && text.contains("No validation block"));
+    assert!(
+        !text.contains("tuned (candidate), paired z test") && text.contains("No validation block")
+    );
     let html = read(d, "report.html");
     assert_eq!(count(&html, "<svg"), 2);
 }
@@ -384,7 +389,8 @@ fn spotlang_run_with_validation_produces_every_table_and_plot() {
     assert!(val.iter().all(|r| r.seed > max_tune_seed));
     let text = read(&out, "report.txt");
     assert!(
-        text.contains("Table 11.2") && text.contains("Table 11.3"),
+        text.contains("Default and tuned configuration")
+            && text.contains("tuned (candidate), paired z test"),
         "{text}"
     );
 
@@ -396,7 +402,7 @@ fn spotlang_run_with_validation_produces_every_table_and_plot() {
     assert!(r.status.success(), "{}", String::from_utf8_lossy(&r.stderr));
     assert_eq!(read(&out, "summary.json"), before);
     assert_eq!(read(&out, "report.html"), html_before);
-    assert!(String::from_utf8_lossy(&r.stdout).contains("Table 11.3"));
+    assert!(String::from_utf8_lossy(&r.stdout).contains("tuned (candidate), paired z test"));
 
     // Cut the validation in the middle; `spotlang validate` finishes it identically.
     let lines: Vec<String> = read(&out, "journal.jsonl")
@@ -580,7 +586,8 @@ fn committed_branin_spec_produces_every_table_and_plot() {
     assert!((0.397887..0.45).contains(&best), "best_y = {best}");
     let text = read(&out, "report.txt");
     assert!(
-        text.contains("Table 11.2") && text.contains("Table 11.3"),
+        text.contains("Default and tuned configuration")
+            && text.contains("tuned (candidate), paired z test"),
         "{text}"
     );
 }
@@ -601,4 +608,123 @@ fn committed_ch11_report_is_redrawn_identically() {
         let b = std::fs::read(tmp.path().join(f)).expect("redrawn file");
         assert!(a == b, "docs/ch11/{f} differs from its redraw");
     }
+}
+
+/// A diverged training may answer `sys.float_info.max`: the report of such a journal must
+/// still be drawn, and quickly (it used to loop for ever on the progress plot's axis).
+#[test]
+fn huge_values_are_plotted_in_bounded_time() {
+    for huge in [3e307, f64::MAX, -f64::MAX] {
+        let plan = run_folder::plan(true);
+        let mut records = run_folder::tune_records(&plan);
+        records[2].y = Some(huge);
+        records[5].y = Some(huge / 2.0);
+        let dir = tempfile::tempdir().expect("tempdir");
+        run_folder::write(dir.path(), &plan, &records);
+        let path = dir.path().to_path_buf();
+        let (tx, rx) = std::sync::mpsc::channel();
+        std::thread::spawn(move || {
+            let _ = tx.send(write_all(&path).map_err(|e| e.to_string()));
+        });
+        let done = rx
+            .recv_timeout(std::time::Duration::from_secs(60))
+            .unwrap_or_else(|_| panic!("the report of a journal with y = {huge:e} hangs"));
+        done.expect("report written");
+        let svg = read(dir.path(), "plots/progress.svg");
+        assert_well_formed_xml(&svg, "progress.svg");
+        assert!(!svg.contains("NaN") && !svg.contains("inf"), "{huge:e}");
+    }
+}
+
+/// The report holds the search space (names, types, bounds in both scales, transforms,
+/// defaults) and the controls; the verdict box is green only when the tuned configuration won.
+#[test]
+fn report_has_search_space_controls_and_an_honest_verdict() {
+    let dir = folder(true);
+    let d = dir.path();
+    let text = read(d, "report.txt");
+    let html = read(d, "report.html");
+    for doc in [&text, &html] {
+        assert!(
+            doc.contains("Search space (bounds in the tuning scale"),
+            "{doc}"
+        );
+        for needle in [
+            "natural lower",
+            "natural upper",
+            "transform",
+            "10^x",
+            "1-10^x",
+        ] {
+            assert!(doc.contains(needle), "search space lacks {needle}");
+        }
+        assert!(doc.contains("Controls"), "controls missing");
+        assert!(doc.contains("fun_evals 12"), "controls missing fun_evals");
+        assert!(
+            !doc.contains("Table 11."),
+            "no book table numbers in titles"
+        );
+    }
+    // The search space row of gamma: tuning bounds and their natural images.
+    let line = text
+        .lines()
+        .find(|l| l.contains("gamma") && l.contains("1-10^x"))
+        .expect("gamma row");
+    assert!(line.contains("0.99"), "{line}");
+    // The tuned configuration won here: the green box.
+    assert!(
+        html.contains("class=\"statement better\""),
+        "verdict colour"
+    );
+
+    // Swap the arms' values: the tuned configuration now loses, and the box is not green.
+    let journal = d.join("journal.jsonl");
+    let text = std::fs::read_to_string(&journal).expect("journal");
+    let mut recs: Vec<serde_json::Value> = text
+        .lines()
+        .map(|l| serde_json::from_str(l).expect("json"))
+        .collect();
+    let val: Vec<usize> = (0..recs.len())
+        .filter(|&i| recs[i]["phase"] == "validate")
+        .collect();
+    for pair in val.chunks(2) {
+        if let [a, b] = pair {
+            let ya = recs[*a]["y"].clone();
+            recs[*a]["y"] = recs[*b]["y"].clone();
+            recs[*b]["y"] = ya;
+        }
+    }
+    let lines: Vec<String> = recs.iter().map(|r| r.to_string()).collect();
+    std::fs::write(&journal, lines.join("\n") + "\n").expect("write");
+    write_all(d).expect("report");
+    let html = read(d, "report.html");
+    assert!(
+        html.contains("class=\"statement worse\""),
+        "tuned lost: red box"
+    );
+    assert!(!html.contains("class=\"statement better\""));
+
+    // Every pair differing by the same amount (s_d = 0): a sentence instead of a sample size.
+    for pair in val.chunks(2) {
+        if let [a, b] = pair {
+            recs[*a]["y"] = serde_json::json!(1.0);
+            recs[*b]["y"] = serde_json::json!(3.0);
+        }
+    }
+    let lines: Vec<String> = recs.iter().map(|r| r.to_string()).collect();
+    std::fs::write(&journal, lines.join("\n") + "\n").expect("write");
+    write_all(d).expect("report");
+    let text = read(d, "report.txt");
+    assert!(text.contains("s_d = 0"), "{text}");
+    assert!(
+        text.contains("power and sample size are not defined"),
+        "{text}"
+    );
+    assert!(!text.contains("0 per configuration"), "{text}");
+    let severity = read(d, "plots/severity.svg");
+    assert_eq!(
+        count(&severity, "Severity analysis"),
+        1,
+        "one title in the degenerate severity plot"
+    );
 }

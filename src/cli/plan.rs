@@ -83,32 +83,9 @@ fn table(rows: &[Vec<String>]) -> String {
     out
 }
 
-/// The text form of a plan.
-pub fn to_text(p: &Plan) -> String {
-    let mut out = String::new();
-    let _ = writeln!(
-        out,
-        "experiment {} (objective {})",
-        p.experiment.name, p.experiment.objective
-    );
-    if let Some(c) = &p.experiment.command {
-        let _ = writeln!(
-            out,
-            "  command: {}  (mode {}, timeout {})",
-            c.argv.join(" "),
-            match c.mode {
-                crate::plan::CommandMode::Worker => "worker",
-                crate::plan::CommandMode::PerEval => "per-eval",
-            },
-            c.timeout
-                .map_or("none".to_string(), |t| format!("{} s", fmt_num(t)))
-        );
-    }
-    let _ = writeln!(
-        out,
-        "\nsearch space ({} tuned variables; bounds: tuning scale, then natural scale)",
-        p.dim()
-    );
+/// The search-space table (the book's Table 11.1): header, then one row per tuned variable,
+/// bounds in the tuning and in the natural scale.
+pub fn search_space_rows(p: &Plan) -> Vec<Vec<String>> {
     let mut rows = vec![vec![
         "#".into(),
         "name".into(),
@@ -147,7 +124,12 @@ pub fn to_text(p: &Plan) -> String {
             nu,
         ]);
     }
-    out.push_str(&table(&rows));
+    rows
+}
+
+/// The search space as text: the table, factor levels, fixed and relative variables.
+pub fn search_space(p: &Plan) -> String {
+    let mut out = table(&search_space_rows(p));
     for d in p
         .dimensions
         .iter()
@@ -164,7 +146,7 @@ pub fn to_text(p: &Plan) -> String {
     if p.experiment.objective == crate::objective::pendulum::NAME {
         let _ = writeln!(
             out,
-            "  note: the book's Table 11.1 is not available here; the bounds of num_hidden, critic_lr\n  and gamma follow DESIGN.md, those of actor_lr and tau are spotlang's choice (the\n  book's tuned 0.00074 and 0.01481 lie inside [-5, -1] and [-4, -1] in log10)."
+            "  note: the book's Table 11.1 is not available here; the bounds of num_hidden, critic_lr\n  and gamma are the chapter experiment's, those of actor_lr and tau are spotlang's choice (the\n  book's tuned 0.00074 and 0.01481 lie inside [-5, -1] and [-4, -1] in log10)."
         );
     }
     if !p.fixed.is_empty() {
@@ -185,8 +167,13 @@ pub fn to_text(p: &Plan) -> String {
             );
         }
     }
+    out
+}
+
+/// The controls with SPOT's defaults filled in, one indented line per group.
+pub fn controls(p: &Plan) -> String {
+    let mut out = String::new();
     let c = &p.control;
-    let _ = writeln!(out, "\ncontrol");
     let _ = writeln!(
         out,
         "  fun_evals {}  noise {}  replicates {}  seed_spot {}  seed_fun {}",
@@ -202,6 +189,9 @@ pub fn to_text(p: &Plan) -> String {
             .map_or("from the command line".into(), |j| j.to_string()),
         c.plots
     );
+    if let Some(n) = c.stop_after_failures {
+        let _ = writeln!(out, "  stop_after_failures {n}");
+    }
     let _ = writeln!(
         out,
         "  design {}: size {}, replicates {}, retries {}, include_defaults {}",
@@ -264,6 +254,38 @@ pub fn to_text(p: &Plan) -> String {
         format!("{:?}", c.imputation.method).to_lowercase(),
         fmt_num(c.imputation.penalty)
     );
+    out
+}
+
+/// The text form of a plan.
+pub fn to_text(p: &Plan) -> String {
+    let mut out = String::new();
+    let _ = writeln!(
+        out,
+        "experiment {} (objective {})",
+        p.experiment.name, p.experiment.objective
+    );
+    if let Some(c) = &p.experiment.command {
+        let _ = writeln!(
+            out,
+            "  command: {}  (mode {}, timeout {})",
+            c.argv.join(" "),
+            match c.mode {
+                crate::plan::CommandMode::Worker => "worker",
+                crate::plan::CommandMode::PerEval => "per-eval",
+            },
+            c.timeout
+                .map_or("none".to_string(), |t| format!("{} s", fmt_num(t)))
+        );
+    }
+    let _ = writeln!(
+        out,
+        "\nsearch space ({} tuned variables; bounds: tuning scale, then natural scale)",
+        p.dim()
+    );
+    out.push_str(&search_space(p));
+    let _ = writeln!(out, "\ncontrol");
+    out.push_str(&controls(p));
     let b = &p.budget;
     let _ = writeln!(out, "\nbudget");
     let _ = writeln!(

@@ -2,7 +2,9 @@
 //! network) with the tuning result and the book's Tables 11.2 and 11.3.
 
 use super::summary::Summary;
-use super::tables::{table_11_2_rows, table_11_3_rows};
+use super::tables::{
+    TITLE_CONFIGS, TITLE_SPACE, TITLE_STATS, degenerate_note, table_11_2_rows, table_11_3_rows,
+};
 use crate::analysis::stats::fmt_g;
 use crate::value::{Params, Value};
 
@@ -54,7 +56,21 @@ h1{font-size:1.6em}h2{margin-top:1.8em;border-bottom:1px solid #ddd;padding-bott
 table{border-collapse:collapse;margin:.6em 0}td,th{border:1px solid #ccc;padding:.25em .7em;\
 text-align:left}th{background:#f3f3f3}tr:nth-child(even) td{background:#fafafa}\
 figure{margin:1.2em 0}figcaption{color:#555;font-size:.92em}svg{max-width:100%;height:auto}\
-.note{color:#555}.statement{background:#eef6ee;border-left:4px solid #2ca02c;padding:.5em 1em}";
+.note{color:#555}.statement{background:#f3f3f3;border-left:4px solid #888;padding:.5em 1em}\
+.statement.better{background:#eef6ee;border-left-color:#2ca02c}\
+.statement.worse{background:#fbeeee;border-left-color:#d62728}pre{font-size:.9em}";
+
+/// The colour of the verdict box: green only where the test found the tuned configuration
+/// better, red where it did worse on average, grey otherwise.
+pub fn verdict_class(c: &crate::analysis::stats::Comparison) -> &'static str {
+    if c.decision.rejected() && c.mean_diff > 0.0 {
+        "better"
+    } else if c.mean_diff < 0.0 {
+        "worse"
+    } else {
+        "even"
+    }
+}
 
 /// The page. `plots` are (file name, caption, SVG text) in display order.
 pub fn report_html(s: &Summary, plots: &[(&str, String, String)]) -> String {
@@ -78,6 +94,14 @@ pub fn report_html(s: &Summary, plots: &[(&str, String, String)]) -> String {
         s.seed_spot,
         s.seed_fun
     ));
+    b.push_str(&format!("<h2>{TITLE_SPACE}</h2>\n"));
+    b.push_str(&table(&s.search_space));
+    if !s.search_space_notes.trim().is_empty() {
+        b.push_str(&format!(
+            "<pre>{}</pre>\n",
+            escape(s.search_space_notes.trim_end())
+        ));
+    }
     b.push_str("<h2>Tuning result</h2>\n");
     match (&s.best_single, &s.best_x) {
         (Some(best), Some(x)) => {
@@ -140,19 +164,25 @@ pub fn report_html(s: &Summary, plots: &[(&str, String, String)]) -> String {
                     " <strong>The validation is incomplete.</strong>"
                 }
             ));
-            b.push_str("<h3>Table 11.2: default and tuned configuration</h3>\n");
+            b.push_str(&format!("<h3>{TITLE_CONFIGS}</h3>\n"));
             b.push_str(&table(&table_11_2_rows(v)));
-            b.push_str("<h3>Table 11.3: default (baseline) vs. tuned (candidate)</h3>\n");
+            b.push_str(&format!("<h3>{TITLE_STATS}</h3>\n"));
             match (table_11_3_rows(v), &v.table_11_3) {
                 (Some(rows), Some(t)) => {
                     b.push_str(&table(&rows));
                     b.push_str(&format!(
-                        "<p class=\"statement\">{}</p>\n<p class=\"note\">Paired one-sided z \
-                         test of H0: μ ≤ 0 on d<sub>i</sub> = default<sub>i</sub> − \
-                         tuned<sub>i</sub> (smaller is better, so μ &gt; 0 means the tuned \
-                         configuration is better).</p>\n",
+                        "<p class=\"statement {}\">{}</p>\n",
+                        verdict_class(&t.comparison),
                         escape(&t.severity_statement)
                     ));
+                    if let Some(note) = degenerate_note(v) {
+                        b.push_str(&format!("<p class=\"statement\">{}</p>\n", escape(&note)));
+                    }
+                    b.push_str(
+                        "<p class=\"note\">Paired one-sided z test of H0: μ ≤ 0 on \
+                         d<sub>i</sub> = default<sub>i</sub> − tuned<sub>i</sub> (smaller is \
+                         better, so μ &gt; 0 means the tuned configuration is better).</p>\n",
+                    );
                 }
                 _ => b.push_str(&format!(
                     "<p class=\"note\">{}</p>\n",
@@ -172,6 +202,10 @@ pub fn report_html(s: &Summary, plots: &[(&str, String, String)]) -> String {
             escape(name)
         ));
     }
+    b.push_str(&format!(
+        "<h2>Controls</h2>\n<p class=\"note\">SPOT's defaults filled in.</p>\n<pre>{}</pre>\n",
+        escape(s.controls.trim_end())
+    ));
     if !s.deviations.is_empty() {
         b.push_str("<h2>Deviations from R's SPOT</h2>\n<ul>\n");
         for d in &s.deviations {

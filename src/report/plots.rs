@@ -12,7 +12,9 @@ use crate::analysis::validation::Samples;
 use crate::plan::{Dimension, Plan, VarType};
 use crate::transform::Transform;
 use plotters::coord::Shift;
-use plotters::coord::ranged1d::{AsRangedCoord, ValueFormatter};
+use plotters::coord::ranged1d::{
+    AsRangedCoord, DefaultFormatting, KeyPointHint, Ranged, ValueFormatter,
+};
 use plotters::element::DashedPathElement;
 use plotters::prelude::*;
 use plotters::style::text_anchor::{HPos, Pos, VPos};
@@ -23,6 +25,11 @@ type DrawResult = Result<(), Box<dyn std::error::Error>>;
 
 const FONT: &str = "sans-serif";
 const GRID: RGBColor = RGBColor(225, 225, 225);
+/// Minor grid lines: a shade lighter than the major ones, so they guide without competing.
+const MINOR: RGBColor = RGBColor(242, 242, 242);
+/// Values beyond this are drawn at it: an axis over [-1e308, 1e308] has no usable ticks (and
+/// plotters' log axis never finishes choosing them).
+const PLOT_LIMIT: f64 = 1e300;
 const POINT: RGBColor = RGBColor(31, 119, 180);
 const BEST: RGBColor = RGBColor(214, 39, 40);
 const FAIL: RGBColor = RGBColor(200, 0, 0);
@@ -119,6 +126,7 @@ fn padded(lo: f64, hi: f64, frac: f64) -> (f64, f64) {
     if !(lo.is_finite() && hi.is_finite()) {
         return (0.0, 1.0);
     }
+    let (lo, hi) = (lo.max(-PLOT_LIMIT), hi.min(PLOT_LIMIT));
     let span = hi - lo;
     let pad = if span > 0.0 {
         span * frac
@@ -140,7 +148,15 @@ pub struct Step {
 /// Every evaluation and the best-so-far against the evaluation count, the initial design
 /// shaded, failures as red crosses along the top.
 pub fn progress(steps: &[Step], initial: usize, title: &str) -> Result<String, ReportError> {
-    render(900, 520, |root| {
+    let steps: Vec<Step> = steps
+        .iter()
+        .map(|s| Step {
+            k: s.k,
+            y: s.y.map(|y| y.clamp(-PLOT_LIMIT, PLOT_LIMIT)),
+        })
+        .collect();
+    let steps = steps.as_slice();
+    render(900 + LEGEND_WIDTH as u32, 520, |root| {
         let ok: Vec<f64> = steps.iter().filter_map(|s| s.y).collect();
         if ok.is_empty() {
             return message(
@@ -157,13 +173,143 @@ pub fn progress(steps: &[Step], initial: usize, title: &str) -> Result<String, R
         let x = -0.0..n + 1.0;
         let (lo, hi) = min_max(&ok);
         if wants_log(&ok) {
-            let y = (lo / 1.6..hi * 1.6).log_scale();
+            let (a, b) = (lo / 1.6, hi * 1.6);
+            let (bold, light) = log_ticks(a, b);
+            let y = ticked((a..b).log_scale(), bold, light);
             progress_chart(root, steps, initial, title, x, y, true)
         } else {
             let (a, b) = padded(lo, hi, 0.08);
             progress_chart(root, steps, initial, title, x, a..b, false)
         }
     })
+}
+
+/// An axis with the ticks chosen here: plotters labels too few on a log axis, and would draw
+/// ticks above a panel's head room that have no label.
+struct Ticked<R: Ranged<ValueType = f64>> {
+    inner: R,
+    bold: Vec<f64>,
+    light: Vec<f64>,
+}
+
+impl<R: Ranged<ValueType = f64>> Ranged for Ticked<R> {
+    type FormatOption = DefaultFormatting;
+    type ValueType = f64;
+
+    fn map(&self, value: &f64, limit: (i32, i32)) -> i32 {
+        self.inner.map(value, limit)
+    }
+
+    fn key_points<H: KeyPointHint>(&self, hint: H) -> Vec<f64> {
+        if hint.weight().allow_light_points() {
+            self.light.clone()
+        } else {
+            self.bold.clone()
+        }
+    }
+
+    fn range(&self) -> std::ops::Range<f64> {
+        self.inner.range()
+    }
+
+    fn axis_pixel_range(&self, limit: (i32, i32)) -> std::ops::Range<i32> {
+        self.inner.axis_pixel_range(limit)
+    }
+}
+
+fn ticked<R>(range: R, bold: Vec<f64>, light: Vec<f64>) -> Ticked<R::CoordDescType>
+where
+    R: AsRangedCoord<Value = f64>,
+    R::CoordDescType: Ranged<ValueType = f64>,
+{
+    Ticked {
+        inner: range.into(),
+        bold,
+        light,
+    }
+}
+
+/// Width of the legend column beside a plot.
+const LEGEND_WIDTH: i32 = 250;
+
+/// A legend entry's symbol.
+enum Mark {
+    Box(RGBAColor),
+    Dashed(RGBAColor, u32),
+    Line(RGBAColor, u32),
+    Dot(RGBAColor),
+    Cross(RGBAColor),
+}
+
+/// A legend in its own column (`area`), from `top` down: it never hides data.
+fn side_legend(area: &Area, top: i32, entries: &[(Mark, String)]) -> DrawResult {
+    let x = 8;
+    for (i, (mark, text)) in entries.iter().enumerate() {
+        let y = top + 24 * i as i32;
+        match mark {
+            Mark::Box(c) => {
+                area.draw(&Rectangle::new([(x, y - 6), (x + 20, y + 6)], c.filled()))?
+            }
+            Mark::Dashed(c, w) => area.draw(&DashedPathElement::new(
+                vec![(x, y), (x + 20, y)],
+                4,
+                3,
+                c.stroke_width(*w),
+            ))?,
+            Mark::Line(c, w) => area.draw(&PathElement::new(
+                vec![(x, y), (x + 20, y)],
+                c.stroke_width(*w),
+            ))?,
+            Mark::Dot(c) => area.draw(&Circle::new((x + 10, y), 3, c.filled()))?,
+            Mark::Cross(c) => area.draw(&Cross::new((x + 10, y), 5, c.stroke_width(2)))?,
+        }
+        area.draw(&Text::new(
+            text.clone(),
+            (x + 28, y),
+            anchored(13, HPos::Left, VPos::Center),
+        ))?;
+    }
+    Ok(())
+}
+
+/// Ticks of a log axis over [lo, hi], 0 < lo < hi: labelled ones at 1, 2 and 5 × 10^k (at
+/// every multiple when that gives fewer than three; at powers of ten, thinned, over many
+/// decades), minor grid lines at the other multiples.
+fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
+    let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    let mut all: Vec<(u32, f64)> = Vec::new();
+    for e in a..=b {
+        for m in 1..=9u32 {
+            let v = f64::from(m) * 10f64.powi(e);
+            if v >= lo && v <= hi {
+                all.push((m, v));
+            }
+        }
+    }
+    let pick = |keep: &[u32]| -> Vec<f64> {
+        all.iter()
+            .filter(|(m, _)| keep.contains(m))
+            .map(|&(_, v)| v)
+            .collect()
+    };
+    let mut bold = pick(&[1, 2, 5]);
+    if bold.len() < 3 {
+        bold = pick(&[1, 2, 3, 4, 5, 6, 7, 8, 9]);
+    }
+    if bold.len() > 12 {
+        let powers = pick(&[1]);
+        let step = powers.len().div_ceil(8).max(1);
+        bold = powers.into_iter().step_by(step).collect();
+    }
+    let light = if all.len() > 200 {
+        Vec::new()
+    } else {
+        all.iter()
+            .map(|&(_, v)| v)
+            .filter(|v| !bold.contains(v))
+            .collect()
+    };
+    (bold, light)
 }
 
 fn progress_chart<Y>(
@@ -179,9 +325,14 @@ where
     Y: AsRangedCoord<Value = f64>,
     Y::CoordDescType: ValueFormatter<f64>,
 {
-    let mut chart = ChartBuilder::on(root)
+    // The legend sits to the right of the plot area, where it hides no data.
+    let (w, _) = root.dim_in_pixel();
+    let (plot, side) = root.split_horizontally(w as i32 - LEGEND_WIDTH);
+    let mut legend: Vec<(Mark, String)> = Vec::new();
+    let mut chart = ChartBuilder::on(&plot)
         .caption(title, font(20))
         .margin(15)
+        .margin_right(5)
         .x_label_area_size(45)
         .y_label_area_size(75)
         .build_cartesian_2d(x, y)?;
@@ -196,7 +347,7 @@ where
     };
     chart
         .configure_mesh()
-        .light_line_style(GRID.mix(0.5))
+        .light_line_style(MINOR)
         .bold_line_style(GRID)
         .x_desc("evaluation (every replicate counted)")
         .y_desc(ydesc)
@@ -208,18 +359,14 @@ where
     let initial = initial.min(steps.len());
     if initial > 0 {
         let edge = initial as f64 + 0.5;
-        chart
-            .draw_series(std::iter::once(Rectangle::new(
-                [(0.0, y_lo), (edge, y_hi)],
-                RGBColor(120, 120, 120).mix(0.12).filled(),
-            )))?
-            .label(format!("initial design ({initial} evaluations)"))
-            .legend(|(x, y)| {
-                Rectangle::new(
-                    [(x, y - 6), (x + 18, y + 6)],
-                    RGBColor(120, 120, 120).mix(0.25).filled(),
-                )
-            });
+        chart.draw_series(std::iter::once(Rectangle::new(
+            [(0.0, y_lo), (edge, y_hi)],
+            RGBColor(120, 120, 120).mix(0.12).filled(),
+        )))?;
+        legend.push((
+            Mark::Box(RGBColor(120, 120, 120).mix(0.25)),
+            format!("initial design ({initial} evaluations)"),
+        ));
         let init_best = steps
             .iter()
             .take(initial)
@@ -227,25 +374,22 @@ where
             .fold(f64::INFINITY, f64::min);
         if init_best.is_finite() {
             let n = steps.len() as f64 + 1.0;
-            chart
-                .draw_series(DashedLineSeries::new(
-                    vec![(0.0, init_best), (n, init_best)],
-                    6,
-                    4,
-                    RGBColor(90, 90, 90).stroke_width(1),
-                ))?
-                .label("best of the initial design")
-                .legend(|(x, y)| {
-                    DashedPathElement::new(vec![(x, y), (x + 18, y)], 4, 2, RGBColor(90, 90, 90))
-                });
+            chart.draw_series(DashedLineSeries::new(
+                vec![(0.0, init_best), (n, init_best)],
+                6,
+                4,
+                RGBColor(90, 90, 90).stroke_width(1),
+            ))?;
+            legend.push((
+                Mark::Dashed(RGBColor(90, 90, 90).into(), 1),
+                "best of the initial design".into(),
+            ));
         }
     }
-    chart
-        .draw_series(steps.iter().filter_map(|s| {
-            s.y.map(|y| Circle::new((s.k as f64, y), 3, POINT.mix(0.7).filled()))
-        }))?
-        .label("evaluation")
-        .legend(|(x, y)| Circle::new((x + 9, y), 3, POINT.filled()));
+    chart.draw_series(steps.iter().filter_map(|s| {
+        s.y.map(|y| Circle::new((s.k as f64, y), 3, POINT.mix(0.7).filled()))
+    }))?;
+    legend.push((Mark::Dot(POINT.into()), "evaluation".into()));
     let mut best = f64::INFINITY;
     let mut path: Vec<(f64, f64)> = Vec::new();
     for s in steps {
@@ -262,10 +406,8 @@ where
     if let Some(&(_, last)) = path.last() {
         path.push((steps.len() as f64, last));
     }
-    chart
-        .draw_series(LineSeries::new(path, BEST.stroke_width(2)))?
-        .label("best so far")
-        .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 18, y)], BEST.stroke_width(2)));
+    chart.draw_series(LineSeries::new(path, BEST.stroke_width(2)))?;
+    legend.push((Mark::Line(BEST.into(), 2), "best so far".into()));
     let failed: Vec<usize> = steps
         .iter()
         .filter(|s| s.y.is_none())
@@ -278,22 +420,17 @@ where
         } else {
             y_lo + 0.97 * (y_hi - y_lo)
         };
-        chart
-            .draw_series(
-                failed
-                    .iter()
-                    .map(|&k| Cross::new((k as f64, top), 5, FAIL.stroke_width(2))),
-            )?
-            .label(format!("failed evaluation ({}; no value)", failed.len()))
-            .legend(|(x, y)| Cross::new((x + 9, y), 5, FAIL.stroke_width(2)));
+        chart.draw_series(
+            failed
+                .iter()
+                .map(|&k| Cross::new((k as f64, top), 5, FAIL.stroke_width(2))),
+        )?;
+        legend.push((
+            Mark::Cross(FAIL.into()),
+            format!("failed evaluation ({}; no value)", failed.len()),
+        ));
     }
-    chart
-        .configure_series_labels()
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(RGBColor(160, 160, 160))
-        .label_font(font(13))
-        .draw()?;
+    side_legend(&side, 60, &legend)?;
     Ok(())
 }
 
@@ -387,7 +524,7 @@ pub fn validation_boxplot(samples: &Samples, title: &str) -> Result<String, Repo
         chart
             .configure_mesh()
             .disable_x_mesh()
-            .light_line_style(GRID.mix(0.5))
+            .light_line_style(MINOR)
             .bold_line_style(GRID)
             .y_desc("objective y in validation (smaller is better)")
             .x_labels(0)
@@ -878,16 +1015,20 @@ pub fn parallel_coordinates(input: &ParallelInput) -> Result<String, ReportError
 /// power curve for comparison.
 pub fn severity(c: &Comparison, title: &str) -> Result<String, ReportError> {
     render(1100, 500, |root| {
-        root.draw(&Text::new(
-            title.to_string(),
-            (550, 20),
-            anchored(19, HPos::Center, VPos::Center),
-        ))?;
-        let body = root.margin(35, 0, 0, 0);
-        let (left, right) = body.split_horizontally(550);
         let t = c.test();
         let se = t.std_error;
+        let huge = [c.mean_diff, c.cutoff, se, c.delta.unwrap_or(0.0)]
+            .iter()
+            .any(|v| !v.is_finite() || v.abs() > PLOT_LIMIT);
+        if huge {
+            return message(
+                root,
+                title,
+                "the differences are too large (or not finite) to draw their distribution",
+            );
+        }
         if !(se > 0.0 && se.is_finite()) {
+            // The message carries the title: drawn once.
             return message(
                 root,
                 title,
@@ -898,6 +1039,13 @@ pub fn severity(c: &Comparison, title: &str) -> Result<String, ReportError> {
                 ),
             );
         }
+        root.draw(&Text::new(
+            title.to_string(),
+            (550, 20),
+            anchored(19, HPos::Center, VPos::Center),
+        ))?;
+        let body = root.margin(35, 0, 0, 0);
+        let (left, right) = body.split_horizontally(550);
         let delta = c.delta;
         let density = |x: f64, mu: f64| -> f64 {
             let z = (x - mu) / se;
@@ -923,21 +1071,18 @@ pub fn severity(c: &Comparison, title: &str) -> Result<String, ReportError> {
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(60)
-            .build_cartesian_2d(xlo..xhi, 0.0..ymax)?;
+            .build_cartesian_2d(
+                xlo..xhi,
+                ticked(0.0..ymax, nice_ticks(0.0, peak * 1.05, 5), Vec::new()),
+            )?;
         chart
             .configure_mesh()
-            .light_line_style(GRID.mix(0.5))
+            .light_line_style(MINOR)
             .bold_line_style(GRID)
             .x_desc("mean difference x̄ (default − tuned)")
             .y_desc("density of x̄")
             .x_label_formatter(&|v| fmt_g(*v))
-            .y_label_formatter(&|v| {
-                if *v <= peak * 1.05 {
-                    fmt_g(*v)
-                } else {
-                    String::new()
-                }
-            })
+            .y_label_formatter(&|v| fmt_g(*v))
             .label_style(font(12))
             .axis_desc_style(font(13))
             .draw()?;
@@ -1051,21 +1196,18 @@ pub fn severity(c: &Comparison, title: &str) -> Result<String, ReportError> {
             .margin(12)
             .x_label_area_size(45)
             .y_label_area_size(50)
-            .build_cartesian_2d(mlo..mhi, 0.0..1.45)?;
+            .build_cartesian_2d(
+                mlo..mhi,
+                ticked(0.0..1.45, vec![0.0, 0.25, 0.5, 0.75, 1.0], Vec::new()),
+            )?;
         chart
             .configure_mesh()
-            .light_line_style(GRID.mix(0.5))
+            .light_line_style(MINOR)
             .bold_line_style(GRID)
             .x_desc("discrepancy μ' (default − tuned)")
             .y_desc("probability")
             .x_label_formatter(&|v| fmt_g(*v))
-            .y_label_formatter(&|v| {
-                if *v <= 1.0 + 1e-9 {
-                    fmt_g(*v)
-                } else {
-                    String::new()
-                }
-            })
+            .y_label_formatter(&|v| fmt_g(*v))
             .label_style(font(12))
             .axis_desc_style(font(14))
             .draw()?;

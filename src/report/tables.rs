@@ -1,5 +1,6 @@
-//! The text report (`report.txt`, also what `spotlang run` prints at the end): the tuning
-//! result, the book's Table 11.2 (default vs. tuned) and Table 11.3 (the statistics).
+//! The text report (`report.txt`, also what `spotlang run` prints at the end): the search
+//! space (laid out as the book's Table 11.1), the tuning result, default vs. tuned (as the
+//! book's Table 11.2), the statistics (as its Table 11.3), the controls and the deviations.
 
 use super::summary::{Summary, ValidationSummary};
 use crate::analysis::stats::{fmt_g, fmt_p};
@@ -95,10 +96,37 @@ pub fn table_11_2_rows(v: &ValidationSummary) -> Vec<Vec<String>> {
     rows
 }
 
+/// Titles of the validation tables, the same in every experiment's report.
+pub const TITLE_CONFIGS: &str = "Default and tuned configuration";
+pub const TITLE_STATS: &str = "Default (baseline) vs. tuned (candidate), paired z test";
+pub const TITLE_SPACE: &str = "Search space (bounds in the tuning scale, then the natural scale)";
+
+/// A sentence for a validation whose differences do not vary (s_d = 0: every pair differs
+/// by the same amount, e.g. a noise-free objective), where power and sample size say nothing.
+pub fn degenerate_note(v: &ValidationSummary) -> Option<String> {
+    let c = &v.table_11_3.as_ref()?.comparison;
+    (c.sd_diff == 0.0).then(|| {
+        format!(
+            "Every pair differs by the same amount (s_d = 0; default − tuned = {} on every seed), \
+             so there is no noise to test against: the test's cut-off is 0, and power and sample \
+             size are not defined. The tuned configuration is {} on every validation seed.",
+            fmt_g(c.mean_diff),
+            if c.mean_diff > 0.0 {
+                "better"
+            } else if c.mean_diff < 0.0 {
+                "worse"
+            } else {
+                "as good as the default"
+            }
+        )
+    })
+}
+
 /// Table 11.3 rows: statistic and value.
 pub fn table_11_3_rows(v: &ValidationSummary) -> Option<Vec<Vec<String>>> {
     let t = v.table_11_3.as_ref()?;
     let c = &t.comparison;
+    let degenerate = c.sd_diff == 0.0;
     let row = |k: &str, v: String| vec![k.to_string(), v];
     Some(vec![
         row("statistic", "value".to_string()),
@@ -123,9 +151,11 @@ pub fn table_11_3_rows(v: &ValidationSummary) -> Option<Vec<Vec<String>>> {
         row("severity at Δ", opt(c.severity)),
         row(
             &format!("sample size for β = {}", fmt_g(c.beta)),
-            c.sample_size
-                .map(|n| format!("{} per configuration", n.ceil()))
-                .unwrap_or("–".to_string()),
+            match c.sample_size {
+                _ if degenerate => "– (s_d = 0)".to_string(),
+                Some(n) => format!("{} per configuration", n.ceil()),
+                None => "–".to_string(),
+            },
         ),
     ])
 }
@@ -136,6 +166,10 @@ pub fn report_text(s: &Summary) -> String {
         "spotlang report: {} (objective {})\n\n",
         s.experiment, s.objective
     );
+    out.push_str(&format!("{TITLE_SPACE}\n"));
+    out.push_str(&columns(&s.search_space));
+    out.push_str(&s.search_space_notes);
+    out.push('\n');
     out.push_str(&format!(
         "Tuning: {} of {} evaluations ({} failed), {} configurations, initial design {} \
          evaluations; seed_spot {}, seed_fun {}\n",
@@ -188,25 +222,28 @@ pub fn report_text(s: &Summary) -> String {
                 },
                 if v.complete { "" } else { " — INCOMPLETE" }
             ));
-            out.push_str("\nTable 11.2: default and tuned configuration\n");
+            out.push_str(&format!("\n{TITLE_CONFIGS}\n"));
             out.push_str(&columns(&table_11_2_rows(v)));
             match table_11_3_rows(v) {
                 Some(rows) => {
-                    out.push_str(
-                        "\nTable 11.3: default (baseline) vs. tuned (candidate), paired z test\n",
-                    );
+                    out.push_str(&format!("\n{TITLE_STATS}\n"));
                     out.push_str(&columns(&rows));
                     if let Some(t) = &v.table_11_3 {
                         out.push_str(&format!("  {}\n", t.severity_statement));
                     }
+                    if let Some(note) = degenerate_note(v) {
+                        out.push_str(&format!("  {note}\n"));
+                    }
                 }
                 None => out.push_str(&format!(
-                    "\nTable 11.3: {}\n",
+                    "\n{TITLE_STATS}: {}\n",
                     v.note.as_deref().unwrap_or("not available")
                 )),
             }
         }
     }
+    out.push_str("\nControls (SPOT's defaults filled in):\n");
+    out.push_str(&s.controls);
     if !s.deviations.is_empty() {
         out.push_str("\nDeviations from R's SPOT:\n");
         for d in &s.deviations {
