@@ -12,3 +12,4 @@ mod report;
 mod run_folder;
 mod smoke;
 mod specs;
+mod ux;
