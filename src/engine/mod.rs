@@ -99,9 +99,9 @@ pub enum EngineError {
          written by a different spotlang version or edited by hand; use a new --out folder"
     )]
     Mismatch { eval: usize, what: String },
-    /// `control.stop_after_failures` evaluations in a row failed in this session.
+    /// The first `control.stop_after_failures` evaluations of this session all failed.
     #[error(
-        "stopped: the last {count} evaluations all failed (control.stop_after_failures), the \
+        "stopped: the first {count} evaluations all failed (control.stop_after_failures), the \
          last one with: {reason}. Fix the objective, then start again in a new --out folder"
     )]
     Failing { count: usize, reason: String },
@@ -131,10 +131,12 @@ struct Session<'a> {
     batch_done: usize,
     /// The best successful value seen, replayed or run (the archive lags a batch behind).
     best_seen: Option<f64>,
-    /// Failed evaluations in a row run in this session, and the last reason.
+    /// Failed evaluations run in this session before its first success, and the last reason.
     streak: usize,
     last_reason: String,
     failing: bool,
+    /// Whether an evaluation run in this session succeeded.
+    worked: bool,
 }
 
 impl Session<'_> {
@@ -327,9 +329,11 @@ impl Session<'_> {
                 .control
                 .stop_after_failures
                 .unwrap_or(DEFAULT_STOP_AFTER_FAILURES);
-            self.failing |= limit > 0 && self.streak >= limit;
+            // Once an evaluation of this session succeeded the objective works: later
+            // failures are the search space's, not a broken setup.
+            self.failing |= limit > 0 && self.streak >= limit && !self.worked;
         } else {
-            self.streak = 0;
+            self.worked = true;
         }
         self.opts.progress.evaluation(&u);
         Ok(y)
@@ -430,6 +434,7 @@ pub fn tune(
         streak: 0,
         last_reason: String::new(),
         failing: false,
+        worked: false,
     };
     let c = &plan.control;
     let mut rng = ChaCha8Rng::seed_from_u64(c.seed_spot);

@@ -131,7 +131,7 @@ pub struct Control {
     pub model: ModelControl,
     pub optimizer: OptimizerControl,
     pub imputation: Imputation,
-    /// Failed evaluations in a row after which a run stops (0: never); `None`: the engine's
+    /// A session whose first this-many evaluations all fail stops (0: never); `None`: the engine's
     /// default, `engine::DEFAULT_STOP_AFTER_FAILURES`. Left out of the JSON when not set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stop_after_failures: Option<usize>,

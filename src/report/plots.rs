@@ -276,7 +276,11 @@ fn side_legend(area: &Area, top: i32, entries: &[(Mark, String)]) -> DrawResult 
 /// every multiple when that gives fewer than three; at powers of ten, thinned, over many
 /// decades), minor grid lines at the other multiples.
 fn log_ticks(lo: f64, hi: f64) -> (Vec<f64>, Vec<f64>) {
-    let (a, b) = (lo.log10().floor() as i32, hi.log10().ceil() as i32);
+    // Decades of f64 only (a subnormal `lo` rounded to 0 must not make the loop endless).
+    let (a, b) = (
+        (lo.log10().floor() as i32).max(-330),
+        (hi.log10().ceil() as i32).min(310),
+    );
     let mut all: Vec<(u32, f64)> = Vec::new();
     for e in a..=b {
         for m in 1..=9u32 {
@@ -686,7 +690,7 @@ fn dimension_axis(d: &Dimension) -> Axis {
             } else {
                 "log"
             };
-            let exps = integer_ticks(d.lower, d.upper);
+            let exps = decade_ticks(d.lower, d.upper);
             axis.ticks = exps
                 .iter()
                 .map(|&e| (axis.pos(e), fmt_g(d.transform.apply(e))))
@@ -721,6 +725,21 @@ fn dimension_axis(d: &Dimension) -> Axis {
         }
     }
     axis
+}
+
+/// Exponents in [lo, hi] of a log10 axis: the integers, or log10 of 1, 2, 5 × 10^k (of every
+/// multiple, if need be) where fewer than three integers fall inside.
+fn decade_ticks(lo: f64, hi: f64) -> Vec<f64> {
+    let whole = integer_ticks(lo, hi);
+    if whole.len() >= 3 || !(lo.is_finite() && hi.is_finite()) || hi - lo > 600.0 {
+        return whole;
+    }
+    log_ticks(10f64.powf(lo), 10f64.powf(hi))
+        .0
+        .into_iter()
+        .map(f64::log10)
+        .filter(|e| *e >= lo - 1e-12 && *e <= hi + 1e-12)
+        .collect()
 }
 
 /// Integer exponents in [lo, hi], thinned to at most 7.
@@ -777,7 +796,7 @@ pub fn parallel_coordinates(input: &ParallelInput) -> Result<String, ReportError
             }
         } else if log_y {
             let (a, b) = (ylo.log10(), yhi.log10());
-            let mut ticks: Vec<f64> = integer_ticks(a, b);
+            let mut ticks: Vec<f64> = decade_ticks(a, b);
             ticks.retain(|t| *t >= a && *t <= b);
             let mut ax = Axis {
                 name: "mean y".into(),
@@ -1273,6 +1292,25 @@ mod tests {
         assert_eq!((b.low, b.high), (1.0, 8.0));
         // R: quantile(1:4, .25) → 1.75
         assert_eq!(quantile(&[1.0, 2.0, 3.0, 4.0], 0.25), 1.75);
+    }
+
+    #[test]
+    fn log_axes_get_enough_labelled_ticks() {
+        // 0.25 … 1: 0.3, 0.4, … (every multiple), not just 1.
+        let (bold, _) = log_ticks(0.25, 1.0);
+        assert!(bold.len() >= 3, "{bold:?}");
+        assert!(bold.iter().all(|v| (0.25..=1.0).contains(v)));
+        // 0.16 … 160: 1, 2, 5 × 10^k.
+        let (bold, light) = log_ticks(0.16, 160.0);
+        assert_eq!(bold.len(), 9, "{bold:?}");
+        assert!(light.contains(&3.0) && !light.contains(&2.0));
+        // Hundreds of decades, or a subnormal end: few ticks, quickly.
+        let (bold, _) = log_ticks(1e-300, 1e300);
+        assert!(bold.len() <= 10, "{bold:?}");
+        let (bold, _) = log_ticks(0.0, 10.0);
+        assert!(bold.len() <= 12, "{bold:?}");
+        let e = decade_ticks(-0.6, 0.0);
+        assert!(e.len() >= 3, "{e:?}");
     }
 
     #[test]
