@@ -220,3 +220,52 @@ fn validation_refuses_missing_defaults_and_foreign_records() {
         tune.len()
     );
 }
+
+/// A validation run on a part of the tuning journal (an interrupted run), then tuning goes on
+/// and finds another best: the validation redoes the tuned arm for the new best (the old
+/// records are left aside, not refused), keeps the default arm, and the samples are the new
+/// best's.
+#[test]
+fn validation_follows_a_new_best_after_resume() {
+    let plan = run_folder::plan(true);
+    let tune = run_folder::tune_records(&plan);
+    let full_best = best_by_mean(&tune).expect("best");
+    // The prefix whose best by mean differs from the full journal's.
+    let cut = (1..tune.len())
+        .rev()
+        .find(|&n| best_by_mean(&tune[..n]).is_some_and(|b| b.x != full_best.x))
+        .expect("some prefix has another best");
+    let dir = tempfile::tempdir().expect("tempdir");
+    run_folder::write(dir.path(), &plan, &tune[..cut]);
+    let first = validate(&plan, dir.path(), &Toy, 1).expect("validates the best so far");
+    assert_eq!(first.superseded, 0);
+    assert_eq!(first.ran, 12);
+    // Tuning resumed: the rest of the tuning records are appended.
+    let path = dir.path().join("journal.jsonl");
+    let mut w = journal::Writer::open(&path).expect("journal");
+    for r in &tune[cut..] {
+        w.append(r).expect("append");
+    }
+    drop(w);
+    let second = validate(&plan, dir.path(), &Toy, 1).expect("redoes the tuned arm");
+    assert_eq!(second.superseded, 6, "the old best's 6 tuned records");
+    assert_eq!(second.ran, 6, "only the tuned arm runs again");
+    let arms = second.arms.expect("arms");
+    assert_eq!(arms.tuned.x, full_best.x);
+    let records = journal::read(&path).expect("journal");
+    let samples = spotlang::analysis::validation::Samples::from_records(&records);
+    assert_eq!(samples.tuned_done, 6);
+    assert_eq!(samples.default_done, 6);
+    // The samples are the new best's values, seed by seed.
+    let v = plan.validation.as_ref().expect("block");
+    for (i, y) in samples.tuned.iter().enumerate() {
+        let params = plan.params(&full_best.x, Some(&v.fixed)).expect("params");
+        let want = spotlang::objective::Objective::evaluate(&Toy, &params, v.seed_start + i as u64)
+            .expect("ok")
+            .y;
+        assert_eq!(*y, Some(want), "replicate {i}");
+    }
+    // A third run has nothing left to do.
+    let third = validate(&plan, dir.path(), &Toy, 1).expect("no-op");
+    assert_eq!(third.ran, 0);
+}

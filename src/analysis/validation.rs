@@ -193,7 +193,8 @@ pub fn validate_with(
                 session.ran += 1;
                 session.failed += usize::from(record.error.is_some());
                 progress(before + session.ran, session.total, record.error.as_deref());
-                true
+                // Ctrl-C in `spotlang run`: what runs finishes and is kept, nothing new starts.
+                !crate::engine::progress::interrupted()
             }
             Err(e) => {
                 failure = Some(e);

@@ -259,13 +259,19 @@ pub fn run(args: Args) -> ExitCode {
         jobs,
         progress,
     ) {
-        Ok(out) if out.termination.is_none() => {
+        Ok(out) if out.termination.is_none() || progress::interrupted() => {
+            let when = if out.termination.is_none() {
+                format!(
+                    "after {} of {} tuning evaluations; {} says `interrupted`",
+                    out.evaluations,
+                    plan.control.fun_evals,
+                    dir.join(engine::run_dir::STATE_FILE).display()
+                )
+            } else {
+                "during the validation".to_string()
+            };
             eprintln!(
-                "spotlang run: interrupted after {} of {} evaluations; {} says `interrupted`. \
-                 Resume with: spotlang run {} --out {}",
-                out.evaluations,
-                plan.control.fun_evals,
-                dir.join(engine::run_dir::STATE_FILE).display(),
+                "spotlang run: interrupted {when}. Resume with: spotlang run {} --out {}",
                 args.spec.display(),
                 dir.display()
             );

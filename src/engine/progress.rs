@@ -187,7 +187,6 @@ impl Bar {
 
 impl Progress for Bar {
     fn evaluation(&mut self, u: &Update) {
-        self.bar.set_position(u.done as u64);
         let eta = if u.done > u.replayed {
             self.pace.eta(u).map(|e| format!(" · {e} left"))
         } else {
@@ -199,6 +198,8 @@ impl Progress for Bar {
             best(u),
             eta.unwrap_or_default()
         ));
+        // After the message, so a throttled redraw never shows a new count with an old phase.
+        self.bar.set_position(u.done as u64);
     }
     fn failure(&mut self, u: &Update, eval: usize, reason: &str) {
         self.bar.println(format!(
