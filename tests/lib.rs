@@ -13,3 +13,4 @@ mod report;
 mod run_folder;
 mod smoke;
 mod specs;
+mod ux;
