@@ -31,8 +31,9 @@
 //! The score of a run is the noise-free value at the recommended point: the best evaluation
 //! without noise, the best configuration by mean over its replicates with noise (D7).
 //! Run with `cargo bench --bench quality`; `QUALITY_SEEDS=N` caps the seeds per problem,
-//! `QUALITY_ONLY=branin|hartmann6|rosenbrock` runs one problem, `QUALITY_CONFIG=spot|refined`
-//! one configuration.
+//! `QUALITY_ONLY=branin|hartmann6|rosenbrock` runs one problem, `QUALITY_CONFIG=spot|refined|default`
+//! one configuration. `default` compiles a spec that names only the space, the budget and (with
+//! noise) the replicates, so the `default` profile chooses every other control.
 
 use spotlang::engine::{self, Options};
 use spotlang::objective::functions;
@@ -42,6 +43,9 @@ use std::time::Instant;
 struct Problem {
     name: &'static str,
     plan: Plan,
+    /// The problem as a spec that names no profile and no refinement (only the space, the
+    /// budget and, with noise, the replicates): what the `default` configuration compiles.
+    spec: String,
     seeds: u64,
     truth: fn(&[f64]) -> f64,
     /// Best tool of the baseline table: (tool, median, worst).
@@ -88,6 +92,7 @@ fn problems() -> Vec<Problem> {
         Problem {
             name: "branin",
             plan: branin,
+            spec: plain_spec("branin", &[(-5.0, 10.0), (0.0, 15.0)], "fun_evals = 50"),
             seeds: 10,
             truth: branin_truth,
             baseline: ("Optuna GP", 0.39792, 0.39808),
@@ -96,6 +101,7 @@ fn problems() -> Vec<Problem> {
         Problem {
             name: "hartmann6",
             plan: hartmann,
+            spec: plain_spec("hartmann6", &[(0.0, 1.0); 6], "fun_evals = 100"),
             seeds: 10,
             truth: hartmann_truth,
             baseline: ("Optuna GP", -3.32231, -3.31985),
@@ -104,12 +110,48 @@ fn problems() -> Vec<Problem> {
         Problem {
             name: "rosenbrock",
             plan: rosen,
+            // 5 replicates of every point, the design's too: 60 distinct points, as `spot`.
+            spec: plain_spec(
+                "rosenbrock_noisy",
+                &[(-2.0, 2.0); 6],
+                "fun_evals = 300\nnoise = true\nreplicates = 5\ndesign = { replicates = 5 }",
+            ),
             seeds: 5,
             truth: functions::rosenbrock,
             baseline: ("Optuna GP", 0.61, 1.03),
             optimum: 0.0,
         },
     ]
+}
+
+/// A TOML spec of `objective` over the box `bounds` (variables x1…xk) with the `[control]`
+/// lines `control`, naming no profile.
+fn plain_spec(objective: &str, bounds: &[(f64, f64)], control: &str) -> String {
+    let mut s = format!("[experiment]\nname = \"{objective}\"\nobjective = \"{objective}\"\n");
+    for (i, (lo, hi)) in bounds.iter().enumerate() {
+        s += &format!(
+            "\n[tunevars.x{}]\ntype = \"numeric\"\nlower = {lo:?}\nupper = {hi:?}\n",
+            i + 1
+        );
+    }
+    if objective.ends_with("_noisy") {
+        s += "\n[fixvars]\nnoise_sd = 1.0\n";
+    }
+    s + "\n[control]\n" + control + "\n"
+}
+
+/// The `default` configuration: the problem's plain spec compiled, so the default profile
+/// fills in every control.
+fn compiled(spec: &str) -> Plan {
+    let out = spotlang::plan::compile::compile_str(spec, spotlang::syntax::Format::Toml);
+    assert!(
+        !out.has_errors(),
+        "the bench spec compiles: {:?}",
+        out.diags
+    );
+    let plan = out.plan.expect("a plan");
+    assert_eq!(plan.control.profile, spotlang::plan::Profile::Default);
+    plan
 }
 
 /// The `refined` configuration (module docs).
@@ -196,10 +238,16 @@ fn main() {
     for (p, name) in problems().into_iter().flat_map(|p| {
         let mut r = Problem {
             plan: p.plan.clone(),
+            spec: p.spec.clone(),
             ..p
         };
         refined(&mut r.plan);
-        [(p, "spot"), (r, "refined")]
+        let d = Problem {
+            plan: compiled(&p.spec),
+            spec: p.spec.clone(),
+            ..p
+        };
+        [(p, "spot"), (r, "refined"), (d, "default")]
     }) {
         if only.as_deref().is_some_and(|o| o != p.name)
             || config.as_deref().is_some_and(|c| c != name)

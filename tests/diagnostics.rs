@@ -255,3 +255,75 @@ fn polish_and_exploit_last_are_checked_counts() {
         assert_eq!(rejected_at(&src, code), want.trim(), "{src}");
     }
 }
+
+/// `control.profile`: `spot` or `default` (also when absent); an unknown word is an error at
+/// the value with a did-you-mean. The `default` profile fills only the keys a spec leaves
+/// unset; `spot` leaves SPOT's defaults.
+#[test]
+fn profile_is_checked_and_only_fills_unset_keys() {
+    let spec = |control: &str| {
+        format!(
+            "[experiment]\nname = \"t\"\nobjective = \"sphere\"\n\
+             [tunevars.x1]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\
+             [tunevars.x2]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\
+             [control]\nfun_evals = 60\n{control}\n"
+        )
+    };
+    use spotlang::plan::{OptimizerKind, Profile, Target};
+    let plan = |control: &str| {
+        let out = compile_str(&spec(control), Format::Toml);
+        assert!(!out.has_errors(), "{:?}", out.diags);
+        out.plan.expect("valid spec")
+    };
+    let spot = plan("profile = \"spot\"");
+    assert_eq!(spot.control.profile, Profile::Spot);
+    assert_eq!(spot.control.model.target, Target::Y);
+    assert_eq!(spot.control.optimizer.kind, OptimizerKind::Lhd);
+    assert_eq!(spot.control.optimizer.polish, 0);
+    assert_eq!(spot.control.model.escape, 0.0);
+    assert!(!spot.deviations.iter().any(|d| d.contains("Profile")));
+    let def = plan("");
+    assert_eq!(def, plan("profile = \"default\""));
+    assert_eq!(def.control.profile, Profile::Default);
+    assert_eq!(def.control.model.target, Target::Ei);
+    assert_eq!(def.control.optimizer.kind, OptimizerKind::De);
+    assert_eq!(def.control.optimizer.fun_evals, 4000);
+    assert_eq!(def.control.optimizer.polish, 200);
+    assert_eq!(def.control.model.escape, 1e-3);
+    assert_eq!(def.control.model.exploit_last, 8);
+    assert_eq!(def.control.model.log10_lambda, (-10.0, -6.0));
+    assert_eq!(def.control.design.size, 10);
+    assert!(
+        def.deviations
+            .iter()
+            .any(|d| d.starts_with("Profile (default)"))
+    );
+    assert!(def.deviations.iter().any(|d| d.starts_with("Polish")));
+    let json = serde_json::to_value(&def).unwrap();
+    assert_eq!(json["control"]["profile"], "default");
+    // Keys the spec sets win over the profile.
+    let set = plan(
+        "model = { target = \"y\", escape = 0 }\n\
+         optimizer = { type = \"lhd\", polish = 0 }\ndesign = { size = 7 }",
+    );
+    assert_eq!(set.control.model.target, Target::Y);
+    assert_eq!(set.control.model.escape, 0.0);
+    assert_eq!(set.control.optimizer.kind, OptimizerKind::Lhd);
+    assert_eq!(set.control.optimizer.fun_evals, 100);
+    assert_eq!(set.control.optimizer.polish, 0);
+    assert_eq!(set.control.design.size, 7);
+    // A small budget keeps the default design at most half of it.
+    let small = compile_str(
+        &spec("").replace("fun_evals = 60", "fun_evals = 12"),
+        Format::Toml,
+    );
+    assert_eq!(small.plan.expect("fits").control.design.size, 6);
+    let src = spec("profile = \"spto\"");
+    assert_eq!(
+        rejected_at(&src, "spotlang::value::unknown_choice"),
+        "\"spto\""
+    );
+    let out = compile_str(&src, Format::Toml);
+    let help = out.diags[0].help.clone().unwrap_or_default();
+    assert!(help.contains("spot"), "{help}");
+}

@@ -6,6 +6,7 @@ mod command;
 mod diagnostics;
 mod engine;
 mod fuzz_parsers;
+mod golden;
 mod numerics;
 mod pendulum;
 mod report;

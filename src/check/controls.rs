@@ -258,10 +258,15 @@ pub(super) fn control(
     let plots = opt(t.get("plots"), false, |n| cx.boolean("plots", n));
     let jobs = opt(t.get("jobs"), None, |n| cx.count("jobs", n, dim).map(Some));
     let batch = opt(t.get("batch"), 1, |n| cx.count("batch", n, dim));
-    let design = design(cx, t, dim, dims);
-    let model = model(cx, t, dim);
-    let optimizer = optimizer(cx, t, dim);
+    let profile = super::profile::read(cx, t);
+    let mut design = design(cx, t, dim, dims);
+    let mut model = model(cx, t, dim);
+    let mut optimizer = optimizer(cx, t, dim);
     let imputation = imputation(cx, t, dim);
+    if let (Some(p), Some(fe), Some(noise), Some(reps)) = (profile, fun_evals, noise, replicates) {
+        let (des, m, opt) = (design.as_mut(), model.as_mut(), optimizer.as_mut());
+        super::profile::apply(p, t, dim, (fe, noise, reps), des, m, opt);
+    }
 
     if let (Some(false), Some(r)) = (noise, replicates)
         && r > 1
@@ -290,6 +295,7 @@ pub(super) fn control(
         }
     }
     Some(Control {
+        profile: profile?,
         fun_evals: fun_evals?,
         noise: noise?,
         replicates: replicates?,

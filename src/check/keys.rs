@@ -26,6 +26,7 @@ pub const CONTROL: &[&str] = &[
     "model",
     "optimizer",
     "imputation",
+    "profile",
 ];
 pub const DESIGN: &[&str] = &["type", "size", "replicates", "retries", "include_defaults"];
 pub const MODEL: &[&str] = &[

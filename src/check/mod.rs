@@ -7,6 +7,7 @@
 mod controls;
 pub mod keys;
 mod objective;
+mod profile;
 mod vars;
 
 use crate::diagnostic::{self as d, Diag};

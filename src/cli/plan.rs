@@ -189,6 +189,11 @@ pub fn to_text(p: &Plan) -> String {
     let _ = writeln!(out, "\ncontrol");
     let _ = writeln!(
         out,
+        "  profile {} (the defaults of every control the spec does not set)",
+        c.profile.name()
+    );
+    let _ = writeln!(
+        out,
         "  fun_evals {}  noise {}  replicates {}  seed_spot {}  seed_fun {}",
         c.fun_evals, c.noise, c.replicates, c.seed_spot, c.seed_fun
     );

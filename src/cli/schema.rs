@@ -106,7 +106,11 @@ pub fn json_schema() -> Value {
                 "imputation": object(json!({
                     "method": { "enum": ["max", "mean"] },
                     "penalty": number()
-                }), &[])
+                }), &[]),
+                "profile": {
+                    "enum": ["spot", "default"],
+                    "description": "where the controls a spec does not set come from: spot (R SPOT's defaults) or default (spotlang's measured-best tuner, also when absent)"
+                }
             }), &[]),
             "validation": object(json!({
                 "replicates": count(),

@@ -134,7 +134,7 @@ Fixed:
 ";
     ValueUnknownChoice => "spotlang::value::unknown_choice", Error,
 "A key that takes one of a few words got another one (model `target`: y, s, ei; imputation
-`method`: max, mean; command `mode`: worker, per-eval).
+`method`: max, mean; command `mode`: worker, per-eval; control `profile`: spot, default).
 
 Wrong:
     [control.model]

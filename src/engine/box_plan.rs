@@ -6,7 +6,8 @@
 
 use crate::plan::{
     Budget, Control, DesignControl, DesignKind, Dimension, Experiment, Imputation, ImputeMethod,
-    ModelControl, ModelKind, OptimizerControl, OptimizerKind, PLAN_VERSION, Plan, Target, VarType,
+    ModelControl, ModelKind, OptimizerControl, OptimizerKind, PLAN_VERSION, Plan, Profile, Target,
+    VarType,
 };
 use crate::transform::Transform;
 use indexmap::IndexMap;
@@ -43,6 +44,7 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
         fixed: IndexMap::new(),
         relative: Vec::new(),
         control: Control {
+            profile: Profile::Spot,
             fun_evals,
             noise: false,
             replicates: 1,

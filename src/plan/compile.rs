@@ -211,7 +211,60 @@ fn deviations(plan: &Plan) -> Vec<String> {
     if !c.noise {
         out.push("Duplicates (D9): SPOT replaces a duplicate proposal by one uniform random point without testing it again; spotlang redraws (up to 100 times) until the point is new.".into());
     }
+    refinements(plan, &mut out);
     out
+}
+
+/// The deviations of the default profile and of the refinements SPOT lacks, one sentence each.
+fn refinements(plan: &Plan, out: &mut Vec<String>) {
+    let c = &plan.control;
+    let (m, o) = (&c.model, &c.optimizer);
+    if c.profile == super::Profile::Default {
+        out.push("Profile (default): the controls this spec does not set take spotlang's measured-best values, not SPOT's defaults (profile = \"spot\" restores SPOT's); each setting of this plan that differs from SPOT's defaults follows.".into());
+        if c.design.size != 10 {
+            out.push(format!(
+                "Initial design: {} points; SPOT's default is 10.",
+                c.design.size
+            ));
+        }
+        if m.target != super::Target::Y {
+            out.push("Infill criterion: expected improvement; SPOT's default target is the predicted mean y.".into());
+        }
+        if o.kind == super::OptimizerKind::De {
+            out.push(format!(
+                "Surrogate search: Differential Evolution with {} surrogate evaluations; SPOT's default is one LHD of 100 points.",
+                o.fun_evals
+            ));
+        }
+        if !c.noise && m.use_lambda && m.log10_lambda != (-6.0, 0.0) {
+            out.push(format!(
+                "Nugget: log10 lambda searched in [{}, {}], a tiny nugget that keeps the correlation matrix conditioned without smoothing noise-free data; SPOT searches [-6, 0].",
+                fmt_num(m.log10_lambda.0),
+                fmt_num(m.log10_lambda.1)
+            ));
+        }
+        if c.noise && !m.reinterpolate {
+            out.push("Re-interpolation: off, EI uses the noisy model as fitted; SPOT's default re-interpolates.".into());
+        }
+    }
+    if o.polish > 0 {
+        out.push(format!(
+            "Polish (not in SPOT): the surrogate search's best point is refined by a Nelder-Mead simplex of {} surrogate evaluations.",
+            o.polish
+        ));
+    }
+    if m.escape > 0.0 {
+        out.push(format!(
+            "Escape (not in SPOT): when the best EI of a search falls below {} times the observed range of y, that basin is set aside and the next search looks outside it.",
+            fmt_num(m.escape)
+        ));
+    }
+    if m.exploit_last > 0 {
+        out.push(format!(
+            "Exploitation (not in SPOT): the iterations with at most {} evaluations of the budget left propose the model's predicted minimum instead of the infill criterion.",
+            m.exploit_last
+        ));
+    }
 }
 
 /// A number for people: integers without a decimal point, short decimals as Rust prints them,
@@ -254,6 +307,7 @@ lower = -5
 upper = 5
 
 [control]
+profile = "spot"
 fun_evals = 30
 noise = true
 replicates = 2

@@ -111,6 +111,11 @@ pub struct RelVar {
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Control {
+    /// Which tuner supplied the defaults of the controls the spec does not set: `spot` (R
+    /// SPOT's behaviour) or `default` (the measured-best tuner; docs/engine.md). Plans written
+    /// before profiles existed were SPOT's.
+    #[serde(default = "Profile::spot")]
+    pub profile: Profile,
     /// Total number of objective evaluations, every replicate counted (SPOT `funEvals`).
     pub fun_evals: usize,
     pub noise: bool,
@@ -131,6 +136,31 @@ pub struct Control {
     pub model: ModelControl,
     pub optimizer: OptimizerControl,
     pub imputation: Imputation,
+}
+
+/// The tuner a spec's unset controls come from (`control.profile`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Profile {
+    /// R SPOT's behaviour as spotlang implements it: every default is SPOT's.
+    Spot,
+    /// The best tuner measured (`benches/quality.rs`): SPOT's loop with EI, a longer DE
+    /// search, a Nelder–Mead polish, converged basins set aside, the last evaluations on the
+    /// predicted minimum and (noise-free) a tiny nugget. What a spec naming no profile gets.
+    Default,
+}
+
+impl Profile {
+    pub fn spot() -> Self {
+        Profile::Spot
+    }
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Profile::Spot => "spot",
+            Profile::Default => "default",
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -1,0 +1,116 @@
+//! `control.profile`: which tuner supplies the defaults of the controls a spec does not set.
+//!
+//! The controls are first read with SPOT's defaults (`controls.rs`); under the `default`
+//! profile, [`apply`] then replaces the value of every key the spec left unset by the
+//! measured-best setting (docs/engine.md, "The default profile"). A key the spec sets always
+//! wins, so `profile = "spot"` and `profile = "default"` differ only where a spec is silent.
+
+use super::Cx;
+use crate::diagnostic as d;
+use crate::plan::{DesignControl, ModelControl, OptimizerControl, OptimizerKind, Profile, Target};
+use crate::syntax::{NodeKind, Table};
+
+/// The profile a spec names; `default` when it names none. `None` only on an error.
+pub(super) fn read(cx: &mut Cx, t: &Table) -> Option<Profile> {
+    let Some(n) = t.get("profile") else {
+        return Some(Profile::Default);
+    };
+    match cx.string("profile", n)? {
+        "spot" => Some(Profile::Spot),
+        "default" => Some(Profile::Default),
+        other => {
+            cx.push(d::unknown_choice(
+                "profile",
+                n.span,
+                other,
+                &["spot", "default"],
+            ));
+            None
+        }
+    }
+}
+
+/// Whether the spec sets `key` of the control sub-table `sub` (`design`, `model`,
+/// `optimizer`); the shorthand `model = "kriging"` sets only `type`.
+fn is_set(t: &Table, sub: &str, key: &str) -> bool {
+    match t.get(sub).map(|n| &n.kind) {
+        Some(NodeKind::Table(st)) => st.get(key).is_some(),
+        Some(NodeKind::Str(_)) => key == "type",
+        _ => false,
+    }
+}
+
+/// Initial design size of the default profile: 10 points, or 3·k + 2 in k dimensions when
+/// that is more (Branin 10, Hartmann-6 20, the sizes measured), at most half the budget.
+pub fn default_design_size(
+    dim: usize,
+    fun_evals: usize,
+    replicates: usize,
+    defaults: bool,
+) -> usize {
+    let wanted = (3 * dim + 2).max(10);
+    let half = (fun_evals / (2 * replicates.max(1))).saturating_sub(usize::from(defaults));
+    wanted.min(half).max(1)
+}
+
+/// Fills the keys the spec does not set with the profile's values. `spot` changes nothing:
+/// the values read are SPOT's defaults already. `run` is (fun_evals, noise, replicates).
+pub(super) fn apply(
+    profile: Profile,
+    t: &Table,
+    dim: usize,
+    (fun_evals, noise, replicates): (usize, bool, usize),
+    design: Option<&mut DesignControl>,
+    model: Option<&mut ModelControl>,
+    optimizer: Option<&mut OptimizerControl>,
+) {
+    if profile == Profile::Spot {
+        return;
+    }
+    let k = dim.max(1);
+    let mut initial = None;
+    if let Some(des) = design {
+        if !is_set(t, "design", "size") {
+            des.size = default_design_size(dim, fun_evals, des.replicates, des.include_defaults);
+        }
+        initial = Some((des.size + usize::from(des.include_defaults)) * des.replicates);
+    }
+    if let Some(m) = model {
+        let set = |key| is_set(t, "model", key);
+        if !set("target") {
+            m.target = Target::Ei;
+        }
+        if noise {
+            if !set("reinterpolate") {
+                m.reinterpolate = false;
+            }
+        } else if !set("use_lambda") && !set("lambda_lower") && !set("lambda_upper") {
+            // A tiny fitted nugget keeps Ψ conditioned when proposals cluster.
+            m.use_lambda = true;
+            m.log10_lambda = (-10.0, -6.0);
+        }
+        if !set("escape") && m.target == Target::Ei {
+            m.escape = 1e-3;
+        }
+        if !set("exploit_last") {
+            let sequential = initial.map_or(0, |i| fun_evals.saturating_sub(i));
+            let wanted = if noise { 2 * replicates.max(1) } else { 8 };
+            m.exploit_last = wanted.min(sequential / 4);
+        }
+    }
+    if let Some(o) = optimizer {
+        let set = |key| is_set(t, "optimizer", key);
+        if !set("type") {
+            o.kind = OptimizerKind::De;
+        }
+        if o.kind == OptimizerKind::De && !set("fun_evals") {
+            o.fun_evals = 2000 * k;
+        }
+        if !set("population") {
+            o.population = (10 * k).max(4);
+        }
+        if !set("polish") {
+            o.polish = 100 * k;
+        }
+    }
+}
