@@ -16,7 +16,13 @@
 //! 60 points of 5-replicate means, as here, re-run: median 26.2; `model.escape` never
 //! triggers there, the noise keeps EI above the threshold).
 //!
-//! Each problem runs in two configurations: `spot`, SPOT's settings (as the baselines ran the
+//! `default` (a spec naming only the space, the budget and with noise the replicates, compiled
+//! under the default profile), same machine, loaded: Branin 0.397898 / 0.397977, Hartmann-6
+//! −3.322304 / −3.319957 (10 of 10 global; the profile's values equal `refined` here, and so
+//! do the figures), Rosenbrock 21.80 / 36.49 (design 20 × 5 instead of 30 × 5, still 60
+//! distinct points).
+//!
+//! Each problem runs in two configurations (and `default`, below): `spot`, SPOT's settings (as the baselines ran the
 //! SPOT ports), and `refined`, the same plus the refinements SPOT lacks: a Nelder–Mead polish
 //! of every surrogate search (`optimizer.polish = 100·k`), converged basins set aside
 //! (`model.escape = 1e-3`), the last evaluations on the predicted minimum
