@@ -176,6 +176,11 @@ pub fn controls(p: &Plan) -> String {
     let c = &p.control;
     let _ = writeln!(
         out,
+        "  profile {} (the defaults of every control the spec does not set)",
+        c.profile.name()
+    );
+    let _ = writeln!(
+        out,
         "  fun_evals {}  noise {}  replicates {}  seed_spot {}  seed_fun {}",
         c.fun_evals, c.noise, c.replicates, c.seed_spot, c.seed_fun
     );
