@@ -21,6 +21,7 @@ pub mod design;
 pub mod diagnostic;
 pub mod engine;
 pub mod exec;
+pub mod executor;
 pub mod expr;
 pub mod journal;
 pub mod objective;

@@ -10,5 +10,6 @@ mod numerics;
 mod pendulum;
 mod report;
 mod run_folder;
+mod slurm;
 mod smoke;
 mod specs;

@@ -262,6 +262,7 @@ pub(super) fn control(
     let model = model(cx, t, dim);
     let optimizer = optimizer(cx, t, dim);
     let imputation = imputation(cx, t, dim);
+    let executor = super::executor::executor(cx, t.get("executor"), dim);
 
     if let (Some(false), Some(r)) = (noise, replicates)
         && r > 1
@@ -303,6 +304,7 @@ pub(super) fn control(
         model: model?,
         optimizer: optimizer?,
         imputation: imputation?,
+        executor: executor?,
     })
 }
 

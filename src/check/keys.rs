@@ -26,6 +26,7 @@ pub const CONTROL: &[&str] = &[
     "model",
     "optimizer",
     "imputation",
+    "executor",
 ];
 pub const DESIGN: &[&str] = &["type", "size", "replicates", "retries", "include_defaults"];
 pub const MODEL: &[&str] = &[
@@ -51,6 +52,16 @@ pub const OPTIMIZER: &[&str] = &[
     "polish",
 ];
 pub const IMPUTATION: &[&str] = &["method", "penalty"];
+pub const EXECUTOR: &[&str] = &[
+    "type",
+    "workers",
+    "retries",
+    "partition",
+    "cpus_per_task",
+    "mem",
+    "time",
+    "srun_args",
+];
 pub const VALIDATION: &[&str] = &["replicates", "fixvars", "severity"];
 pub const SEVERITY: &[&str] = &["alpha", "beta", "delta"];
 pub const COMMAND: &[&str] = &["command", "mode", "timeout", "env", "cwd"];

@@ -5,6 +5,7 @@
 //! complete: [`crate::plan::compile::compile`] turns it into a plan without failing.
 
 mod controls;
+mod executor;
 pub mod keys;
 mod objective;
 mod vars;

@@ -11,8 +11,10 @@ pub mod fmt;
 pub mod plan;
 pub mod report;
 pub mod run;
+pub mod sbatch;
 pub mod schema;
 pub mod validate;
+pub mod worker;
 
 use clap::{Parser, Subcommand};
 use std::process::ExitCode;
@@ -57,6 +59,10 @@ pub enum Command {
     Schema(schema::Args),
     /// The long explanation of a diagnostic code.
     Explain(explain::Args),
+    /// Serve a built-in objective over the JSON-lines worker protocol (docs/protocol.md).
+    Worker(worker::Args),
+    /// Print a ready `sbatch` script that runs a spec on a Slurm cluster (docs/cluster.md).
+    Sbatch(sbatch::Args),
 }
 
 pub fn run(cli: Cli) -> ExitCode {
@@ -71,5 +77,7 @@ pub fn run(cli: Cli) -> ExitCode {
         Command::Fmt(a) => fmt::run(a),
         Command::Schema(a) => schema::run(a),
         Command::Explain(a) => explain::run(a),
+        Command::Worker(a) => worker::run(a),
+        Command::Sbatch(a) => sbatch::run(a),
     }
 }

@@ -37,6 +37,10 @@ pub struct Args {
     /// No progress output.
     #[arg(long, short)]
     pub quiet: bool,
+    /// Where evaluations run: `local` or `slurm` (overrides `control.executor.type`; see
+    /// docs/cluster.md). Results do not depend on it.
+    #[arg(long, value_parser = crate::executor::ExecutorKind::NAMES.to_vec())]
+    pub executor: Option<String>,
 }
 
 /// Why a run stopped early, with the exit code it maps to.
@@ -164,7 +168,15 @@ pub fn run(args: Args) -> ExitCode {
         eprintln!("spotlang run: --jobs must be at least 1");
         return ExitCode::from(EXIT_USAGE);
     }
-    let jobs = args.jobs.or(plan.control.jobs).unwrap_or(1).max(1);
+    if let Some(k) = args.executor.as_deref().and_then(crate::executor::ExecutorKind::parse) {
+        plan.control.executor.kind = k;
+    }
+    let jobs = args
+        .jobs
+        .or(plan.control.executor.workers)
+        .or(plan.control.jobs)
+        .unwrap_or(1)
+        .max(1);
     let dir = args.out.clone().unwrap_or_else(|| default_dir(&plan));
     let ext = match args.spec.extension().and_then(|e| e.to_str()) {
         Some("spot") => "spot",

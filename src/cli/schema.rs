@@ -38,6 +38,16 @@ pub fn json_schema() -> Value {
     let fraction = json!({ "anyOf": [
         { "type": "number", "minimum": 0, "exclusiveMaximum": 1 }, { "type": "string" }
     ] });
+    let executor = json!({ "anyOf": [ { "enum": ["local", "slurm"] }, object(json!({
+                    "type": { "enum": ["local", "slurm"] },
+                    "workers": count(),
+                    "retries": count_or_zero(),
+                    "partition": { "type": "string", "minLength": 1 },
+                    "cpus_per_task": count(),
+                    "mem": { "type": "string", "pattern": "^[0-9]+[KMGTkmgt]?$", "description": "per worker, as srun --mem" },
+                    "time": { "type": "string", "description": "per worker, as srun --time: minutes or [D-]HH:MM:SS" },
+                    "srun_args": { "type": "array", "items": { "type": "string" } }
+                }), &[]) ] });
     json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "$id": "https://spotlang.invalid/spec.schema.json",
@@ -106,7 +116,8 @@ pub fn json_schema() -> Value {
                 "imputation": object(json!({
                     "method": { "enum": ["max", "mean"] },
                     "penalty": number()
-                }), &[])
+                }), &[]),
+                "executor": executor
             }), &[]),
             "validation": object(json!({
                 "replicates": count(),
@@ -177,6 +188,7 @@ mod tests {
         assert_eq!(sub("design"), sorted(keys::DESIGN));
         assert_eq!(sub("model"), sorted(keys::MODEL));
         assert_eq!(sub("optimizer"), sorted(keys::OPTIMIZER));
+        assert_eq!(sub("executor"), sorted(keys::EXECUTOR));
         assert_eq!(
             props(control, &["properties", "imputation"]),
             sorted(keys::IMPUTATION)

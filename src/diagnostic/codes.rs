@@ -614,6 +614,30 @@ Fixed:
     [experiment]
     objective = \"command\"
 ";
+    ExecutorUnusedSetting => "spotlang::executor::unused_setting", Warning,
+"A Slurm setting of `control.executor` (partition, cpus_per_task, mem, time, srun_args) is
+given while the executor is local, where nothing reads it. `spotlang run --executor slurm`
+would use it; otherwise remove it.
+
+Wrong:
+    [control]
+    executor = { partition = \"gpu\" }
+
+Fixed:
+    [control]
+    executor = { type = \"slurm\", partition = \"gpu\" }
+";
+    ExecutorBadValue => "spotlang::executor::bad_value", Error,
+"A Slurm setting of `control.executor` is not in Slurm's notation. `time` is minutes, or
+MM:SS, HH:MM:SS, D-HH, D-HH:MM or D-HH:MM:SS (as `srun --time` takes it); `mem` is a whole
+number with an optional unit K, M, G or T (megabytes without one, as `srun --mem`).
+
+Wrong:
+    executor = { type = \"slurm\", time = \"2h\", mem = \"4 GB\" }
+
+Fixed:
+    executor = { type = \"slurm\", time = \"2:00:00\", mem = \"4G\" }
+";
     InternalBug => "spotlang::internal::bug", Error,
 "spotlang reached a state it should not. Please report the spec that triggered it.
 

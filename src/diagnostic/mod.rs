@@ -849,3 +849,21 @@ pub fn command_unexpected(span: Span, objective: &str) -> Diag {
     .label(span, "ignored by this objective")
     .help("remove the table, or set the experiment's objective to `command`")
 }
+
+pub fn executor_setting_unused(key: &str, span: Span) -> Diag {
+    Diag::new(
+        Code::ExecutorUnusedSetting,
+        format!("`{key}` is a Slurm setting, but the executor is local"),
+    )
+    .label(span, "not used by the local executor")
+    .help("add `type = \"slurm\"` to the executor, run with `--executor slurm`, or remove it")
+}
+
+pub fn executor_bad_value(key: &str, span: Span, value: &str, expected: &str) -> Diag {
+    Diag::new(
+        Code::ExecutorBadValue,
+        format!("`{key}` = {value:?} is not in Slurm's notation"),
+    )
+    .label(span, format!("expected {expected}"))
+    .help(format!("write it as {expected}"))
+}

@@ -83,6 +83,7 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
                 method: ImputeMethod::Max,
                 penalty: 3.0,
             },
+            executor: Default::default(),
         },
         budget: Budget {
             fun_evals,

@@ -49,6 +49,7 @@ fn comparable(plan: &Plan) -> serde_json::Value {
     let mut v = serde_json::to_value(plan).expect("a Plan always serializes (plain data)");
     if let Some(c) = v.get_mut("control").and_then(|c| c.as_object_mut()) {
         c.remove("jobs");
+        c.remove("executor");
     }
     v
 }
@@ -56,6 +57,7 @@ fn comparable(plan: &Plan) -> serde_json::Value {
 fn comparable_json(mut v: serde_json::Value) -> serde_json::Value {
     if let Some(c) = v.get_mut("control").and_then(|c| c.as_object_mut()) {
         c.remove("jobs");
+        c.remove("executor");
     }
     v
 }

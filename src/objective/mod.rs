@@ -46,6 +46,12 @@ pub enum EvalError {
     /// The objective panicked (built-ins) — caught by the executor.
     #[error("panicked: {0}")]
     Panicked(String),
+    /// The worker was lost, not at fault: ended from outside (a signal it did not raise, the
+    /// scheduler cancelled, preempted or timed out its job, its node failed). The command
+    /// objective re-runs such an evaluation up to its retry limit (docs/cluster.md); `why` says
+    /// what happened, `reason` is the message it would be journalled with.
+    #[error("{reason}")]
+    Lost { reason: String, why: String },
 }
 
 /// An objective function. Implementations must be deterministic given `(params, seed)`.
@@ -215,6 +221,11 @@ pub fn schema(name: &str) -> Option<Schema> {
 /// Builds the objective a plan names.
 pub fn build(plan: &Plan, ctx: &Context) -> Result<Box<dyn Objective>, BuildError> {
     let name = plan.experiment.objective.as_str();
+    if name != command::NAME
+        && let Some(worker) = command::builtin_worker(plan, ctx)?
+    {
+        return Ok(worker);
+    }
     if name == pendulum::NAME {
         Ok(Box::new(pendulum::DdpgPendulum))
     } else if name == command::NAME {

@@ -131,6 +131,10 @@ pub struct Control {
     pub model: ModelControl,
     pub optimizer: OptimizerControl,
     pub imputation: Imputation,
+    /// Where evaluations run (`control.executor`, docs/cluster.md). Left out of the JSON when
+    /// it is the local default, and never part of the fingerprint: it changes no result.
+    #[serde(default, skip_serializing_if = "crate::executor::Executor::is_default")]
+    pub executor: crate::executor::Executor,
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -9,9 +9,12 @@
 //! the next evaluation. Results depend only on `(params, seed)`, never on which worker replied,
 //! as long as the program itself keeps no state between requests.
 
+mod executor;
 mod pool;
 mod process;
 pub mod protocol;
+
+pub use executor::{ATTEMPTS_FILE, builtin_worker};
 
 use super::{BuildError, Context, EvalError, Evaluation, Objective};
 use crate::plan::{CommandMode, CommandSpec, Plan};
@@ -35,7 +38,9 @@ pub fn build(plan: &Plan, ctx: &Context) -> Result<Box<dyn Objective>, BuildErro
         plan.experiment.command.as_ref().ok_or_else(|| {
             unavailable("the plan has no [objective] table with a `command`".into())
         })?;
-    Ok(Box::new(CommandObjective::new(spec, ctx)?))
+    let mut obj = CommandObjective::new(spec, ctx)?;
+    executor::apply(&mut obj, &plan.control.executor, ctx)?;
+    Ok(Box::new(obj))
 }
 
 fn unavailable(reason: String) -> BuildError {
@@ -52,6 +57,13 @@ pub struct CommandObjective {
     next_id: AtomicU64,
     started: AtomicU64,
     pool: Pool,
+    /// Re-runs of an evaluation whose worker was lost ([`EvalError::Lost`]); 0 from `new`.
+    retries: usize,
+    /// Where each lost attempt is recorded (`logs/attempts.jsonl` of the run folder).
+    attempts: Option<std::sync::Mutex<PathBuf>>,
+    /// `spotlang worker` serving a built-in: its error replies are the built-in's own
+    /// messages, journalled as the in-process objective would journal them.
+    builtin: bool,
 }
 
 impl CommandObjective {
@@ -105,11 +117,15 @@ impl CommandObjective {
                     .collect(),
                 log_dir: ctx.log_dir.clone(),
                 mode: spec.mode,
+                term_first: false,
             },
             timeout: spec.timeout,
             next_id: AtomicU64::new(0),
             started: AtomicU64::new(0),
             pool: Pool::new(ctx.jobs),
+            retries: 0,
+            attempts: None,
+            builtin: false,
         })
     }
 
@@ -184,12 +200,31 @@ impl CommandObjective {
 }
 
 impl Objective for CommandObjective {
+    /// One evaluation; a lost worker's evaluation is run again, up to `retries` times, each
+    /// lost attempt recorded in the attempts log (never in the journal).
     fn evaluate(&self, params: &Params, seed: u64) -> Result<Evaluation, EvalError> {
-        let id = self.next_id.fetch_add(1, Ordering::SeqCst) + 1;
-        let line = protocol::request_line(id, params, seed);
-        match self.launch.mode {
-            CommandMode::Worker => self.evaluate_worker(id, seed, &line),
-            CommandMode::PerEval => self.evaluate_once(id, seed, &line),
+        let mut attempt = 0;
+        loop {
+            attempt += 1;
+            let id = self.next_id.fetch_add(1, Ordering::SeqCst) + 1;
+            let line = protocol::request_line(id, params, seed);
+            let result = match self.launch.mode {
+                CommandMode::Worker => self.evaluate_worker(id, seed, &line),
+                CommandMode::PerEval => self.evaluate_once(id, seed, &line),
+            };
+            match result {
+                Err(EvalError::Lost { reason, why }) => {
+                    let retry = attempt <= self.retries;
+                    executor::record_attempt(self, params, seed, attempt, &why, &reason, retry);
+                    if !retry {
+                        return Err(executor::spent(reason, attempt, self.retries));
+                    }
+                }
+                Err(EvalError::Failed(msg)) if self.builtin => {
+                    return Err(EvalError::Failed(executor::builtin_message(msg)));
+                }
+                other => return other,
+            }
         }
     }
 }

@@ -29,6 +29,8 @@ const TAIL_LINE_CHARS: usize = 200;
 const EXIT_GRACE: Duration = Duration::from_secs(2);
 /// How long to wait for the last stderr bytes of a program that has exited.
 const STDERR_GRACE: Duration = Duration::from_millis(500);
+/// How long a launcher stopped with SIGTERM first ([`Launch::term_first`]) gets to pass it on.
+const TERM_GRACE: Duration = Duration::from_secs(3);
 
 /// Everything needed to start the program, resolved once when the objective is built.
 #[derive(Debug, Clone)]
@@ -39,6 +41,9 @@ pub struct Launch {
     pub env: Vec<(String, String)>,
     pub log_dir: Option<PathBuf>,
     pub mode: CommandMode,
+    /// Stop the program with SIGTERM, and a moment's grace, before SIGKILL: `srun` cancels its
+    /// job step on SIGTERM, but a SIGKILLed `srun` leaves the step running.
+    pub term_first: bool,
 }
 
 impl Launch {
@@ -78,6 +83,7 @@ pub struct Process {
     stderr_done: Receiver<()>,
     log: Log,
     reaped: bool,
+    term_first: bool,
 }
 
 impl Process {
@@ -133,6 +139,7 @@ impl Process {
             stderr_done,
             log,
             reaped: false,
+            term_first: launch.term_first,
         })
     }
 
@@ -234,8 +241,10 @@ impl Process {
                         (true, Some(st)) => exit_reason(st),
                         (true, None) => "program vanished before replying".to_string(),
                     };
+                    let reason = format!("{what}{}", self.stderr_excerpt());
+                    let exit = if by_itself { status } else { None };
                     return Err(Failure {
-                        error: EvalError::Failed(format!("{what}{}", self.stderr_excerpt())),
+                        error: self.lost_or_failed(exit, reason),
                         alive: false,
                         detail: None,
                     });
@@ -251,6 +260,9 @@ impl Process {
             return (None, false);
         }
         let by_itself = sys::exits_within(&mut self.child, grace);
+        if !by_itself {
+            self.stop_gently();
+        }
         // Children the program left behind go too; the leader is not reaped yet, so its pid
         // (the group id) cannot have been reused.
         sys::kill_group(&self.child);
@@ -301,13 +313,45 @@ impl Process {
         self.stdin = None;
     }
 
-    /// Kills the program's group at once and reaps it.
+    /// Kills the program's group at once (after SIGTERM for a [`Launch::term_first`]
+    /// launcher) and reaps it.
     pub fn kill(&mut self) {
         if !self.reaped {
+            self.stop_gently();
             sys::kill_group(&self.child);
             let _ = self.child.kill();
             let _ = self.child.wait();
             self.reaped = true;
+        }
+    }
+
+    /// SIGTERM to the program alone, and up to [`TERM_GRACE`] for it to exit, when its launch
+    /// asks for that (a scheduler's launcher cleans up on SIGTERM, not on SIGKILL).
+    fn stop_gently(&mut self) {
+        if self.term_first && !self.reaped {
+            sys::terminate(&self.child);
+            sys::exits_within(&mut self.child, TERM_GRACE);
+        }
+    }
+
+    /// A program that ended from outside (a signal it did not raise itself, or its scheduler)
+    /// is lost rather than failed: its evaluation is run again (crate::executor).
+    fn lost_or_failed(&self, exit: Option<ExitStatus>, reason: String) -> EvalError {
+        let tail: Vec<String> = self
+            .stderr_tail
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .iter()
+            .cloned()
+            .collect();
+        let why = crate::executor::lost_by_scheduler(&tail).or_else(|| {
+            exit.and_then(sys::signal)
+                .filter(|s| crate::executor::lost_by_signal(*s))
+                .map(|s| format!("killed by signal {s}"))
+        });
+        match why {
+            Some(why) => EvalError::Lost { reason, why },
+            None => EvalError::Failed(reason),
         }
     }
 
@@ -476,6 +520,15 @@ mod sys {
         status.signal()
     }
 
+    pub fn terminate(child: &Child) {
+        if let Ok(pid) = libc::pid_t::try_from(child.id()) {
+            // SAFETY: as in `kill_group`; the pid is our unreaped child's.
+            unsafe {
+                libc::kill(pid, libc::SIGTERM);
+            }
+        }
+    }
+
     /// Polls until the child has exited, without reaping it (so its pid stays ours).
     pub fn exits_within(child: &mut Child, grace: Duration) -> bool {
         let start = Instant::now();
@@ -524,6 +577,8 @@ mod sys {
     pub fn own_group(_cmd: &mut Command) {}
 
     pub fn kill_group(_child: &Child) {}
+
+    pub fn terminate(_child: &Child) {}
 
     pub fn signal(_status: ExitStatus) -> Option<i32> {
         None
