@@ -145,6 +145,7 @@ pub fn valid_mem(s: &str) -> bool {
 /// whole job) into the task's stderr, and `srun` reports `task 0: Killed` / `Terminated` for a
 /// task ended by a signal from outside, or a node failure.
 pub fn lost_by_scheduler(stderr_tail: &[String]) -> Option<String> {
+    // The step daemon's line says most, so it is looked for first, wherever it is.
     for line in stderr_tail.iter().rev() {
         let l = line.as_str();
         if l.contains("***") && l.contains("CANCELLED") {
@@ -159,13 +160,16 @@ pub fn lost_by_scheduler(stderr_tail: &[String]) -> Option<String> {
             };
             return Some(why.to_string());
         }
-        if l.contains("srun: error:")
-            && (l.contains("Node failure") || l.contains("NODE_FAIL") || l.contains("node failure"))
-        {
+    }
+    for line in stderr_tail.iter().rev() {
+        let l = line.as_str();
+        if !l.starts_with("srun: error:") {
+            continue;
+        }
+        if l.contains("Node failure") || l.contains("NODE_FAIL") || l.contains("node failure") {
             return Some("its node failed".to_string());
         }
-        if l.starts_with("srun: error:") && (l.ends_with(": Killed") || l.ends_with(": Terminated"))
-        {
+        if l.ends_with(": Killed") || l.ends_with(": Terminated") {
             return Some("its Slurm task was killed".to_string());
         }
     }
@@ -229,6 +233,11 @@ mod tests {
             t("srun: error: n1: task 0: Terminated").as_deref(),
             Some("its Slurm task was killed")
         );
+        let both = [
+            "slurmstepd-vm: error: *** STEP 14.0 ON vm CANCELLED AT 2026-12-16T16:42:17 ***".into(),
+            "srun: error: vm: task 0: Terminated".into(),
+        ];
+        assert_eq!(lost_by_scheduler(&both).as_deref(), Some("cancelled by Slurm"));
         assert_eq!(t("Traceback (most recent call last):"), None);
         assert_eq!(t("ValueError: CANCELLED is not a valid option"), None);
         assert!(valid_time("90") && valid_time("2:00:00") && valid_time("1-12"));
