@@ -190,7 +190,11 @@ fn spotlang_worker_speaks_the_protocol() {
         .spawn()
         .unwrap();
     let mut stdin = child.stdin.take().unwrap();
-    writeln!(stdin, r#"{{"id": 4, "params": {{"x1": 1.5, "x2": -2.0}}, "seed": 1}}"#).unwrap();
+    writeln!(
+        stdin,
+        r#"{{"id": 4, "params": {{"x1": 1.5, "x2": -2.0}}, "seed": 1}}"#
+    )
+    .unwrap();
     writeln!(stdin, r#"{{"id": 5, "params": {{"x1": "a"}}, "seed": 1}}"#).unwrap();
     drop(stdin);
     let out = child.wait_with_output().unwrap();
@@ -203,7 +207,10 @@ fn spotlang_worker_speaks_the_protocol() {
     assert_eq!(replies[0]["y"], 1.5 * 1.5 + 4.0);
     assert_eq!(replies[1]["id"], 5);
     assert!(replies[1]["error"].is_string(), "{}", replies[1]);
-    let bad = Command::new(bin()).args(["worker", "no-such"]).output().unwrap();
+    let bad = Command::new(bin())
+        .args(["worker", "no-such"])
+        .output()
+        .unwrap();
     assert_eq!(bad.status.code(), Some(2));
 }
 
@@ -239,7 +246,10 @@ fn a_lost_local_worker_is_retried_and_the_journal_is_unchanged() {
     let bad: Vec<&Record> = j.iter().filter(|r| r.y.is_none()).collect();
     assert_eq!(bad.len(), 1);
     let why = bad[0].error.as_deref().unwrap_or("");
-    assert!(why.starts_with("program crashed (killed by signal 9, SIGKILL)"), "{why}");
+    assert!(
+        why.starts_with("program crashed (killed by signal 9, SIGKILL)"),
+        "{why}"
+    );
     assert_eq!(attempts(&failed)[0]["then"], "failed");
 }
 
@@ -258,7 +268,11 @@ fn sbatch_prints_a_ready_script() {
         .current_dir(tmp.path())
         .output()
         .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let s = String::from_utf8(out.stdout).unwrap();
     assert!(s.starts_with("#!/bin/bash\n"), "{s}");
     for want in [
@@ -309,7 +323,11 @@ fn slurm_python_objective_gives_the_local_journal() {
     run(&spec, &local, &[]);
     let want = journal_of(&local);
     assert_eq!(want.len(), 12);
-    let spec = command_spec(tmp.path(), "", "executor = { type = \"slurm\", retries = 1 }");
+    let spec = command_spec(
+        tmp.path(),
+        "",
+        "executor = { type = \"slurm\", retries = 1 }",
+    );
     for jobs in ["1", "2", "4"] {
         let dir = tmp.path().join(format!("slurm-{jobs}"));
         run(&spec, &dir, &["--jobs", jobs]);
@@ -347,7 +365,9 @@ fn slurm_cancelled_worker_is_retried() {
         .spawn()
         .unwrap();
     // Two replies in, the worker is asleep in its third request.
-    wait_for("two evaluations", Duration::from_secs(60), || lines(&dir) >= 2);
+    wait_for("two evaluations", Duration::from_secs(60), || {
+        lines(&dir) >= 2
+    });
     std::thread::sleep(Duration::from_millis(500));
     assert_eq!(lines(&dir), 2);
     let st = Command::new("scancel")
@@ -356,13 +376,21 @@ fn slurm_cancelled_worker_is_retried() {
         .unwrap();
     assert!(st.success());
     let out = child.wait_with_output().unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     assert_eq!(journal_of(&dir), journal_of(&local));
     let a = attempts(&dir);
     assert_eq!(a.len(), 1, "{a:?}");
     assert_eq!(a[0]["lost"], "cancelled by Slurm", "{a:?}");
     assert_eq!(a[0]["then"], "retried");
-    assert_eq!(queued("spotlang-cancel"), 0);
+    wait_for(
+        "the workers to leave the queue",
+        Duration::from_secs(20),
+        || queued("spotlang-cancel") == 0,
+    );
 }
 
 /// A worker over the spec's own `timeout` is a timeout failure with its reason, as locally,
@@ -378,12 +406,18 @@ fn slurm_worker_over_its_timeout_is_a_timeout_failure() {
         )
     };
     let local = tmp.path().join("local");
-    run(&command_spec(tmp.path(), &objective("local-once"), ""), &local, &[]);
+    run(
+        &command_spec(tmp.path(), &objective("local-once"), ""),
+        &local,
+        &[],
+    );
     let want = journal_of(&local);
     let timed_out: Vec<&Record> = want.iter().filter(|r| r.y.is_none()).collect();
     assert_eq!(timed_out.len(), 1);
     assert!(
-        timed_out.iter().all(|r| r.error.as_deref() == Some("timed out after 2 s")),
+        timed_out
+            .iter()
+            .all(|r| r.error.as_deref() == Some("timed out after 2 s")),
         "{timed_out:?}"
     );
     let spec = command_spec(
@@ -396,9 +430,11 @@ fn slurm_worker_over_its_timeout_is_a_timeout_failure() {
     run(&spec, &dir, &[]);
     assert_eq!(journal_of(&dir), want);
     assert!(attempts(&dir).is_empty());
-    wait_for("the timed-out steps to leave the queue", Duration::from_secs(20), || {
-        queued("spotlang-timeout") == 0
-    });
+    wait_for(
+        "the timed-out steps to leave the queue",
+        Duration::from_secs(20),
+        || queued("spotlang-timeout") == 0,
+    );
 }
 
 /// The driver killed with SIGKILL mid-run leaves no job behind, and the rerun resumes to the
@@ -426,14 +462,23 @@ fn slurm_driver_killed_resumes_and_leaves_no_job() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    wait_for("three evaluations", Duration::from_secs(60), || lines(&dir) >= 3);
+    wait_for("three evaluations", Duration::from_secs(60), || {
+        lines(&dir) >= 3
+    });
     child.kill().unwrap();
     child.wait().unwrap();
     assert!(lines(&dir) < 12, "the run finished before the kill");
-    wait_for("the orphaned workers to leave the queue", Duration::from_secs(30), || {
-        queued("spotlang-driver") == 0
-    });
+    wait_for(
+        "the orphaned workers to leave the queue",
+        Duration::from_secs(30),
+        || queued("spotlang-driver") == 0,
+    );
     run(&spec, &dir, &["--jobs", "2"]);
     assert_eq!(journal_of(&dir), journal_of(&local));
-    assert_eq!(queued("spotlang-driver"), 0);
+    // A finished job may stay listed for a moment while Slurm completes it.
+    wait_for(
+        "the workers to leave the queue",
+        Duration::from_secs(20),
+        || queued("spotlang-driver") == 0,
+    );
 }

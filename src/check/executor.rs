@@ -92,7 +92,12 @@ pub(super) fn executor(cx: &mut Cx, node: Option<&Node>, dim: usize) -> Option<E
                 }
                 Some(s) if !s.trim().is_empty() => *slot = Some(s.to_string()),
                 Some(_) => {
-                    cx.push(d::wrong_type(key, n.span, "a non-empty string", "an empty string"));
+                    cx.push(d::wrong_type(
+                        key,
+                        n.span,
+                        "a non-empty string",
+                        "an empty string",
+                    ));
                     ok = false;
                 }
                 None => ok = false,

@@ -168,7 +168,11 @@ pub fn run(args: Args) -> ExitCode {
         eprintln!("spotlang run: --jobs must be at least 1");
         return ExitCode::from(EXIT_USAGE);
     }
-    if let Some(k) = args.executor.as_deref().and_then(crate::executor::ExecutorKind::parse) {
+    if let Some(k) = args
+        .executor
+        .as_deref()
+        .and_then(crate::executor::ExecutorKind::parse)
+    {
         plan.control.executor.kind = k;
     }
     let jobs = args

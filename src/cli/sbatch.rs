@@ -37,9 +37,7 @@ pub fn run(args: Args) -> ExitCode {
     if let Some(t) = &args.time
         && !valid_time(t)
     {
-        eprintln!(
-            "spotlang sbatch: --time {t:?} is not a Slurm time (minutes or [D-]HH:MM:SS)"
-        );
+        eprintln!("spotlang sbatch: --time {t:?} is not a Slurm time (minutes or [D-]HH:MM:SS)");
         return ExitCode::from(EXIT_USAGE);
     }
     let workers = args

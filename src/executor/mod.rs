@@ -133,7 +133,9 @@ pub fn valid_time(s: &str) -> bool {
 
 /// Whether `s` is a Slurm memory size: a whole number with an optional K, M, G or T.
 pub fn valid_mem(s: &str) -> bool {
-    let t = s.strip_suffix(['K', 'M', 'G', 'T', 'k', 'm', 'g', 't']).unwrap_or(s);
+    let t = s
+        .strip_suffix(['K', 'M', 'G', 'T', 'k', 'm', 'g', 't'])
+        .unwrap_or(s);
     !t.is_empty() && t.bytes().all(|b| b.is_ascii_digit())
 }
 
@@ -237,7 +239,10 @@ mod tests {
             "slurmstepd-vm: error: *** STEP 14.0 ON vm CANCELLED AT 2026-12-16T16:42:17 ***".into(),
             "srun: error: vm: task 0: Terminated".into(),
         ];
-        assert_eq!(lost_by_scheduler(&both).as_deref(), Some("cancelled by Slurm"));
+        assert_eq!(
+            lost_by_scheduler(&both).as_deref(),
+            Some("cancelled by Slurm")
+        );
         assert_eq!(t("Traceback (most recent call last):"), None);
         assert_eq!(t("ValueError: CANCELLED is not a valid option"), None);
         assert!(valid_time("90") && valid_time("2:00:00") && valid_time("1-12"));

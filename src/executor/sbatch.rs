@@ -23,8 +23,7 @@ pub struct ScriptArgs<'a> {
 /// Quotes `s` for a POSIX shell (single quotes, with embedded ones escaped).
 pub fn shell_quote(s: &str) -> String {
     if !s.is_empty()
-        && s
-            .chars()
+        && s.chars()
             .all(|c| c.is_ascii_alphanumeric() || "-_./=:,+@%".contains(c))
     {
         return s.to_string();
@@ -38,12 +37,21 @@ pub fn script(plan: &Plan, exec: &Executor, a: &ScriptArgs) -> String {
         .experiment
         .name
         .chars()
-        .map(|c| if c.is_ascii_alphanumeric() || "-_.".contains(c) { c } else { '_' })
+        .map(|c| {
+            if c.is_ascii_alphanumeric() || "-_.".contains(c) {
+                c
+            } else {
+                '_'
+            }
+        })
         .collect();
     let mut s = String::from("#!/bin/bash\n");
     s.push_str(&format!("#SBATCH --job-name=spotlang-{name}\n"));
     s.push_str(&format!("#SBATCH --ntasks={}\n", a.workers.max(1)));
-    s.push_str(&format!("#SBATCH --cpus-per-task={}\n", exec.cpus_per_task.max(1)));
+    s.push_str(&format!(
+        "#SBATCH --cpus-per-task={}\n",
+        exec.cpus_per_task.max(1)
+    ));
     if let Some(p) = &exec.partition {
         s.push_str(&format!("#SBATCH --partition={p}\n"));
     }

@@ -35,7 +35,10 @@ pub fn apply(obj: &mut CommandObjective, exec: &Executor, ctx: &Context) -> Resu
 /// A built-in objective run by `spotlang worker` processes, for executors that run
 /// evaluations outside the spotlang process; `None` when the plan's executor runs built-ins
 /// in-process (local).
-pub fn builtin_worker(plan: &Plan, ctx: &Context) -> Result<Option<Box<dyn Objective>>, BuildError> {
+pub fn builtin_worker(
+    plan: &Plan,
+    ctx: &Context,
+) -> Result<Option<Box<dyn Objective>>, BuildError> {
     let exec = &plan.control.executor;
     if exec.kind == ExecutorKind::Local {
         return Ok(None);
@@ -56,7 +59,11 @@ pub fn builtin_worker(plan: &Plan, ctx: &Context) -> Result<Option<Box<dyn Objec
         launch: Launch {
             program: exe,
             args: vec!["worker".into(), name],
-            cwd: if cwd.as_os_str().is_empty() { PathBuf::from(".") } else { cwd },
+            cwd: if cwd.as_os_str().is_empty() {
+                PathBuf::from(".")
+            } else {
+                cwd
+            },
             env: Vec::new(),
             log_dir: ctx.log_dir.clone(),
             mode: CommandMode::Worker,
