@@ -155,6 +155,24 @@ fn lines(dir: &Path) -> usize {
 
 // ---- local: `spotlang worker` and lost-worker retries ----
 
+/// The executor is in the plan (so `plan.json` says how a run was executed) but not in its
+/// fingerprint: a run started locally resumes under Slurm and the other way round.
+#[test]
+fn the_executor_is_not_part_of_the_fingerprint() {
+    use spotlang::engine::{box_plan, run_dir};
+    use spotlang::executor::ExecutorKind;
+    let mut p = box_plan("sphere", &[0.0], &[1.0], 10);
+    let local = run_dir::fingerprint(&p);
+    assert!(!serde_json::to_string(&p).unwrap().contains("executor"));
+    p.control.executor.kind = ExecutorKind::Slurm;
+    p.control.executor.partition = Some("gpu".into());
+    p.control.executor.retries = 5;
+    assert!(serde_json::to_string(&p).unwrap().contains("\"executor\""));
+    assert_eq!(run_dir::fingerprint(&p), local);
+    p.control.fun_evals += 1;
+    assert_ne!(run_dir::fingerprint(&p), local);
+}
+
 /// A built-in served by `spotlang worker` as a command objective gives the in-process run's
 /// journal, values bit for bit.
 #[test]

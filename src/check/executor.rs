@@ -47,6 +47,8 @@ pub(super) fn executor(cx: &mut Cx, node: Option<&Node>, dim: usize) -> Option<E
             None => ok = false,
         }
     }
+    // With an unknown type, whether the Slurm settings are used is not known: no warning.
+    let local = ok && out.kind == ExecutorKind::Local;
     if let Some(n) = get("workers") {
         match cx.count("workers", n, dim) {
             Some(w) => out.workers = Some(w),
@@ -125,7 +127,7 @@ pub(super) fn executor(cx: &mut Cx, node: Option<&Node>, dim: usize) -> Option<E
             }
         }
     }
-    if out.kind == ExecutorKind::Local {
+    if local {
         for key in ["partition", "cpus_per_task", "mem", "time", "srun_args"] {
             if let Some(n) = t.and_then(|t| t.entry(key)) {
                 cx.push(d::executor_setting_unused(key, n.key_span));
