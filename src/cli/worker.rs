@@ -14,7 +14,7 @@ use std::process::ExitCode;
 
 #[derive(Debug, clap::Args)]
 pub struct Args {
-    /// The built-in objective to serve (`spotlang eval --help` lists them).
+    /// The built-in objective to serve, e.g. `ddpg_pendulum` or `branin`.
     pub objective: String,
 }
 
