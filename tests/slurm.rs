@@ -25,13 +25,16 @@ fn fixtures() -> PathBuf {
 
 /// Whether `srun` can start a step; under `CI=true` its absence fails the test.
 fn slurm() -> Option<std::sync::MutexGuard<'static, ()>> {
+    static REACHABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
     let guard = SLURM.lock().unwrap_or_else(|e| e.into_inner());
-    let ok = Command::new("timeout")
-        .args(["30", "srun", "--quiet", "-n1", "-t", "1", "true"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .status()
-        .is_ok_and(|s| s.success());
+    let ok = *REACHABLE.get_or_init(|| {
+        Command::new("timeout")
+            .args(["30", "srun", "--quiet", "-n1", "-t", "1", "true"])
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .status()
+            .is_ok_and(|s| s.success())
+    });
     if ok {
         return Some(guard);
     }
