@@ -202,6 +202,17 @@ pub fn to_text(p: &Plan) -> String {
             .map_or("from the command line".into(), |j| j.to_string()),
         c.plots
     );
+    if !c.executor.is_default() {
+        let e = &c.executor;
+        let _ = writeln!(
+            out,
+            "  executor {}  workers {}  retries {}  srun {} (not part of the fingerprint)",
+            crate::executor::ExecutorKind::NAMES[e.kind as usize],
+            e.workers.map_or("from --jobs".into(), |w| w.to_string()),
+            e.retries,
+            e.srun_args().join(" ")
+        );
+    }
     let _ = writeln!(
         out,
         "  design {}: size {}, replicates {}, retries {}, include_defaults {}",
