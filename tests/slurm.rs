@@ -503,3 +503,38 @@ fn slurm_driver_killed_resumes_and_leaves_no_job() {
         || queued("spotlang-driver") == 0,
     );
 }
+
+/// The script `spotlang sbatch` prints, submitted with `sbatch --wait`, runs the experiment in
+/// one allocation (driver in the batch step, workers as its job steps) to the local journal.
+#[test]
+fn slurm_sbatch_script_runs_to_the_local_journal() {
+    let Some(_slurm) = slurm() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = builtin_spec(tmp.path(), "");
+    let local = tmp.path().join("local");
+    run(&spec, &local, &[]);
+    let out = Command::new(bin())
+        .arg("sbatch")
+        .arg(&spec)
+        .args(["--workers", "2", "--time", "10", "--out", "runs/batch"])
+        .current_dir(tmp.path())
+        .output()
+        .unwrap();
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let script = tmp.path().join("run.sbatch");
+    std::fs::write(&script, &out.stdout).unwrap();
+    let st = Command::new("timeout")
+        .args(["120", "sbatch", "--wait", "--quiet"])
+        .arg(&script)
+        .current_dir(tmp.path())
+        .status()
+        .unwrap();
+    assert!(st.success(), "sbatch --wait: {st}");
+    let dir = tmp.path().join("runs/batch");
+    assert_eq!(journal_of(&dir), journal_of(&local));
+    assert!(dir.join("report.html").exists());
+}

@@ -64,10 +64,9 @@ pub fn script(plan: &Plan, exec: &Executor, a: &ScriptArgs) -> String {
     if let Some(t) = a.time {
         s.push_str(&format!("#SBATCH --time={t}\n"));
     }
-    s.push_str(&format!(
-        "#SBATCH --output={}/slurm-%j.out\n",
-        a.out.trim_end_matches('/')
-    ));
+    // Slurm opens the output file before the script runs, so it goes where the job starts
+    // (the run folder may not exist yet).
+    s.push_str(&format!("#SBATCH --output=spotlang-{name}-%j.out\n"));
     s.push_str(&format!(
         "#SBATCH --chdir={}\n\
          # The driver runs here, in the batch step; each of the {} workers is an `srun` job step\n\
