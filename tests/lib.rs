@@ -12,6 +12,7 @@ mod pendulum;
 mod r_worker;
 mod report;
 mod run_folder;
+mod slurm;
 mod smoke;
 mod specs;
 mod ux;

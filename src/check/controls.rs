@@ -271,6 +271,7 @@ pub(super) fn control(
         let (des, m, opt) = (design.as_mut(), model.as_mut(), optimizer.as_mut());
         super::profile::apply(p, t, dim, (fe, noise, reps), des, m, opt);
     }
+    let executor = super::executor::executor(cx, t.get("executor"), dim);
 
     if let (Some(false), Some(r)) = (noise, replicates)
         && r > 1
@@ -314,6 +315,7 @@ pub(super) fn control(
         optimizer: optimizer?,
         imputation: imputation?,
         stop_after_failures: stop_after_failures?,
+        executor: executor?,
     })
 }
 

@@ -197,6 +197,17 @@ pub fn controls(p: &Plan) -> String {
     if let Some(n) = c.stop_after_failures {
         let _ = writeln!(out, "  stop_after_failures {n}");
     }
+    if !c.executor.is_default() {
+        let e = &c.executor;
+        let _ = writeln!(
+            out,
+            "  executor {}  workers {}  retries {}  srun {} (not part of the fingerprint)",
+            crate::executor::ExecutorKind::NAMES[e.kind as usize],
+            e.workers.map_or("from --jobs".into(), |w| w.to_string()),
+            e.retries,
+            e.srun_args().join(" ")
+        );
+    }
     let _ = writeln!(
         out,
         "  design {}: size {}, replicates {}, retries {}, include_defaults {}",

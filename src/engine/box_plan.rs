@@ -86,6 +86,7 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
                 penalty: 3.0,
             },
             stop_after_failures: None,
+            executor: Default::default(),
         },
         budget: Budget {
             fun_evals,

@@ -140,6 +140,10 @@ pub struct Control {
     /// default, `engine::DEFAULT_STOP_AFTER_FAILURES`. Left out of the JSON when not set.
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub stop_after_failures: Option<usize>,
+    /// Where evaluations run (`control.executor`, docs/cluster.md). Left out of the JSON when
+    /// it is the local default, and never part of the fingerprint: it changes no result.
+    #[serde(default, skip_serializing_if = "crate::executor::Executor::is_default")]
+    pub executor: crate::executor::Executor,
 }
 
 /// The tuner a spec's unset controls come from (`control.profile`).
