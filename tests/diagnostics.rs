@@ -300,6 +300,8 @@ fn a_misspelt_key_does_not_cascade() {
         out.diags[0].help.as_deref(),
         Some("did you mean `transform`?")
     );
+}
+
 /// `control.profile`: `spot` or `default` (also when absent); an unknown word is an error at
 /// the value with a did-you-mean. The `default` profile fills only the keys a spec leaves
 /// unset; `spot` leaves SPOT's defaults.

@@ -287,8 +287,11 @@ fn r_helper_faults_are_journalled_with_their_reasons() {
         "{}",
         reason(6)
     );
+    // A SIGKILL is a lost worker to spotlang (it cannot tell who sent it): the evaluation is
+    // re-run twice (the default `executor.retries`), then journalled as failed.
     assert!(
-        reason(7).starts_with("program crashed (killed by signal 9, SIGKILL) before replying"),
+        reason(7).starts_with("program crashed (killed by signal 9, SIGKILL) before replying")
+            && reason(7).contains("retries spent"),
         "{}",
         reason(7)
     );
@@ -306,20 +309,20 @@ fn r_helper_faults_are_journalled_with_their_reasons() {
     let log = &worker_logs(&d1)[0];
     // Stray print/cat output went to stderr, not to the protocol; the error's calls too.
     let cat_lines = log.lines().filter(|l| *l == "stray cat output").count();
-    assert_eq!(cat_lines, 8, "{log}");
+    assert_eq!(cat_lines, 8 + 2, "{log}");
     assert!(log.contains("[1] \"relu\""), "{log}");
     assert!(
         log.contains("Error: refusing seed 2\n  at f(params, seed)"),
         "{log}"
     );
     assert!(log.contains("Warning: seed 3 looks suspicious"), "{log}");
-    // Errors, warnings and NaN keep the worker; the exit, the kill and the garbage do not, and
-    // a fresh one takes each following request.
+    // Errors, warnings and NaN keep the worker; the exit, the kill (three attempts) and the
+    // garbage do not, and a fresh one takes each following request.
     let started = log
         .lines()
         .filter(|l| l.starts_with("== spotlang: process ") && l.ends_with(" started =="))
         .count();
-    assert_eq!(started, 3, "{log}");
+    assert_eq!(started, 3 + 2, "{log}");
     assert_eq!(journal_without_timing(&d2), one);
 }
 
