@@ -161,12 +161,6 @@ pub fn to_text(p: &Plan) -> String {
             .collect();
         let _ = writeln!(out, "  levels of {}: {}", d.name, levels.join(", "));
     }
-    if p.experiment.objective == crate::objective::pendulum::NAME {
-        let _ = writeln!(
-            out,
-            "  note: the book's Table 11.1 is not available here; the bounds of num_hidden, critic_lr\n  and gamma follow DESIGN.md, those of actor_lr and tau are spotlang's choice (the\n  book's tuned 0.00074 and 0.01481 lie inside [-5, -1] and [-4, -1] in log10)."
-        );
-    }
     if !p.fixed.is_empty() {
         let _ = writeln!(out, "\nfixed");
         for (k, v) in &p.fixed {
