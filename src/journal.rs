@@ -4,13 +4,28 @@
 //! Records are written in completion order (with `--jobs N` that is not always index order)
 //! and carry their index `eval`; [`read`] returns them sorted by it. A torn last line (the
 //! process was killed mid-write) is dropped on reading and cut off when the journal is
-//! reopened for appending.
+//! reopened for appending; a last record that is complete but lacks its newline (a write torn
+//! just before the `\n`, an editor that strips the final newline) is kept, on reading and on
+//! reopening alike.
+//!
+//! **What a kill or a full disk can cost.** Each record reaches the operating system with one
+//! `write` as soon as its evaluation finished, so killing spotlang (kill -9 included) loses
+//! only the evaluations still running. The records are forced to the disk (`fsync`) when a
+//! batch of evaluations has finished, and at least once a second while one runs, so a power
+//! failure or an operating-system crash can cost at most the evaluations of that last second
+//! or unfinished batch. A full disk fails the write of the record that does not fit; the run
+//! stops with that error and every earlier record stays readable. One writer at a time: the
+//! journal is locked while a [`Writer`] holds it.
 
 use crate::value::Params;
 use serde::{Deserialize, Serialize};
 use std::fs::{File, OpenOptions};
 use std::io::{self, BufRead, BufReader, Write};
 use std::path::Path;
+use std::time::{Duration, Instant};
+
+/// Longest time a finished record waits for its `fsync` while a batch is still running.
+const SYNC_EVERY: Duration = Duration::from_secs(1);
 
 /// Which phase of a run an evaluation belongs to.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -86,37 +101,78 @@ pub fn read(path: &Path) -> io::Result<Vec<Record>> {
     Ok(out)
 }
 
-/// An open journal, appending.
+/// An open journal, appending; it holds the journal's lock until dropped.
 #[derive(Debug)]
 pub struct Writer {
     file: File,
+    /// Records written since the last `fsync`.
+    unsynced: usize,
+    last_sync: Instant,
 }
 
 impl Writer {
-    /// Opens (creating if needed) a journal for appending. A torn last line, left by a kill in
-    /// the middle of a write, is cut off first so the next record starts on a fresh line.
+    /// Opens (creating if needed) a journal for appending, and locks it: a second writer, in
+    /// this process or another, is refused with [`io::ErrorKind::WouldBlock`]. A torn last
+    /// line, left by a kill in the middle of a write, is cut off first so the next record
+    /// starts on a fresh line; a complete last record without its newline gets the newline.
     pub fn open(path: &Path) -> io::Result<Writer> {
-        if let Ok(bytes) = std::fs::read(path) {
-            let keep = match bytes.iter().rposition(|&b| b == b'\n') {
-                Some(p) => p + 1,
-                None => 0,
-            };
-            if keep < bytes.len() {
+        let mut file = crate::engine::run_dir::open_append(path)?;
+        if !crate::engine::run_dir::try_lock(&file)? {
+            return Err(io::Error::new(
+                io::ErrorKind::WouldBlock,
+                "another spotlang process is writing this journal",
+            ));
+        }
+        let bytes = std::fs::read(path)?;
+        let keep = match bytes.iter().rposition(|&b| b == b'\n') {
+            Some(p) => p + 1,
+            None => 0,
+        };
+        if keep < bytes.len() {
+            let tail = &bytes[keep..];
+            let complete = std::str::from_utf8(tail)
+                .is_ok_and(|t| serde_json::from_str::<Record>(t.trim()).is_ok());
+            if complete {
+                file.write_all(b"\n")?;
+            } else {
                 let f = OpenOptions::new().write(true).open(path)?;
                 f.set_len(keep as u64)?;
             }
         }
-        let file = OpenOptions::new().create(true).append(true).open(path)?;
-        Ok(Writer { file })
+        Ok(Writer {
+            file,
+            unsynced: 0,
+            last_sync: Instant::now(),
+        })
     }
 
-    /// Appends one record and flushes it to the operating system.
+    /// Appends one record with a single write to the operating system (a kill after this
+    /// cannot lose it); forces it to the disk when the last `fsync` is a second old.
     pub fn append(&mut self, record: &Record) -> io::Result<()> {
         let mut line = serde_json::to_string(record).map_err(io::Error::other)?;
         line.push('\n');
         self.file.write_all(line.as_bytes())?;
-        self.file.flush()?;
-        self.file.sync_data()
+        self.unsynced += 1;
+        if self.last_sync.elapsed() >= SYNC_EVERY {
+            self.sync()?;
+        }
+        Ok(())
+    }
+
+    /// Forces every record written so far to the disk; called when a batch has finished.
+    pub fn sync(&mut self) -> io::Result<()> {
+        if self.unsynced > 0 {
+            self.file.sync_data()?;
+            self.unsynced = 0;
+        }
+        self.last_sync = Instant::now();
+        Ok(())
+    }
+}
+
+impl Drop for Writer {
+    fn drop(&mut self) {
+        let _ = self.sync();
     }
 }
 
@@ -168,5 +224,42 @@ mod tests {
         let mut w = Writer::open(&path).unwrap();
         w.append(&rec(2, Some(1.0))).unwrap();
         assert_eq!(read(&path).unwrap().len(), 3);
+    }
+
+    #[test]
+    fn a_complete_last_record_without_newline_is_kept() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("journal.jsonl");
+        let mut w = Writer::open(&path).unwrap();
+        w.append(&rec(0, Some(3.0))).unwrap();
+        drop(w);
+        // The last record, complete but for its newline.
+        let mut f = OpenOptions::new().append(true).open(&path).unwrap();
+        f.write_all(
+            serde_json::to_string(&rec(1, Some(2.0)))
+                .unwrap()
+                .as_bytes(),
+        )
+        .unwrap();
+        drop(f);
+        assert_eq!(read(&path).unwrap().len(), 2);
+        let mut w = Writer::open(&path).unwrap();
+        w.append(&rec(2, Some(1.0))).unwrap();
+        drop(w);
+        assert_eq!(
+            read(&path).unwrap(),
+            vec![rec(0, Some(3.0)), rec(1, Some(2.0)), rec(2, Some(1.0))]
+        );
+    }
+
+    #[test]
+    fn a_second_writer_is_refused_while_one_is_open() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("journal.jsonl");
+        let w = Writer::open(&path).unwrap();
+        let second = Writer::open(&path).map(|_| ()).unwrap_err();
+        assert_eq!(second.kind(), io::ErrorKind::WouldBlock);
+        drop(w);
+        assert!(Writer::open(&path).is_ok());
     }
 }

@@ -2,5 +2,5 @@ use clap::Parser;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    spotlang::cli::run(spotlang::cli::Cli::parse())
+    spotlang::cli::output::guard(|| spotlang::cli::run(spotlang::cli::Cli::parse()))
 }

@@ -145,7 +145,7 @@ pub fn validate(
     });
     match failure {
         Some(e) => Err(e.into()),
-        None => Ok(()),
+        None => Ok(writer.sync()?),
     }
 }
 

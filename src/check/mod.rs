@@ -6,6 +6,7 @@
 
 mod controls;
 pub mod keys;
+pub mod limits;
 mod objective;
 mod vars;
 
@@ -61,6 +62,9 @@ fn run(cx: &mut Cx, doc: &Doc) -> Option<CheckedSpec> {
         .as_ref()
         .and_then(|e| crate::objective::schema(&e.objective));
 
+    if !limits::dimensions(cx, root, whole) {
+        return None;
+    }
     let tunevars = cx.table_at(root, "tunevars");
     let dimensions = vars::tuned(cx, tunevars, schema.as_ref());
     let dim = tunevars.map_or(0, |t| t.entries.len());
@@ -90,14 +94,16 @@ fn run(cx: &mut Cx, doc: &Doc) -> Option<CheckedSpec> {
             cx.push(d::validation_no_default(entry.key_span, &missing));
         }
     }
-    Some(CheckedSpec {
+    let spec = CheckedSpec {
         experiment: experiment?,
         dimensions: dimensions.into_iter().collect::<Option<Vec<_>>>()?,
         fixed,
         relative,
         control: control?,
         validation,
-    })
+    };
+    limits::spec(cx, root, whole, &spec);
+    Some(spec)
 }
 
 /// The checker's state: the diagnostics so far and the source.

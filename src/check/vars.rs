@@ -279,22 +279,21 @@ fn factor(
         return None;
     }
     let mut levels: Vec<(Value, Span)> = Vec::new();
+    // Level text → where it first appeared: one lookup per level, not a scan.
+    let mut first_at: std::collections::HashMap<String, Span> = std::collections::HashMap::new();
     let mut ok = true;
     for item in items {
         let Some(v) = cx.value("levels", item, "a string or number") else {
             ok = false;
             continue;
         };
-        if let Some((_, first)) = levels.iter().find(|(l, _)| level_text(l) == level_text(&v)) {
-            cx.push(d::factor_duplicate_level(
-                name,
-                &level_text(&v),
-                item.span,
-                *first,
-            ));
+        let text = level_text(&v);
+        if let Some(first) = first_at.get(&text) {
+            cx.push(d::factor_duplicate_level(name, &text, item.span, *first));
             ok = false;
             continue;
         }
+        first_at.insert(text, item.span);
         levels.push((v, item.span));
     }
     if let Some(p) = param {
@@ -493,7 +492,7 @@ fn is_ident(s: &str) -> bool {
 
 /// A name may be tuned, fixed or relative, but only one of them, and it must be an identifier.
 pub(super) fn declared_once(cx: &mut Cx, root: &Table) {
-    let mut seen: Vec<(&str, Span, &str)> = Vec::new();
+    let mut seen: std::collections::HashMap<&str, (Span, &str)> = std::collections::HashMap::new();
     for (key, kind) in [
         ("tunevars", "tuned"),
         ("fixvars", "fixed"),
@@ -506,12 +505,12 @@ pub(super) fn declared_once(cx: &mut Cx, root: &Table) {
             if !is_ident(&e.key) {
                 cx.push(d::invalid_name(&e.key, e.key_span));
             }
-            if let Some((_, first, first_kind)) = seen.iter().find(|(n, _, _)| *n == e.key) {
+            if let Some((first, first_kind)) = seen.get(e.key.as_str()) {
                 cx.push(d::declared_twice(
                     &e.key, e.key_span, *first, first_kind, kind,
                 ));
             } else {
-                seen.push((&e.key, e.key_span, kind));
+                seen.insert(&e.key, (e.key_span, kind));
             }
         }
     }

@@ -8,6 +8,7 @@ pub mod compare;
 pub mod eval;
 pub mod explain;
 pub mod fmt;
+pub mod output;
 pub mod plan;
 pub mod report;
 pub mod run;

@@ -28,11 +28,12 @@ pub struct Args {
     /// Parallel evaluations (default: `control.jobs`, else 1). Results do not depend on it.
     #[arg(long, short)]
     pub jobs: Option<usize>,
-    /// Overrides `control.seed_spot`, the seed of the tuner.
-    #[arg(long)]
+    /// Overrides `control.seed_spot`, the seed of the tuner (0 to 2^63 - 1, as in a spec).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(..=i64::MAX as u64))]
     pub seed: Option<u64>,
-    /// Overrides `control.seed_fun`, the base seed of the objective's evaluations.
-    #[arg(long)]
+    /// Overrides `control.seed_fun`, the base seed of the objective's evaluations (0 to
+    /// 2^63 - 1, as in a spec).
+    #[arg(long, value_parser = clap::value_parser!(u64).range(..=i64::MAX as u64))]
     pub seed_fun: Option<u64>,
     /// No progress output.
     #[arg(long, short)]
@@ -69,6 +70,8 @@ pub fn apply_seeds(plan: &mut Plan, seed: Option<u64>, seed_fun: Option<u64>) {
             v.seed_start = v.seed_start.wrapping_sub(old).wrapping_add(s);
         }
     }
+    // The deviations quote the seeds: they follow the overrides.
+    plan.deviations = crate::plan::compile::deviations(plan);
 }
 
 /// Everything `spotlang run` does after the spec compiled: prepare the folder, tune,
@@ -81,6 +84,8 @@ pub fn execute(
     jobs: usize,
     progress: Box<dyn progress::Progress>,
 ) -> Result<engine::Outcome, RunError> {
+    // Held until the run is reported: no second process writes this folder meanwhile.
+    let _lock = engine::run_dir::lock(dir).map_err(|e| RunError::Failed(e.to_string()))?;
     let prepared = engine::run_dir::prepare(dir, plan, source).map_err(|e| match e {
         engine::RunDirError::Io { .. } => RunError::Usage(e.to_string()),
         _ => RunError::Failed(e.to_string()),
@@ -253,6 +258,12 @@ mod tests {
         assert_eq!(p.control.seed_spot, 7);
         assert_eq!(p.control.seed_fun, 100);
         assert_eq!(p.validation.as_ref().map(|v| v.seed_start), Some(110));
+        assert!(
+            p.deviations.iter().any(|d| d.contains("seed_fun = 100")),
+            "{:?}",
+            p.deviations
+        );
+        assert!(p.deviations.iter().any(|d| d.contains("seed 110 + i")));
     }
 
     #[test]

@@ -614,6 +614,44 @@ Fixed:
     [experiment]
     objective = \"command\"
 ";
+    LimitExceeded => "spotlang::limit::exceeded", Error,
+"A size is beyond what spotlang can run on one machine: it would exhaust memory or the stack,
+or turn numbers into infinities, long before the first result. The limits:
+
+    tuned variables                               at most 1,000
+    levels of one factor                          at most 10,000
+    control.fun_evals, control.design.size        at most 20,000 (the Kriging model holds
+                                                  an n x n matrix of the evaluations)
+    control.replicates, control.batch,
+    control.design.replicates,
+    validation.replicates                         at most 10,000
+    control.optimizer.population                  at most 100,000
+    bounds (tuning scale)                         within [-1e150, 1e150], and finite in the
+                                                  natural scale (after the transform)
+    command timeout                               at most 1e9 seconds
+    one expression                                at most 256 operators, and parentheses
+                                                  and calls nested at most 32 deep
+
+Wrong:
+    [control]
+    fun_evals = 1000000
+
+Fixed:
+    [control]
+    fun_evals = 1000
+";
+    ValueControlCharacter => "spotlang::value::control_character", Error,
+"A name or a string value (the experiment name, a factor level, a fixed string) holds a
+control character: an escape sequence, a carriage return, a bidirectional override. Such
+text would drive the terminal that shows a report, or hide what a spreadsheet cell says, so
+it is refused.
+
+Wrong:
+    levels = [\"relu\\u001b[2J\", \"tanh\"]
+
+Fixed:
+    levels = [\"relu\", \"tanh\"]
+";
     InternalBug => "spotlang::internal::bug", Error,
 "spotlang reached a state it should not. Please report the spec that triggered it.
 

@@ -228,6 +228,11 @@ impl Session<'_> {
             if let Some(e) = failure {
                 return Err(e);
             }
+            // One fsync for the batch: each record was written when it finished.
+            self.writer.sync().map_err(|source| EngineError::Journal {
+                path: self.dir.join(run_dir::JOURNAL_FILE),
+                source,
+            })?;
             for (i, y) in finished {
                 results[i] = Some(y);
             }
@@ -450,7 +455,20 @@ pub fn tune(
         iterations += 1;
         let live_before = s.fresh;
         let t0 = Instant::now();
-        let points = infill::propose(plan, &s.archive, &mut escapes, &mut rng);
+        // Proposals beyond the budget would be computed only to be cut off: ask for no more
+        // than the budget has room for. The kept ones are the same (each proposal of a batch
+        // depends only on the earlier ones), so the result is too.
+        let room = c.fun_evals - s.archive.len();
+        let capped;
+        let proposer = if c.batch > room {
+            let mut p = plan.clone();
+            p.control.batch = room;
+            capped = p;
+            &capped
+        } else {
+            plan
+        };
+        let points = infill::propose(proposer, &s.archive, &mut escapes, &mut rng);
         let points = if c.noise {
             points
         } else {

@@ -5,6 +5,17 @@
 //! `control.jobs` left out (the number of parallel jobs never changes a result). Running a
 //! spec into a folder whose `plan.json` differs is refused with the list of keys that differ,
 //! since continuing would mix two experiments in one journal.
+//!
+//! **The folder is the user's, and spotlang writes only into its own.** A run goes into a
+//! folder that does not exist yet (spotlang creates it), an empty one, or one that holds
+//! spotlang's `plan.json`; any other existing folder is refused before anything is written
+//! ([`claimable`]), so `--out .` in a project cannot overwrite its `results.csv`. Inside the
+//! folder every file is written without following symbolic links ([`write_file`],
+//! [`open_append`], [`ensure_dir`]): a link planted in a run folder is replaced or refused,
+//! never written through. One process at a time writes a folder: [`lock`] holds an
+//! exclusive advisory lock on `.lock` for the whole run, and the journal writer locks the
+//! journal itself, so a second `spotlang run` into a busy folder is refused instead of
+//! "resuming" what the first is still doing.
 
 use crate::plan::Plan;
 use serde::{Deserialize, Serialize};
@@ -18,6 +29,8 @@ pub const JOURNAL_FILE: &str = "journal.jsonl";
 /// Not one of D10's files: the engine's own record of how tuning ended (see [`State`]).
 pub const STATE_FILE: &str = "state.json";
 pub const LOGS_DIR: &str = "logs";
+/// The lock file a run holds while it writes the folder ([`lock`]).
+pub const LOCK_FILE: &str = ".lock";
 
 #[derive(Debug, thiserror::Error)]
 pub enum RunDirError {
@@ -35,6 +48,18 @@ pub enum RunDirError {
     },
     #[error("{path}: {reason}")]
     Corrupt { path: PathBuf, reason: String },
+    #[error(
+        "{dir} exists and is not a spotlang run folder (it holds {}); spotlang writes only \
+         into a new folder, an empty one, or a run folder of its own. Use another --out folder.",
+        .entries.join(", ")
+    )]
+    NotARunFolder { dir: PathBuf, entries: Vec<String> },
+    #[error(
+        "{dir} is being written by another spotlang process{}; two runs must not share one \
+         journal. Wait for it to finish, or use another --out folder.",
+        .pid.as_ref().map(|p| format!(" (pid {p})")).unwrap_or_default()
+    )]
+    Busy { dir: PathBuf, pid: Option<String> },
 }
 
 fn io_err(path: &Path) -> impl FnOnce(io::Error) -> RunDirError + '_ {
@@ -119,7 +144,8 @@ pub fn prepare(
     source: Option<(&str, &str)>,
 ) -> Result<Prepared, RunDirError> {
     let plan_path = dir.join(PLAN_FILE);
-    match fs::read_to_string(&plan_path) {
+    claimable(dir)?;
+    match read_regular(&plan_path) {
         Ok(text) => {
             let old: serde_json::Value =
                 serde_json::from_str(&text).map_err(|e| RunDirError::Corrupt {
@@ -133,7 +159,7 @@ pub fn prepare(
                     differences: diffs,
                 });
             }
-            fs::create_dir_all(dir.join(LOGS_DIR)).map_err(io_err(dir))?;
+            ensure_dir(&dir.join(LOGS_DIR)).map_err(io_err(dir))?;
             Ok(Prepared::Resumed)
         }
         Err(e) if e.kind() == io::ErrorKind::NotFound => {
@@ -144,10 +170,11 @@ pub fn prepare(
                     reason: format!("a journal without {PLAN_FILE}; not a spotlang run folder"),
                 });
             }
-            fs::create_dir_all(dir.join(LOGS_DIR)).map_err(io_err(dir))?;
+            fs::create_dir_all(dir).map_err(io_err(dir))?;
+            ensure_dir(&dir.join(LOGS_DIR)).map_err(io_err(dir))?;
             if let Some((text, ext)) = source {
                 let p = dir.join(format!("spec.{ext}"));
-                fs::write(&p, text).map_err(io_err(&p))?;
+                write_file(&p, text.as_bytes()).map_err(io_err(&p))?;
             }
             let json = serde_json::to_string_pretty(plan).expect("a Plan always serializes");
             write_atomic(&plan_path, &(json + "\n"))?;
@@ -163,9 +190,186 @@ pub fn prepare(
 /// Writes through a temporary file and a rename, so a kill leaves the old or the new
 /// content, never half of it.
 fn write_atomic(path: &Path, text: &str) -> Result<(), RunDirError> {
-    let tmp = path.with_extension("tmp");
-    fs::write(&tmp, text).map_err(io_err(&tmp))?;
-    fs::rename(&tmp, path).map_err(io_err(path))
+    write_file(path, text.as_bytes()).map_err(io_err(path))
+}
+
+/// Reads a file that must be a regular file: a symbolic link in its place is an error, not
+/// followed.
+fn read_regular(path: &Path) -> io::Result<String> {
+    match fs::symlink_metadata(path) {
+        Ok(m) if !m.file_type().is_file() => Err(io::Error::new(
+            io::ErrorKind::InvalidData,
+            "not a regular file (spotlang does not follow links inside a run folder)",
+        )),
+        Ok(_) => fs::read_to_string(path),
+        Err(e) => Err(e),
+    }
+}
+
+/// Whether spotlang may write into `dir`: it does not exist, it is empty (a lock file
+/// aside), or it holds a `plan.json` (a run folder; whether it is *this* plan's is
+/// [`prepare`]'s question). Anything else is the user's folder and is refused.
+pub fn claimable(dir: &Path) -> Result<(), RunDirError> {
+    let entries = match fs::read_dir(dir) {
+        Ok(e) => e,
+        Err(e) if e.kind() == io::ErrorKind::NotFound => return Ok(()),
+        Err(e) => return Err(io_err(dir)(e)),
+    };
+    let mut names: Vec<String> = Vec::new();
+    for e in entries {
+        let e = e.map_err(io_err(dir))?;
+        let name = e.file_name().to_string_lossy().into_owned();
+        if name == PLAN_FILE {
+            return Ok(());
+        }
+        if name != LOCK_FILE {
+            names.push(name);
+        }
+    }
+    if names.is_empty() {
+        return Ok(());
+    }
+    names.sort();
+    let shown = names.len().min(5);
+    let mut entries: Vec<String> = names[..shown]
+        .iter()
+        .map(|n| format!("`{}`", crate::diagnostic::sanitize(n)))
+        .collect();
+    if names.len() > shown {
+        entries.push(format!("{} more", names.len() - shown));
+    }
+    Err(RunDirError::NotARunFolder {
+        dir: dir.to_path_buf(),
+        entries,
+    })
+}
+
+/// Writes `contents` to `path` through a fresh temporary file in the same folder and a
+/// rename. The temporary file is created exclusively (a link planted under its name is
+/// removed, not followed) and the rename replaces whatever `path` was, a link included, so
+/// nothing outside the folder is ever written through a link.
+pub fn write_file(path: &Path, contents: &[u8]) -> io::Result<()> {
+    use std::io::Write;
+    let name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp = path.with_file_name(format!(".{name}.tmp"));
+    match fs::remove_file(&tmp) {
+        Ok(()) => {}
+        Err(e) if e.kind() == io::ErrorKind::NotFound => {}
+        Err(e) => return Err(e),
+    }
+    let mut f = fs::OpenOptions::new()
+        .write(true)
+        .create_new(true)
+        .open(&tmp)?;
+    let written = f.write_all(contents).and_then(|()| f.flush());
+    drop(f);
+    if let Err(e) = written {
+        let _ = fs::remove_file(&tmp);
+        return Err(e);
+    }
+    fs::rename(&tmp, path)
+}
+
+/// Opens `path` for appending (creating it), refusing to follow a symbolic link there.
+pub fn open_append(path: &Path) -> io::Result<fs::File> {
+    let mut o = fs::OpenOptions::new();
+    o.create(true).append(true);
+    no_follow(&mut o);
+    o.open(path)
+}
+
+#[cfg(unix)]
+fn no_follow(o: &mut fs::OpenOptions) {
+    use std::os::unix::fs::OpenOptionsExt;
+    o.custom_flags(libc::O_NOFOLLOW);
+}
+
+#[cfg(not(unix))]
+fn no_follow(_o: &mut fs::OpenOptions) {}
+
+/// Makes sure `path` is a real folder: creates it if missing; a link or a file in its place
+/// is an error.
+pub fn ensure_dir(path: &Path) -> io::Result<()> {
+    match fs::symlink_metadata(path) {
+        Ok(m) if m.file_type().is_dir() => Ok(()),
+        Ok(_) => Err(io::Error::new(
+            io::ErrorKind::AlreadyExists,
+            format!(
+                "{} is not a folder (spotlang does not follow links inside a run folder)",
+                path.display()
+            ),
+        )),
+        Err(e) if e.kind() == io::ErrorKind::NotFound => match fs::create_dir(path) {
+            Err(e) if e.kind() == io::ErrorKind::AlreadyExists => ensure_dir(path),
+            r => r,
+        },
+        Err(e) => Err(e),
+    }
+}
+
+/// An exclusive hold on a run folder, released when dropped (or when the process dies, kill
+/// -9 included: the operating system drops the lock with the last descriptor).
+#[derive(Debug)]
+pub struct Lock {
+    _file: fs::File,
+}
+
+/// Claims `dir` for this process: refuses a folder spotlang may not write ([`claimable`]),
+/// creates it if needed, and takes the exclusive lock on its `.lock` file, or says which
+/// process holds it.
+pub fn lock(dir: &Path) -> Result<Lock, RunDirError> {
+    use std::io::{Read, Seek, Write};
+    claimable(dir)?;
+    fs::create_dir_all(dir).map_err(io_err(dir))?;
+    let path = dir.join(LOCK_FILE);
+    let mut o = fs::OpenOptions::new();
+    o.read(true).write(true).create(true).truncate(false);
+    no_follow(&mut o);
+    let mut file = o.open(&path).map_err(io_err(&path))?;
+    if !try_lock(&file).map_err(io_err(&path))? {
+        let mut pid = String::new();
+        let _ = file.read_to_string(&mut pid);
+        let pid = pid.trim();
+        return Err(RunDirError::Busy {
+            dir: dir.to_path_buf(),
+            pid: (!pid.is_empty() && pid.len() < 24).then(|| pid.to_string()),
+        });
+    }
+    // The holder's pid, for the message a second process prints.
+    let _ = file
+        .set_len(0)
+        .and_then(|()| file.rewind())
+        .and_then(|()| writeln!(file, "{}", std::process::id()));
+    // Checked again under the lock: another process may have filled the folder meanwhile.
+    claimable(dir)?;
+    Ok(Lock { _file: file })
+}
+
+/// Takes an exclusive advisory lock on `file` without waiting: false when another open
+/// file holds it.
+#[cfg(unix)]
+pub fn try_lock(file: &fs::File) -> io::Result<bool> {
+    use std::os::fd::AsRawFd;
+    // SAFETY: flock(2) takes a descriptor we own (borrowed for the call) and plain flags.
+    let r = unsafe { libc::flock(file.as_raw_fd(), libc::LOCK_EX | libc::LOCK_NB) };
+    if r == 0 {
+        return Ok(true);
+    }
+    let e = io::Error::last_os_error();
+    if e.kind() == io::ErrorKind::WouldBlock {
+        Ok(false)
+    } else {
+        Err(e)
+    }
+}
+
+/// Elsewhere there is no lock: one writer per folder is then the user's care.
+#[cfg(not(unix))]
+pub fn try_lock(_file: &fs::File) -> io::Result<bool> {
+    Ok(true)
 }
 
 /// How tuning stands, rewritten after the initial design and after every iteration.
@@ -234,7 +438,7 @@ impl State {
     /// The folder's state, `None` if it has none yet.
     pub fn read(dir: &Path) -> Result<Option<State>, RunDirError> {
         let path = dir.join(STATE_FILE);
-        match fs::read_to_string(&path) {
+        match read_regular(&path) {
             Ok(t) => serde_json::from_str(&t)
                 .map(Some)
                 .map_err(|e| RunDirError::Corrupt {

@@ -162,7 +162,7 @@ pub fn compile(spec: CheckedSpec) -> Plan {
 }
 
 /// One sentence for each deliberate deviation from R's SPOT this plan relies on.
-fn deviations(plan: &Plan) -> Vec<String> {
+pub fn deviations(plan: &Plan) -> Vec<String> {
     let c = &plan.control;
     let discrete = plan
         .dimensions

@@ -3,6 +3,11 @@
 //!
 //! A failed evaluation has an empty `y` (NA in R, NaN in pandas) and its reason in `error`;
 //! it is never written as a number.
+//!
+//! Text cells (factor levels, names, failure reasons) that a spreadsheet would run as a
+//! formula, those starting with `=`, `+`, `-`, `@`, a tab or a carriage return, get a leading
+//! `'`, the usual guard against CSV formula injection (OWASP, "CSV Injection"). Numbers are
+//! never text cells, so a negative value stays a number.
 
 use crate::journal::{Phase, Record, Status};
 use crate::plan::Plan;
@@ -11,6 +16,15 @@ use crate::value::Value;
 fn quote(field: &str) -> String {
     if field.contains([',', '"', '\n', '\r']) {
         format!("\"{}\"", field.replace('"', "\"\""))
+    } else {
+        field.to_string()
+    }
+}
+
+/// A text cell, guarded against being read as a formula.
+fn text(field: &str) -> String {
+    if field.starts_with(['=', '+', '-', '@', '\t', '\r']) {
+        format!("'{field}")
     } else {
         field.to_string()
     }
@@ -25,7 +39,7 @@ fn value(v: &Value) -> String {
     match v {
         Value::Int(i) => i.to_string(),
         Value::Num(x) => num(*x),
-        Value::Str(s) => s.clone(),
+        Value::Str(s) => text(s),
     }
 }
 
@@ -63,7 +77,7 @@ pub fn results_csv(plan: &Plan, records: &[Record]) -> String {
         .map(|s| s.to_string())
         .chain(columns.iter().cloned())
         .chain(std::iter::once("error".to_string()))
-        .map(|s| quote(&s))
+        .map(|s| quote(&text(&s)))
         .collect();
     out.push_str(&head.join(","));
     out.push('\n');
@@ -75,7 +89,7 @@ pub fn results_csv(plan: &Plan, records: &[Record]) -> String {
             },
             r.eval.to_string(),
             r.iteration.to_string(),
-            r.config.clone().unwrap_or_default(),
+            text(r.config.as_deref().unwrap_or_default()),
             r.seed.to_string(),
             match r.status {
                 Status::Ok => "ok".to_string(),
@@ -90,7 +104,7 @@ pub fn results_csv(plan: &Plan, records: &[Record]) -> String {
         for c in &columns {
             row.push(r.params.get(c).map(value).unwrap_or_default());
         }
-        row.push(r.error.clone().unwrap_or_default());
+        row.push(text(r.error.as_deref().unwrap_or_default()));
         let row: Vec<String> = row.iter().map(|f| quote(f)).collect();
         out.push_str(&row.join(","));
         out.push('\n');

@@ -132,17 +132,22 @@ pub fn plots(
 pub fn write_all(run_dir: &Path) -> Result<(), ReportError> {
     let (plan, records) = load(run_dir)?;
     let summary = summary::summarize(&plan, &records);
-    std::fs::write(
-        run_dir.join("results.csv"),
-        csv::results_csv(&plan, &records),
+    // Written without following links a stranger may have planted in the folder.
+    let write = crate::engine::run_dir::write_file;
+    write(
+        &run_dir.join("results.csv"),
+        csv::results_csv(&plan, &records).as_bytes(),
     )?;
     let json = serde_json::to_string_pretty(&summary)
         .map_err(|e| ReportError::Invalid(format!("summary.json: {e}")))?;
-    std::fs::write(run_dir.join("summary.json"), json + "\n")?;
-    std::fs::write(run_dir.join("report.txt"), tables::report_text(&summary))?;
+    write(&run_dir.join("summary.json"), (json + "\n").as_bytes())?;
+    write(
+        &run_dir.join("report.txt"),
+        tables::report_text(&summary).as_bytes(),
+    )?;
     let plots = plots(&plan, &records, &summary)?;
     let dir = run_dir.join("plots");
-    std::fs::create_dir_all(&dir)?;
+    crate::engine::run_dir::ensure_dir(&dir)?;
     // Plots of an earlier state (e.g. a severity plot before the validation was redone) must
     // not outlive their data.
     for name in [
@@ -156,11 +161,11 @@ pub fn write_all(run_dir: &Path) -> Result<(), ReportError> {
         }
     }
     for (name, _, svg) in &plots {
-        std::fs::write(dir.join(name), svg)?;
+        write(&dir.join(name), svg.as_bytes())?;
     }
-    std::fs::write(
-        run_dir.join("report.html"),
-        html::report_html(&summary, &plots),
+    write(
+        &run_dir.join("report.html"),
+        html::report_html(&summary, &plots).as_bytes(),
     )?;
     Ok(())
 }

@@ -19,6 +19,7 @@ pub fn parse(text: &str, offset: usize) -> Result<Expr, Diag> {
             "`#` cannot appear in an expression".into(),
         ));
     }
+    size_limits(text, offset)?;
     let pairs = SpotParser::parse(Rule::expr_only, text)
         .map_err(|e| super::spot::syntax_error(e, offset, d::expression_syntax))?;
     let expr = pairs
@@ -32,6 +33,36 @@ pub fn parse(text: &str, offset: usize) -> Result<Expr, Diag> {
             )
         })?;
     lower(expr, offset)
+}
+
+/// Refuses an expression too big to handle safely, before it is parsed: parsing, evaluating,
+/// printing and dropping an expression all recurse over its tree, whose depth the operators
+/// and the nesting of parentheses and calls bound (`check::limits`).
+fn size_limits(text: &str, offset: usize) -> Result<(), Diag> {
+    use crate::check::limits::{MAX_EXPR_NESTING, MAX_EXPR_OPERATORS};
+    let (mut operators, mut depth) = (0usize, 0usize);
+    for (i, c) in text.char_indices() {
+        match c {
+            '+' | '-' | '*' | '/' | '^' | ',' => operators += 1,
+            '(' => depth += 1,
+            ')' => depth = depth.saturating_sub(1),
+            _ => continue,
+        }
+        let what = if operators > MAX_EXPR_OPERATORS {
+            ("operators in an expression", operators, MAX_EXPR_OPERATORS)
+        } else if depth > MAX_EXPR_NESTING {
+            ("nesting of an expression", depth, MAX_EXPR_NESTING)
+        } else {
+            continue;
+        };
+        return Err(d::limit_exceeded(
+            what.0,
+            what.1 as f64,
+            &format!("at most {}", what.2),
+            Span::new(offset + i, offset + i + c.len_utf8()),
+        ));
+    }
+    Ok(())
 }
 
 fn span_of(pair: &Pair<'_, Rule>, offset: usize) -> Span {

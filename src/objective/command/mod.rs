@@ -131,9 +131,12 @@ impl CommandObjective {
         })
     }
 
+    /// When the running evaluation is due; none for a timeout too long for the clock (the
+    /// checker refuses those, a hand-made plan may still hold one).
     fn deadline(&self) -> Option<(Instant, f64)> {
-        self.timeout
-            .map(|t| (Instant::now() + Duration::from_secs_f64(t), t))
+        let t = self.timeout?;
+        let at = Instant::now().checked_add(Duration::try_from_secs_f64(t).ok()?)?;
+        Some((at, t))
     }
 
     fn evaluate_worker(&self, id: u64, seed: u64, line: &str) -> Result<Evaluation, EvalError> {

@@ -5,6 +5,20 @@
 //! cannot stall a read (the caller waits on a channel with a deadline), and stderr is drained
 //! continuously so a chatty program never fills its pipe. Each program runs in its own process
 //! group, and stopping it kills the whole group, so a shell wrapper's children go with it.
+//!
+//! The code has three places an executor of another kind (a batch scheduler) would replace:
+//!
+//! - **spawning**: [`Process::spawn`] builds the command and hands it to [`spawner`], the one
+//!   long-lived thread that starts every program. On Linux each program is told to die with
+//!   that thread (`PR_SET_PDEATHSIG`), which lives as long as spotlang, so a program is never
+//!   orphaned when spotlang is killed, by SIGTERM, SIGINT or SIGKILL alike, even one that
+//!   never reads its stdin and so would not notice the pipe closing.
+//! - **reading replies with a deadline**: [`Process::ask`] → `await_reply`, which looks at the
+//!   deadline before every line, so a program that prints blank lines without end is still
+//!   timed out. Lines travel through a bounded channel: a program that floods its stdout is
+//!   slowed by its own full pipe instead of growing spotlang's memory, and a stderr line is
+//!   read in bounded chunks, so a gigabyte without a newline costs no more than a short line.
+//! - **killing**: [`Process::kill`] / [`Process::finish`] kill the program's process group.
 
 use super::protocol::{self, BadReply, quote};
 use crate::objective::{EvalError, Evaluation};
@@ -29,6 +43,13 @@ const TAIL_LINE_CHARS: usize = 200;
 const EXIT_GRACE: Duration = Duration::from_secs(2);
 /// How long to wait for the last stderr bytes of a program that has exited.
 const STDERR_GRACE: Duration = Duration::from_millis(500);
+/// Stdout lines read ahead of the caller; beyond that the reader waits (and so, once its
+/// pipe is full, does the program).
+const LINES_AHEAD: usize = 64;
+/// Stderr is read in pieces of at most this size, newline or not.
+const STDERR_CHUNK: u64 = 64 << 10;
+/// Blank lines an idle worker may print before it counts as babbling and is replaced.
+const IDLE_BLANK_LINES: usize = 1024;
 
 /// Everything needed to start the program, resolved once when the objective is built.
 #[derive(Debug, Clone)]
@@ -100,12 +121,9 @@ impl Process {
             .stdout(Stdio::piped())
             .stderr(Stdio::piped());
         sys::own_group(&mut cmd);
-        let mut child = cmd.spawn()?;
+        let mut child = spawner::spawn(cmd)?;
         let log = launch.log_dir.as_ref().and_then(|dir| {
-            std::fs::OpenOptions::new()
-                .create(true)
-                .append(true)
-                .open(dir.join(format!("worker-{slot}.stderr")))
+            crate::engine::run_dir::open_append(&dir.join(format!("worker-{slot}.stderr")))
                 .ok()
                 .map(|f| Arc::new(Mutex::new(f)))
         });
@@ -114,7 +132,7 @@ impl Process {
         let stdout = match child.stdout.take() {
             Some(out) => reader(out),
             None => {
-                let (tx, rx) = mpsc::channel();
+                let (tx, rx) = mpsc::sync_channel(1);
                 let _ = tx.send(Line::Closed);
                 rx
             }
@@ -178,8 +196,15 @@ impl Process {
         loop {
             let msg = match deadline {
                 Some((at, secs)) => {
+                    // Looked at before every line, not only when none is waiting: a program
+                    // printing blank lines without end is timed out all the same.
                     let left = at.saturating_duration_since(Instant::now());
-                    match self.stdout.recv_timeout(left) {
+                    let got = if left.is_zero() {
+                        Err(RecvTimeoutError::Timeout)
+                    } else {
+                        self.stdout.recv_timeout(left)
+                    };
+                    match got {
                         Ok(m) => m,
                         Err(RecvTimeoutError::Timeout) => {
                             self.kill();
@@ -269,9 +294,15 @@ impl Process {
         if self.reaped {
             return true;
         }
+        let mut blank = 0;
         let stray = loop {
             match self.stdout.try_recv() {
-                Ok(Line::Text(s)) if s.trim().is_empty() => continue,
+                Ok(Line::Text(s)) if s.trim().is_empty() => {
+                    blank += 1;
+                    if blank > IDLE_BLANK_LINES {
+                        break Some("printed blank lines without end after its reply".into());
+                    }
+                }
                 Ok(Line::Text(s)) => break Some(format!("printed {} after its reply", quote(&s))),
                 Ok(Line::TooLong) => break Some("printed an overlong line after its reply".into()),
                 Ok(Line::Closed) | Err(TryRecvError::Disconnected) | Err(TryRecvError::Empty) => {
@@ -392,7 +423,7 @@ fn writer(mut stdin: ChildStdin) -> Sender<String> {
 }
 
 fn reader(out: impl Read + Send + 'static) -> Receiver<Line> {
-    let (tx, rx) = mpsc::channel();
+    let (tx, rx) = mpsc::sync_channel(LINES_AHEAD);
     thread::spawn(move || {
         let mut r = BufReader::new(out);
         loop {
@@ -420,18 +451,27 @@ fn drain_stderr(
     thread::spawn(move || {
         let mut r = BufReader::new(err);
         let mut buf = Vec::new();
+        // Whether `buf` continues a line whose start was an earlier piece.
+        let mut continued = false;
         loop {
             buf.clear();
-            match r.read_until(b'\n', &mut buf) {
+            let n = match (&mut r).take(STDERR_CHUNK).read_until(b'\n', &mut buf) {
                 Ok(0) | Err(_) => break,
-                Ok(_) => {}
-            }
+                Ok(n) => n,
+            };
+            // A piece that filled the chunk without a newline is part of a longer line.
+            let partial = !buf.ends_with(b"\n") && n as u64 == STDERR_CHUNK;
             if let Some(f) = &log {
                 let mut f = f.lock().unwrap_or_else(|e| e.into_inner());
                 let _ = f.write_all(&buf);
-                if !buf.ends_with(b"\n") {
+                if !partial && !buf.ends_with(b"\n") {
                     let _ = f.write_all(b"\n");
                 }
+            }
+            let was_continued = std::mem::replace(&mut continued, partial);
+            if was_continued {
+                // The line's start is in the tail already (and cut short there).
+                continue;
             }
             let text = String::from_utf8_lossy(&buf);
             let mut line: String = text
@@ -439,7 +479,7 @@ fn drain_stderr(
                 .chars()
                 .take(TAIL_LINE_CHARS)
                 .collect();
-            if line.len() < text.trim_end_matches(['\n', '\r']).len() {
+            if partial || line.len() < text.trim_end_matches(['\n', '\r']).len() {
                 line.push('…');
             }
             let mut t = tail.lock().unwrap_or_else(|e| e.into_inner());
@@ -452,6 +492,55 @@ fn drain_stderr(
     });
 }
 
+/// The one place programs are started: a thread that lives as long as spotlang.
+///
+/// On Linux a program is asked to be killed when the thread that started it ends
+/// (`PR_SET_PDEATHSIG` names the starting *thread*, not the process). Evaluations run on
+/// short-lived threads, so they hand their command to this thread, which never ends before
+/// the process does; when spotlang dies, however it dies, the kernel kills every program it
+/// started. The program's own children are in its process group, which [`Process::kill`]
+/// ends; a grandchild that escapes the group (a daemon) is beyond spotlang's reach.
+mod spawner {
+    use std::io;
+    use std::process::{Child, Command};
+    use std::sync::mpsc::{self, Sender};
+    use std::sync::{Mutex, OnceLock};
+
+    type Request = (Command, Sender<io::Result<Child>>);
+
+    fn queue() -> &'static Mutex<Sender<Request>> {
+        static QUEUE: OnceLock<Mutex<Sender<Request>>> = OnceLock::new();
+        QUEUE.get_or_init(|| {
+            let (tx, rx) = mpsc::channel::<Request>();
+            std::thread::Builder::new()
+                .name("spotlang-spawner".into())
+                .spawn(move || {
+                    for (mut cmd, reply) in rx {
+                        super::sys::die_with_parent(&mut cmd);
+                        let _ = reply.send(cmd.spawn());
+                    }
+                })
+                .map(|_| ())
+                .unwrap_or_else(|e| eprintln!("spotlang: cannot start the spawner thread: {e}"));
+            Mutex::new(tx)
+        })
+    }
+
+    /// Starts `cmd` on the spawner thread and returns the child.
+    pub fn spawn(cmd: Command) -> io::Result<Child> {
+        let (tx, rx) = mpsc::channel();
+        let sent = queue()
+            .lock()
+            .unwrap_or_else(|e| e.into_inner())
+            .send((cmd, tx));
+        if sent.is_err() {
+            return Err(io::Error::other("the spawner thread has stopped"));
+        }
+        rx.recv()
+            .unwrap_or_else(|_| Err(io::Error::other("the spawner thread has stopped")))
+    }
+}
+
 #[cfg(unix)]
 mod sys {
     use std::os::unix::process::{CommandExt, ExitStatusExt};
@@ -461,6 +550,31 @@ mod sys {
     pub fn own_group(cmd: &mut Command) {
         cmd.process_group(0);
     }
+
+    /// Linux: the child gets SIGKILL when the thread that starts it ends; if spotlang is
+    /// already gone by the time the child runs, the child ends itself at once.
+    #[cfg(target_os = "linux")]
+    pub fn die_with_parent(cmd: &mut Command) {
+        // SAFETY: getpid(2), getppid(2) and prctl(2) are async-signal-safe and touch no
+        // memory of ours; the closure allocates nothing.
+        let parent = unsafe { libc::getpid() };
+        unsafe {
+            cmd.pre_exec(move || {
+                if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGKILL) != 0 {
+                    return Err(std::io::Error::last_os_error());
+                }
+                if libc::getppid() != parent {
+                    libc::_exit(137);
+                }
+                Ok(())
+            });
+        }
+    }
+
+    /// Elsewhere there is no such request: a program that ignores the end of its stdin can
+    /// outlive a killed spotlang.
+    #[cfg(not(target_os = "linux"))]
+    pub fn die_with_parent(_cmd: &mut Command) {}
 
     pub fn kill_group(child: &Child) {
         if let Ok(pid) = libc::pid_t::try_from(child.id()) {
@@ -522,6 +636,8 @@ mod sys {
     use std::time::{Duration, Instant};
 
     pub fn own_group(_cmd: &mut Command) {}
+
+    pub fn die_with_parent(_cmd: &mut Command) {}
 
     pub fn kill_group(_child: &Child) {}
 

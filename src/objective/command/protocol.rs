@@ -72,16 +72,45 @@ pub fn quote(line: &str) -> String {
     format!("{excerpt:?}")
 }
 
+/// `line` with the request id `expected` (as a JSON `"id": N` member) written as `<id>`, for
+/// quoting in a reason: ids restart at 1 in a resumed session and follow the scheduling of
+/// parallel workers, so a reason that quoted one would differ between equal runs.
+fn without_id(line: &str, expected: u64) -> String {
+    let digits = expected.to_string();
+    let mut out = String::with_capacity(line.len());
+    let mut rest = line;
+    while let Some(at) = rest.find("\"id\"") {
+        let (head, tail) = rest.split_at(at + 4);
+        out.push_str(head);
+        let after_ws = tail.trim_start();
+        let Some(value) = after_ws.strip_prefix(':') else {
+            rest = tail;
+            continue;
+        };
+        let value_ws = value.trim_start();
+        match value_ws.strip_prefix(digits.as_str()) {
+            Some(end) if !end.starts_with(|c: char| c.is_ascii_digit() || c == '.') => {
+                out.push_str(&tail[..tail.len() - value_ws.len()]);
+                out.push_str("<id>");
+                rest = end;
+            }
+            _ => rest = tail,
+        }
+    }
+    out.push_str(rest);
+    out
+}
+
 /// Interprets the reply line to request `expected`.
 pub fn parse_reply(line: &str, expected: u64) -> Result<Evaluation, BadReply> {
     let parsed: serde_json::Value = match serde_json::from_str(line) {
         Ok(v) => v,
-        Err(_) => return Err(unparsable(line, expected)),
+        Err(e) => return Err(unparsable(line, expected, &e)),
     };
     let Some(obj) = parsed.as_object() else {
         return Err(BadReply::desynced(format!(
             "garbage on stdout (a JSON reply object was expected): {}",
-            quote(line)
+            quote(&without_id(line, expected))
         )));
     };
     match obj.get("id") {
@@ -137,7 +166,24 @@ pub fn parse_reply(line: &str, expected: u64) -> Result<Evaluation, BadReply> {
 /// A line that is not JSON. Python's `json.dumps` writes NaN and infinities as bare `NaN` and
 /// `Infinity`, which JSON does not allow; such a reply is recognised (by reparsing a copy with
 /// those words nulled) so the reason says "NaN" rather than "garbage".
-fn unparsable(line: &str, expected: u64) -> BadReply {
+fn unparsable(line: &str, expected: u64, error: &serde_json::Error) -> BadReply {
+    // Valid JSON whose number does not fit an f64 (`1e400`): serde_json refuses the value but
+    // skips over the same text when it is ignored, so the line is a well-formed reply.
+    #[derive(serde::Deserialize)]
+    struct Id {
+        id: Option<u64>,
+    }
+    if error.to_string().starts_with("number out of range")
+        && let Ok(Id { id }) = serde_json::from_str::<Id>(line)
+    {
+        if id == Some(expected) {
+            return BadReply::in_step(
+                "the reply holds a number too large for a 64-bit float (such as 1e400); y \
+                 must be a finite number"
+                    .into(),
+            );
+        }
+    }
     let nulled = line
         .replace("-Infinity", "null")
         .replace("Infinity", "null")
@@ -155,7 +201,7 @@ fn unparsable(line: &str, expected: u64) -> BadReply {
     }
     BadReply::desynced(format!(
         "garbage on stdout (not a JSON line): {}",
-        quote(line)
+        quote(&without_id(line, expected))
     ))
 }
 
@@ -240,6 +286,33 @@ mod tests {
         assert!(desynced);
         let (r, _) = reason(parse_reply("[1, 2]", 1));
         assert!(r.contains("a JSON reply object was expected"), "{r}");
+    }
+
+    #[test]
+    fn quoted_lines_do_not_carry_the_request_id() {
+        // The same torn reply to request 3 (first session) and request 1 (after a resume)
+        // must give the same reason, or a resumed journal differs from an uninterrupted one.
+        let (a, _) = reason(parse_reply("{\"id\": 3, \"y\": 1.5", 3));
+        let (b, _) = reason(parse_reply("{\"id\": 1, \"y\": 1.5", 1));
+        assert_eq!(a, b);
+        assert!(a.contains("<id>"), "{a}");
+        // Only the id member with the expected value is masked.
+        assert_eq!(
+            without_id(r#"{"id":31,"x":3,"id": 3}"#, 3),
+            r#"{"id":31,"x":3,"id": <id>}"#
+        );
+    }
+
+    #[test]
+    fn a_number_beyond_f64_is_not_garbage() {
+        let (r, desynced) = reason(parse_reply(r#"{"id": 2, "y": 1e400}"#, 2));
+        assert!(r.contains("too large for a 64-bit float"), "{r}");
+        assert!(!desynced);
+        let (r, _) = reason(parse_reply(
+            r#"{"id": 2, "y": 1.0, "info": {"big": -1e999}}"#,
+            2,
+        ));
+        assert!(r.contains("too large"), "{r}");
     }
 
     #[test]
