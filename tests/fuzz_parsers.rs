@@ -138,6 +138,90 @@ proptest! {
     }
 }
 
+/// A Branin spec with the sizes the checker limits set from the fuzzer's numbers.
+fn sized_spec(sizes: &Sizes) -> String {
+    format!(
+        "[experiment]\nname = \"s\"\nobjective = \"branin\"\n\n\
+         [tunevars.x1]\ntype = \"numeric\"\nlower = -{b:e}\nupper = {b:e}\n\n\
+         [tunevars.x2]\ntype = \"numeric\"\nlower = 0\nupper = 15\n\n\
+         [control]\nfun_evals = \"{fe}{ops}\"\nnoise = true\nreplicates = {r}\nbatch = {bt}\n\
+         design = {{ type = \"lhd\", size = {ds}, replicates = {dr} }}\n\
+         optimizer = {{ type = \"de\", population = {pop} }}\n\n\
+         [validation]\nreplicates = {vr}\n",
+        b = sizes.bound,
+        fe = sizes.fun_evals,
+        ops = " + 0".repeat(sizes.terms),
+        r = sizes.replicates,
+        bt = sizes.batch,
+        ds = sizes.design,
+        dr = sizes.design_replicates,
+        pop = sizes.population,
+        vr = sizes.validation,
+    )
+}
+
+#[derive(Debug, Clone)]
+struct Sizes {
+    bound: f64,
+    fun_evals: u64,
+    terms: usize,
+    replicates: u64,
+    batch: u64,
+    design: u64,
+    design_replicates: u64,
+    population: u64,
+    validation: u64,
+}
+
+/// Counts spread over many orders of magnitude, so both sides of every limit are hit.
+fn count() -> impl Strategy<Value = u64> {
+    (0u32..=13, 1u64..10).prop_map(|(e, m)| m * 10u64.pow(e))
+}
+
+fn sizes() -> impl Strategy<Value = Sizes> {
+    (
+        (0i32..=308, count(), 0usize..400, count(), count()),
+        (count(), count(), count(), count()),
+    )
+        .prop_map(|((e, fe, terms, r, bt), (ds, dr, pop, vr))| Sizes {
+            bound: 10f64.powi(e),
+            fun_evals: fe,
+            terms,
+            replicates: r,
+            batch: bt,
+            design: ds,
+            design_replicates: dr,
+            population: pop,
+            validation: vr,
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(200))]
+
+    /// Whatever sizes a spec asks for, checking it never panics or allocates them, and a spec
+    /// that compiles stays within every limit the checker enforces.
+    #[test]
+    fn sizes_are_checked_not_allocated(s in sizes()) {
+        use spotlang::check::limits as l;
+        let src = sized_spec(&s);
+        let out = compile_str(&src, Format::Toml);
+        let _ = spotlang::diagnostic::render(&out.diags, "sizes", &src, false);
+        if let Some(p) = out.plan {
+            let c = &p.control;
+            prop_assert!(c.fun_evals <= l::MAX_FUN_EVALS);
+            prop_assert!(c.replicates <= l::MAX_REPEATS && c.batch <= l::MAX_REPEATS);
+            prop_assert!(c.design.size <= l::MAX_FUN_EVALS);
+            prop_assert!(c.design.replicates <= l::MAX_REPEATS);
+            prop_assert!(c.optimizer.population <= l::MAX_POPULATION);
+            prop_assert!(p.validation.as_ref().is_some_and(|v| v.replicates <= l::MAX_REPEATS));
+            prop_assert!(p.dimensions.iter().all(|d| d.lower.abs() <= l::MAX_BOUND
+                && d.upper.abs() <= l::MAX_BOUND && (d.upper - d.lower).is_finite()));
+            prop_assert!(s.terms <= l::MAX_EXPR_OPERATORS);
+        }
+    }
+}
+
 #[test]
 fn deep_nesting_is_refused_not_overflowed() {
     let deep = format!(

@@ -9,6 +9,7 @@ mod fuzz_parsers;
 mod numerics;
 mod pendulum;
 mod report;
+mod robust;
 mod run_folder;
 mod smoke;
 mod specs;
