@@ -174,15 +174,14 @@ fn unparsable(line: &str, expected: u64, error: &serde_json::Error) -> BadReply 
         id: Option<u64>,
     }
     if error.to_string().starts_with("number out of range")
-        && let Ok(Id { id }) = serde_json::from_str::<Id>(line)
+        && let Ok(Id { id: Some(id) }) = serde_json::from_str::<Id>(line)
+        && id == expected
     {
-        if id == Some(expected) {
-            return BadReply::in_step(
-                "the reply holds a number too large for a 64-bit float (such as 1e400); y \
-                 must be a finite number"
-                    .into(),
-            );
-        }
+        return BadReply::in_step(
+            "the reply holds a number too large for a 64-bit float (such as 1e400); y must \
+             be a finite number"
+                .into(),
+        );
     }
     let nulled = line
         .replace("-Infinity", "null")
