@@ -659,3 +659,24 @@ fn a_batch_beyond_the_budget_gives_the_capped_result() {
     assert_eq!(capped.len(), 12);
     assert_eq!(run(5000), capped);
 }
+
+/// A program's stderr is quoted in failure reasons (journal, reports, terminals): escape
+/// sequences in it arrive as visible text.
+#[test]
+fn escape_codes_on_a_workers_stderr_are_quoted_harmlessly() {
+    let mut spec = command("babble.py", Some(30.0), &[]);
+    spec.argv = vec![
+        python(),
+        "-c".into(),
+        "import sys; sys.stdin.readline(); sys.stderr.write('\\x1b[2Jboom\\n'); sys.exit(3)".into(),
+    ];
+    let ctx = Context {
+        spec_dir: workers(),
+        log_dir: None,
+        jobs: 1,
+    };
+    let obj = CommandObjective::new(&spec, &ctx).unwrap();
+    let reason = obj.evaluate(&one_param(), 1).unwrap_err().to_string();
+    assert!(reason.contains("boom"), "{reason}");
+    assert!(!reason.contains('\u{1b}'), "{reason:?}");
+}

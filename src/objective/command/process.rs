@@ -482,6 +482,8 @@ fn drain_stderr(
             if partial || line.len() < text.trim_end_matches(['\n', '\r']).len() {
                 line.push('…');
             }
+            // Quoted in failure reasons, which reach the journal, reports and terminals.
+            let line = crate::diagnostic::sanitize(&line).into_owned();
             let mut t = tail.lock().unwrap_or_else(|e| e.into_inner());
             if t.len() == TAIL_KEPT {
                 t.pop_front();
