@@ -34,6 +34,7 @@ pub fn parse(src: &str) -> (Option<Doc>, Vec<Diag>) {
     let mut lw = Lowering {
         root: Table::default(),
         diags: Vec::new(),
+        tuned: std::collections::HashMap::new(),
     };
     for p in file.into_inner() {
         if p.as_rule() == Rule::experiment {
@@ -173,6 +174,9 @@ fn expr_text(p: &Pair<'_, Rule>) -> (String, Span) {
 struct Lowering {
     root: Table,
     diags: Vec<Diag>,
+    /// Where each tuned variable was declared: a duplicate is found by lookup, not by a scan
+    /// of every earlier variable (which made lowering quadratic in their number).
+    tuned: std::collections::HashMap<String, Span>,
 }
 
 fn entry(key: &str, key_span: Span, value: Node) -> Entry {
@@ -375,7 +379,15 @@ impl Lowering {
         let name_span = span_of(&name);
         let node = Node::new(NodeKind::Table(t), name_span);
         let tv = subtable(&mut self.root, "tunevars", span_of(&kw), &mut self.diags);
-        insert(tv, entry(name.as_str(), name_span, node), &mut self.diags);
+        match self.tuned.get(name.as_str()) {
+            Some(prev) => self
+                .diags
+                .push(d::duplicate_key(name.as_str(), name_span, *prev)),
+            None => {
+                self.tuned.insert(name.as_str().to_string(), name_span);
+                tv.entries.push(entry(name.as_str(), name_span, node));
+            }
+        }
     }
 
     fn fix(&mut self, p: Pair<'_, Rule>) -> (Span, String, Node) {
