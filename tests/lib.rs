@@ -11,6 +11,7 @@ mod numerics;
 mod pendulum;
 mod r_worker;
 mod report;
+mod robust;
 mod run_folder;
 mod slurm;
 mod smoke;

@@ -204,7 +204,10 @@ pub fn validate_with(
     });
     match failure {
         Some(e) => Err(e.into()),
-        None => Ok(session),
+        None => {
+            writer.sync()?;
+            Ok(session)
+        }
     }
 }
 
