@@ -400,6 +400,15 @@ fun_evals = 12
         unsafe {
             libc::kill(spot, signal);
         }
+        if signal == libc::SIGINT {
+            // The first Ctrl-C lets running evaluations finish, which a deaf worker never
+            // does; the second stops at once.
+            std::thread::sleep(Duration::from_millis(500));
+            // SAFETY: as above; the child has not been waited for.
+            unsafe {
+                libc::kill(spot, signal);
+            }
+        }
         wait_bounded(&mut child, Duration::from_secs(30));
         let start = Instant::now();
         while alive(&pid) && start.elapsed() < Duration::from_secs(10) {

@@ -48,8 +48,9 @@ pub fn default_design_size(
     replicates: usize,
     defaults: bool,
 ) -> usize {
-    let wanted = (3 * dim + 2).max(10);
-    let half = (fun_evals / (2 * replicates.max(1))).saturating_sub(usize::from(defaults));
+    let wanted = dim.saturating_mul(3).saturating_add(2).max(10);
+    let half =
+        (fun_evals / replicates.max(1).saturating_mul(2)).saturating_sub(usize::from(defaults));
     wanted.min(half).max(1)
 }
 
@@ -73,7 +74,11 @@ pub(super) fn apply(
         if !is_set(t, "design", "size") {
             des.size = default_design_size(dim, fun_evals, des.replicates, des.include_defaults);
         }
-        initial = Some((des.size + usize::from(des.include_defaults)) * des.replicates);
+        // Saturating: sizes beyond the checker's limits are refused there, not here.
+        initial = Some(
+            (des.size.saturating_add(usize::from(des.include_defaults)))
+                .saturating_mul(des.replicates),
+        );
     }
     if let Some(m) = model {
         let set = |key| is_set(t, "model", key);
@@ -94,7 +99,11 @@ pub(super) fn apply(
         }
         if !set("exploit_last") {
             let sequential = initial.map_or(0, |i| fun_evals.saturating_sub(i));
-            let wanted = if noise { 2 * replicates.max(1) } else { 8 };
+            let wanted = if noise {
+                replicates.max(1).saturating_mul(2)
+            } else {
+                8
+            };
             m.exploit_last = wanted.min(sequential / 4);
         }
     }
@@ -104,13 +113,13 @@ pub(super) fn apply(
             o.kind = OptimizerKind::De;
         }
         if o.kind == OptimizerKind::De && !set("fun_evals") {
-            o.fun_evals = 2000 * k;
+            o.fun_evals = k.saturating_mul(2000);
         }
         if !set("population") {
-            o.population = (10 * k).max(4);
+            o.population = k.saturating_mul(10).max(4);
         }
         if !set("polish") {
-            o.polish = 100 * k;
+            o.polish = k.saturating_mul(100);
         }
     }
 }
