@@ -121,25 +121,31 @@ def run_peer(tool, case, seed):
     study = optuna.create_study(direction="minimize", sampler=sampler)
     ys, scores, tuner, objective = [], [], [], []
     t_start = time.perf_counter()
+    cpu = []
     for _ in range(n_trials):
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         trial = study.ask()
         params = suggest(trial, case["space"])
-        t1 = time.perf_counter()
+        t1, c1 = time.perf_counter(), time.process_time()
         vals = []
         for r in range(reps):
             y, score = problems.evaluate(problem, params, seed + r)
             vals.append(y)
         y = sum(vals) / len(vals)
-        t2 = time.perf_counter()
+        t2, c2 = time.perf_counter(), time.process_time()
         study.tell(trial, y)
-        t3 = time.perf_counter()
+        t3, c3 = time.perf_counter(), time.process_time()
         ys.append(y)
         scores.append(score)
         tuner.append((t1 - t0) + (t3 - t2))
+        cpu.append((c1 - c0) + (c3 - c2))
         objective.append(t2 - t1)
     wall = time.perf_counter() - t_start
-    return record(tool, case, seed, ys, scores, tuner, objective, wall)
+    rec = record(tool, case, seed, ys, scores, tuner, objective, wall)
+    rec["tuner_cpu_s"] = sum(cpu)
+    rec["tuner_cpu_s_per_trial"] = sum(cpu) / n_trials
+    rec["trial_tuner_cpu_s"] = [round(c, 6) for c in cpu]
+    return rec
 
 
 def record(tool, case, seed, ys, scores, tuner, objective, wall):
@@ -186,6 +192,9 @@ def truncated(rec, case):
         trial_tuner_s=tt,
         cut_from=rec["budget"],
     )
+    if "trial_tuner_cpu_s" in rec:
+        tc = rec["trial_tuner_cpu_s"][:n]
+        out.update(tuner_cpu_s=sum(tc), tuner_cpu_s_per_trial=sum(tc) / n, trial_tuner_cpu_s=tc)
     return out
 
 
@@ -260,17 +269,19 @@ def run_spotlang(tool, profile, binary, python, workdir, case, seed):
     with open(spec, "w") as fh:
         fh.write(spec_text(case, seed, profile, python, problem_file))
     out = os.path.join(folder, "run")
+    log = os.path.join(folder, "spotlang.out")
     t0 = time.perf_counter()
-    proc = subprocess.run(
-        [binary, "run", spec, "--out", out, "--quiet"],
-        cwd=folder,
-        stdout=subprocess.PIPE,
-        stderr=subprocess.PIPE,
-        text=True,
-    )
+    with open(log, "w") as fh:
+        proc = subprocess.Popen([binary, "run", spec, "--out", out, "--quiet"], cwd=folder, stdout=fh, stderr=subprocess.STDOUT)
+        _, status, usage = os.wait4(proc.pid, 0)
     wall = time.perf_counter() - t0
-    if proc.returncode != 0:
-        raise RuntimeError(f"{tool} {case['name']} seed {seed}: exit {proc.returncode}: {proc.stderr[-2000:]}")
+    code = os.waitstatus_to_exitcode(status)
+    if code != 0:
+        with open(log) as fh:
+            tail = fh.read()[-2000:]
+        raise RuntimeError(f"{tool} {case['name']} seed {seed}: exit {code}: {tail}")
+    # CPU time of spotlang and the workers it waited for, less the workers' own
+    tree_cpu = usage.ru_utime + usage.ru_stime
     with open(os.path.join(out, "journal.jsonl")) as fh:
         journal = [json.loads(line) for line in fh if line.strip()]
     ok = [e for e in journal if e.get("status") == "ok" and e.get("phase", "tune") == "tune"]
@@ -291,6 +302,13 @@ def run_spotlang(tool, profile, binary, python, workdir, case, seed):
     rec["evaluations"] = len(journal)
     rec["failed"] = sum(1 for e in journal if e.get("status") != "ok")
     rec["evaluation_s"] = eval_s
+    worker_cpu = {}
+    for e in ok:
+        info = e["info"]
+        if "worker_pid" in info:
+            worker_cpu[info["worker_pid"]] = max(worker_cpu.get(info["worker_pid"], 0.0), info["worker_cpu_s"])
+    rec["tuner_cpu_s"] = max(0.0, tree_cpu - sum(worker_cpu.values()))
+    rec["tuner_cpu_s_per_trial"] = rec["tuner_cpu_s"] / n
     rec.pop("trial_tuner_s")
     shutil.rmtree(folder, ignore_errors=True)
     return rec
@@ -335,13 +353,11 @@ def fmt(v):
 def table(cases, tools, runs, reference, header):
     out = list(header)
     med = {}
-    tpp = {}
     for c in cases:
         for t in tools:
             rs = [runs[t].get((c["name"], s)) for s in c["seeds"]]
             if all(r is not None for r in rs):
                 med[(c["name"], t)] = median([r["score"] for r in rs])
-                tpp[(c["name"], t)] = median([r["tuner_s_per_trial"] for r in rs])
     w = 28
     out.append("Per-case medians of the score over the seeds (smaller is better; BBOB: f - f_opt of")
     out.append("the best evaluated point; YAHPO: the surrogate's error; noisy Rosenbrock: noise-free")
@@ -379,29 +395,78 @@ def table(cases, tools, runs, reference, header):
             row += f"{f'{tot_w}/{tot_n}':>12}"
             out.append(row)
         out.append("")
-    out.append("Tuner time per proposal (wall time minus objective time, per trial; seconds), median")
-    out.append("over the group's cases of the per-case median over seeds:")
-    out.append("")
-    out.append(f"{'tool':<16}" + "".join(f"{g:>12}" for g in GROUPS))
-    for t in tools:
-        row = f"{t:<16}"
-        for g in GROUPS:
-            vals = [tpp[(c["name"], t)] for c in cases if c["group"] == g and (c["name"], t) in tpp]
-            row += f"{fmt(median(vals)) if vals else '-':>12}"
-        out.append(row)
-    if reference in tools and "optuna-gp" in tools:
-        ratios = [
-            tpp[(c["name"], reference)] / tpp[(c["name"], "optuna-gp")]
-            for c in cases
-            if (c["name"], reference) in tpp and (c["name"], "optuna-gp") in tpp and tpp[(c["name"], "optuna-gp")] > 0
-        ]
-        if ratios:
-            out.append("")
-            out.append(
-                f"{reference} / optuna-gp tuner time per proposal over {len(ratios)} cases: "
-                f"median {median(ratios):.4f}, max {max(ratios):.4f}"
-            )
+    for key, what in (
+        ("tuner_s_per_trial", "wall time minus objective time"),
+        ("tuner_cpu_s_per_trial", "CPU time of the tuner alone"),
+    ):
+        tpp = {}
+        for c in cases:
+            for t in tools:
+                rs = [runs[t].get((c["name"], s)) for s in c["seeds"]]
+                if all(r is not None and r.get(key) is not None for r in rs):
+                    tpp[(c["name"], t)] = median([r[key] for r in rs])
+        out.append(f"Tuner time per proposal ({what}, per trial; seconds), median over the")
+        out.append("group's cases of the per-case median over seeds:")
+        out.append("")
+        out.append(f"{'tool':<16}" + "".join(f"{g:>12}" for g in GROUPS))
+        for t in tools:
+            row = f"{t:<16}"
+            for g in GROUPS:
+                vals = [tpp[(c["name"], t)] for c in cases if c["group"] == g and (c["name"], t) in tpp]
+                row += f"{fmt(median(vals)) if vals else '-':>12}"
+            out.append(row)
+        if reference in tools and "optuna-gp" in tools:
+            ratios = [
+                tpp[(c["name"], reference)] / tpp[(c["name"], "optuna-gp")]
+                for c in cases
+                if (c["name"], reference) in tpp and (c["name"], "optuna-gp") in tpp and tpp[(c["name"], "optuna-gp")] > 0
+            ]
+            if ratios:
+                out.append(
+                    f"{reference} / optuna-gp over {len(ratios)} cases: median {median(ratios):.4f}, "
+                    f"max {max(ratios):.4f}"
+                )
+        out.append("")
+    out.extend(targets(cases, tools, runs, med, reference))
     return "\n".join(out) + "\n"
+
+
+def targets(cases, tools, runs, med, ref):
+    """The default profile's targets, each with the measured figure and whether it holds."""
+    if ref not in tools:
+        return []
+    out = [f"Targets for {ref} (on the cases where both tools have every seed):", ""]
+
+    def share(group, peer):
+        names = [c["name"] for c in cases if group in (None, c["group"]) and (c["name"], ref) in med and (c["name"], peer) in med]
+        wins = sum(1 for n in names if med[(n, ref)] <= med[(n, peer)])
+        return wins, len(names)
+
+    def line(text, ok):
+        out.append(f"  [{'met' if ok else 'NOT met'}] {text}")
+
+    for group, peer, need in (("bbob", "optuna-gp", 2 / 3), ("yahpo", "optuna-gp", 2 / 3), (None, "optuna-tpe", 3 / 4)):
+        if peer in tools:
+            w, n = share(group, peer)
+            if n:
+                line(f"at least as good as {peer} on >= {need:.0%} of the {group or 'all'} cases: {w}/{n}", w >= need * n)
+    if "random" in tools:
+        w, n = share(None, "random")
+        if n:
+            line(f"never worse than random search: {w}/{n}", w == n)
+    by_name = {c["name"]: c for c in cases}
+    for name, med_max, worst_max in (("branin-b050", 0.39790, None), ("hartmann6-b100", -3.322, -3.31)):
+        if name in by_name and (name, ref) in med:
+            scores = [runs[ref][(name, s)]["score"] for s in by_name[name]["seeds"]]
+            line(f"{name} median {med[(name, ref)]:.6f} <= {med_max}", med[(name, ref)] <= med_max)
+            if worst_max is not None:
+                line(f"{name} worst {max(scores):.6f} <= {worst_max}", max(scores) <= worst_max)
+    if "rosenbrock6-noisy-b300r5" in by_name and "optuna-gp" in tools:
+        k = ("rosenbrock6-noisy-b300r5", ref), ("rosenbrock6-noisy-b300r5", "optuna-gp")
+        if k[0] in med and k[1] in med:
+            line(f"noisy Rosenbrock median {med[k[0]]:.4g} <= optuna-gp's {med[k[1]]:.4g}", med[k[0]] <= med[k[1]])
+    out.append("")
+    return out
 
 
 # --------------------------------------------------------------------------------------------
@@ -524,7 +589,8 @@ def main():
                 dirty.add(t)
                 print(
                     f"[{done}/{len(todo)}] {t:<16} {c['name']:<28} seed {s:>2}: score {fmt(r['score']):>10}"
-                    f"  tuner {r['tuner_s_per_trial'] * 1e3:8.2f} ms/trial  wall {r['wall_s']:.1f} s",
+                    f"  tuner {r['tuner_s_per_trial'] * 1e3:8.2f} ms/trial (CPU {r['tuner_cpu_s_per_trial'] * 1e3:7.2f})"
+                    f"  wall {r['wall_s']:.1f} s",
                     flush=True,
                 )
                 if time.perf_counter() - last_save > 30:
@@ -604,7 +670,23 @@ def write_csv(path, out):
             runs = load_runs(os.path.join(folder, name))
             complete(name[: -len(".jsonl")], runs, every)
             rows.extend(runs.values())
-    cols = ["tool", "group", "case", "seed", "budget", "trials", "score", "best_trial", "tuner_s_per_trial", "tuner_s", "objective_s", "wall_s", "cut_from"]
+    cols = [
+        "tool",
+        "group",
+        "case",
+        "seed",
+        "budget",
+        "trials",
+        "score",
+        "best_trial",
+        "tuner_s_per_trial",
+        "tuner_cpu_s_per_trial",
+        "tuner_s",
+        "tuner_cpu_s",
+        "objective_s",
+        "wall_s",
+        "cut_from",
+    ]
     with open(path, "w", newline="") as fh:
         w = csv.writer(fh)
         w.writerow(cols)

@@ -32,7 +32,12 @@ def main(argv):
     def objective(params, seed):
         t0 = time.perf_counter()
         y, score = problems.evaluate(problem, params, seed)
-        return y, {"score": score, "objective_s": time.perf_counter() - t0}
+        info = {"score": score, "objective_s": time.perf_counter() - t0}
+        # this process's CPU seconds so far (imports included), so that the suite can take
+        # the workers' share out of spotlang's CPU time
+        info["worker_cpu_s"] = time.process_time()
+        info["worker_pid"] = os.getpid()
+        return y, info
 
     serve(objective)
     return 0
