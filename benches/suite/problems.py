@@ -297,7 +297,7 @@ def _yahpo(scenario, task):
 
         local_config.init_config()
         local_config.set_data_path(YAHPO_DATA)
-        bench = BenchmarkSet(scenario, active_session=True)
+        bench = BenchmarkSet(scenario, active_session=True, multithread=False)
         bench.set_instance(task)
     return bench
 

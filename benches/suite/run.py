@@ -20,6 +20,7 @@ import math
 import os
 import platform
 import shutil
+import signal
 import statistics
 import subprocess
 import sys
@@ -449,7 +450,7 @@ def targets(cases, tools, runs, med, ref):
         if peer in tools:
             w, n = share(group, peer)
             if n:
-                line(f"at least as good as {peer} on >= {need:.0%} of the {group or 'all'} cases: {w}/{n}", w >= need * n)
+                line(f"at least as good as {peer} on >= {need:.0%} of {'the ' + group if group else 'all'} cases: {w}/{n}", w >= need * n)
     if "random" in tools:
         w, n = share(None, "random")
         if n:
@@ -566,39 +567,42 @@ def main():
     print(f"{len(todo)} runs to do ({', '.join(tools)}); {len(cases)} cases; jobs {args.jobs}", flush=True)
     t_all = time.perf_counter()
     dirty = set()
+    # SIGTERM like Ctrl-C: store what is done, drop what is queued
+    signal.signal(signal.SIGTERM, lambda *_: sys.exit(143))
+    pool = cf.ProcessPoolExecutor(max_workers=max(1, args.jobs))
     try:
-        with cf.ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
-            futs = {}
-            for t, c, s in todo:
-                if t in PEERS:
-                    f = pool.submit(run_peer, t, c, s)
-                else:
-                    f = pool.submit(run_spotlang, t, spot_tools[t], binary, args.python, workdir, c, s)
-                futs[f] = (t, c, s)
-            done = 0
-            last_save = time.perf_counter()
-            for f in cf.as_completed(futs):
-                t, c, s = futs[f]
-                done += 1
-                try:
-                    r = f.result()
-                except Exception as exc:  # report and go on; the run stays missing
-                    print(f"[{done}/{len(todo)}] {t} {c['name']} seed {s}: FAILED {exc}", flush=True)
-                    continue
-                runs[t][(c["name"], s)] = r
-                dirty.add(t)
-                print(
-                    f"[{done}/{len(todo)}] {t:<16} {c['name']:<28} seed {s:>2}: score {fmt(r['score']):>10}"
-                    f"  tuner {r['tuner_s_per_trial'] * 1e3:8.2f} ms/trial (CPU {r['tuner_cpu_s_per_trial'] * 1e3:7.2f})"
-                    f"  wall {r['wall_s']:.1f} s",
-                    flush=True,
-                )
-                if time.perf_counter() - last_save > 30:
-                    for d in dirty:
-                        save_runs(os.path.join(args.out, "runs", d + ".jsonl"), runs[d])
-                    dirty.clear()
-                    last_save = time.perf_counter()
+        futs = {}
+        for t, c, s in todo:
+            if t in PEERS:
+                f = pool.submit(run_peer, t, c, s)
+            else:
+                f = pool.submit(run_spotlang, t, spot_tools[t], binary, args.python, workdir, c, s)
+            futs[f] = (t, c, s)
+        done = 0
+        last_save = time.perf_counter()
+        for f in cf.as_completed(futs):
+            t, c, s = futs[f]
+            done += 1
+            try:
+                r = f.result()
+            except Exception as exc:  # report and go on; the run stays missing
+                print(f"[{done}/{len(todo)}] {t} {c['name']} seed {s}: FAILED {exc}", flush=True)
+                continue
+            runs[t][(c["name"], s)] = r
+            dirty.add(t)
+            print(
+                f"[{done}/{len(todo)}] {t:<16} {c['name']:<28} seed {s:>2}: score {fmt(r['score']):>10}"
+                f"  tuner {r['tuner_s_per_trial'] * 1e3:8.2f} ms/trial (CPU {r['tuner_cpu_s_per_trial'] * 1e3:7.2f})"
+                f"  wall {r['wall_s']:.1f} s",
+                flush=True,
+            )
+            if time.perf_counter() - last_save > 30:
+                for d in dirty:
+                    save_runs(os.path.join(args.out, "runs", d + ".jsonl"), runs[d])
+                dirty.clear()
+                last_save = time.perf_counter()
     finally:
+        pool.shutdown(wait=False, cancel_futures=True)
         for d in dirty:
             save_runs(os.path.join(args.out, "runs", d + ".jsonl"), runs[d])
         shutil.rmtree(workdir, ignore_errors=True)
