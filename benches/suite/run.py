@@ -545,8 +545,7 @@ def main():
                     if is_peer and c["replicates"] == 1:
                         f = family(c["name"])
                         stored = [] if args.rerun_peers else list(runs[t].values())
-                        bigger = [o for o in cases if family(o["name"]) == f and o["budget"] > c["budget"] and s in o["seeds"]]
-                        if bigger or any(r["family"] == f and r["seed"] == s and r["budget"] > c["budget"] for r in stored):
+                        if any(r["family"] == f and r["seed"] == s and r["budget"] > c["budget"] for r in stored):
                             continue  # cut from the larger run (complete() below)
                     todo.append((t, c, s))
         # Cheap cases first, over all tools, so that a run cut short still covers whole
