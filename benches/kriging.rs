@@ -1,4 +1,4 @@
-//! Speed benchmark of the surrogate (issue 3): Kriging fit + EI search for n = 30, 60, 150,
+//! Speed benchmark of the surrogate: Kriging fit + EI search for n = 30, 60, 150,
 //! 300 points in k = 6 dimensions, single-threaded, SPOT's settings (MLE by DE with
 //! 200·(k+1) likelihood evaluations; EI search by DE with 400·k = 2,400 surrogate
 //! evaluations). Prints fit seconds, predict-10k seconds, EI-search seconds and likelihood

@@ -1,4 +1,4 @@
-//! Quality benchmark of the whole SPOT loop (issue 3), against the figures of
+//! Quality benchmark of the whole SPOT loop, against the figures of
 //! `perf-baselines.md` (c) and (b):
 //!
 //! - Branin, 50 evaluations, initial design 10, seeds 1–10;

@@ -1,5 +1,5 @@
 //! After tuning: the best configuration, the validation runs (best vs. default) and the
-//! statistics of the book's severity analysis (issue 5).
+//! statistics of the book's severity analysis.
 
 pub mod best;
 pub mod stats;

@@ -88,7 +88,7 @@ impl Decision {
     }
 }
 
-/// Everything `spotlang compare` and the report's Table 11.3 show. Keys follow issue 5; values
+/// Everything `spotlang compare` and the report's Table 11.3 show. Keys are the report's; values
 /// that are undefined for the data (a zero standard deviation, no Δ) are `null`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Comparison {

@@ -1,4 +1,4 @@
-//! Semantic checks of a parsed spec against its objective's schema (issue 2).
+//! Semantic checks of a parsed spec against its objective's schema.
 //!
 //! [`check`] walks the [`Doc`] once, collecting every problem it finds (it never stops at the
 //! first) and building a [`CheckedSpec`] alongside. When no error was found the spec is

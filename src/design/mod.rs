@@ -1,9 +1,9 @@
-//! Initial designs: maximin Latin hypercubes, uniform random points (issue 3).
+//! Initial designs: maximin Latin hypercubes, uniform random points.
 //!
 //! Points are in the tuning scale, integer and factor coordinates already rounded. Replicates
 //! are not this module's business: the engine stacks the design block-wise.
 //!
-//! Faithful to SPOT's `designLHD` / `designUniformRandom` (reference §3):
+//! Faithful to SPOT's `designLHD` / `designUniformRandom` (SPOT's R sources):
 //! - one LHD in `[0,1]^d`: per column an independent random permutation of the strata, and a
 //!   uniform jitter inside each stratum of width 1/size;
 //! - maximin: the first LHD and `retries − 1` more, keeping the one with the largest minimum

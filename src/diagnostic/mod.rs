@@ -1,4 +1,4 @@
-//! Diagnostics: every code, every message, every explanation, in one file (issue 2).
+//! Diagnostics: every code, every message, every explanation, in one file.
 //!
 //! A [`Diag`] is plain data (code, message, labelled spans, help); the checker builds them only
 //! through the constructors below, so all user-facing wording can be reviewed here. Codes are

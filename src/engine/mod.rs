@@ -1,6 +1,6 @@
-//! The SPOT loop over a plan: design, evaluate, fit, infill, repeat (issue 3).
+//! The SPOT loop over a plan: design, evaluate, fit, infill, repeat.
 //!
-//! [`tune`] follows SPOT's `spot` → `spotLoop` (reference §2) with the fixes D1–D10:
+//! [`tune`] follows SPOT's `spot` → `spotLoop` (SPOT's R sources) with the fixes listed as deviations in `docs/engine.md`:
 //!
 //! 1. One ChaCha8 generator seeded with `seed_spot` drives every decision of the tuner
 //!    (design, likelihood DE, infill DE, duplicate replacement); objectives never touch it.

@@ -1,4 +1,4 @@
-//! Optimizers on the surrogate and in the likelihood fit (issue 3): Differential Evolution as
+//! Optimizers on the surrogate and in the likelihood fit: Differential Evolution as
 //! SPOT's `optimDE` ([`de`], [`de_batch`]) and SPOT's default surrogate optimizer `optimLHD`
 //! ([`lhd_search`]: the best point of one maximin Latin hypercube), and a Nelder–Mead
 //! refinement of either's result ([`nelder_mead`], `optimizer.polish`; SPOT has none).
@@ -17,7 +17,7 @@ use rand::Rng;
 /// The box the surrogate search runs over (decision D4): integer and factor dimensions widened
 /// by ±0.5, so that after rounding (half to even) and clamping every level, the two edge
 /// levels included, owns a unit-wide share of the search space. SPOT searches `[lower, upper]`
-/// itself, which gives the edge levels half the share of the others (reference §4.7).
+/// itself, which gives the edge levels half the share of the others, as in SPOT's R sources.
 pub fn search_bounds(lower: &[f64], upper: &[f64], types: &[VarType]) -> (Vec<f64>, Vec<f64>) {
     lower
         .iter()

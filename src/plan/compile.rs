@@ -1,4 +1,4 @@
-//! From a spec file to a [`Plan`]: read → parse → check → compile (issue 2).
+//! From a spec file to a [`Plan`]: read → parse → check → compile.
 //!
 //! [`load`] is what the CLI calls; [`load_str`] does the same for text in memory (tests, `fmt`).
 //! [`compile`] is infallible: everything that could go wrong was reported by the checker.

@@ -339,7 +339,7 @@ pub enum DecodeError {
 }
 
 impl Control {
-    /// Evaluations a new infill point gets: `replicates` with noise (SPOT §1.2), else one.
+    /// Evaluations a new infill point gets: `replicates` with noise (SPOT's `replicates`), else one.
     pub fn evaluations_per_new_point(&self) -> usize {
         if self.noise {
             self.replicates.max(1)

@@ -1,4 +1,4 @@
-//! Tables, SVG plots and the HTML report of a run folder (issue 5).
+//! Tables, SVG plots and the HTML report of a run folder.
 //!
 //! Everything here is a pure function of the folder's `plan.json` and `journal.jsonl`, so
 //! `spotlang report DIR` redraws exactly what `spotlang run` wrote.

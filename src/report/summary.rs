@@ -1,6 +1,6 @@
 //! `summary.json`: the machine-readable result of a run, derived from its plan and journal.
 //!
-//! The top-level keys issue 3 asks for (`best_x`, `best_y`, `best_mean`, `evaluations`,
+//! The top-level keys (`best_x`, `best_y`, `best_mean`, `evaluations`,
 //! `seed_spot`) come first; `validation` holds both samples, the book's Table 11.2 and the
 //! statistics of Table 11.3 (absent when the plan has no validation block).
 
@@ -120,7 +120,7 @@ impl ArmStats {
 }
 
 /// The book's Table 11.3: the comparison of default (baseline) and tuned (candidate) on the
-/// paired validation results, with the keys of issue 5 and the severity statement.
+/// paired validation results, with the book's statistics and the severity statement.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Table113 {
     #[serde(flatten)]

@@ -1,4 +1,4 @@
-//! Expected improvement and the value SPOT's infill search minimizes (reference §4.6).
+//! Expected improvement and the value SPOT's infill search minimizes (SPOT's Kriging prediction with `target = "ei"`).
 
 /// R's `.Machine$double.xmin`, added inside the logarithm so EI = 0 gives a finite value.
 pub const DOUBLE_XMIN: f64 = 2.225e-308;

@@ -1,6 +1,6 @@
 //! SPOT's `krigingLikelihood`: the concentrated negative log-likelihood of ordinary Kriging
 //! with a Gaussian kernel and an optional nugget, with the reference's penalty ladder
-//! (reference §4.3).
+//! (SPOT's `buildKriging`).
 //!
 //! `NegLnLike = n·ln σ̂² + ln|Ψ|` with `μ̂ = 1ᵀΨ⁻¹y / 1ᵀΨ⁻¹1`, `σ̂² = (y − 1μ̂)ᵀΨ⁻¹(y − 1μ̂)/n`.
 //!

@@ -1,6 +1,6 @@
-//! Surrogate models: Kriging with nugget, prediction, expected improvement (issue 3).
+//! Surrogate models: Kriging with nugget, prediction, expected improvement.
 //!
-//! [`Kriging`] is SPOT's `buildKriging` (Forrester-style ordinary Kriging, reference §4):
+//! [`Kriging`] is SPOT's `buildKriging` (Forrester-style ordinary Kriging, in SPOT's R sources):
 //! - x scaled per column by the data's own min and max (a constant column by min − 0.5 and
 //!   max + 0.5); y raw;
 //! - Gaussian kernel `Ψ_ij = exp(−Σ θ_l d_l²)`, one θ per dimension, Hamming distance for

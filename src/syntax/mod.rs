@@ -1,4 +1,4 @@
-//! Parsing: the TOML and `.spot` front ends, one AST (issue 2).
+//! Parsing: the TOML and `.spot` front ends, one AST.
 //!
 //! Both front ends lower their source into the same [`tree::Doc`]: nested tables of spanned
 //! values, keyed as in the TOML form. The `.spot` sugar (`tune x : integer [1, 9]`,
