@@ -1,5 +1,5 @@
 //! Differential Evolution as SPOT's `optimDE` runs it: DEoptim 2.2-8, strategy 2
-//! ("DE/local-to-best/1/bin"), as in SPOT's `optimDE`.
+//! ("DE/local-to-best/1/bin").
 //!
 //! Faithful parts:
 //! - uniform random initial population of NP members (no LHS), evaluated in order; the best is

@@ -1,4 +1,5 @@
-//! Expected improvement and the value SPOT's infill search minimizes (SPOT's Kriging prediction with `target = "ei"`).
+//! Expected improvement and the value SPOT's infill search minimizes (its Kriging prediction
+//! with `target = "ei"`).
 
 /// R's `.Machine$double.xmin`, added inside the logarithm so EI = 0 gives a finite value.
 pub const DOUBLE_XMIN: f64 = 2.225e-308;
