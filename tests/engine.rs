@@ -699,3 +699,48 @@ fn escaping_runs_set_basins_aside_reproducibly() {
         );
     }
 }
+
+/// `model.type = "gp"` runs (noise-free with escape and a batch of 2, and noisy with
+/// replicates) give one journal for any job count and across kills (the GP's warm start is
+/// rebuilt by the replay), and differ from Kriging's after the design.
+#[test]
+fn gp_runs_are_reproducible_and_resume() {
+    let mut branin = small("branin", &[-5.0, 0.0], &[10.0, 15.0], 20);
+    branin.control.model.kind = spotlang::plan::ModelKind::Gp;
+    branin.control.model.target = spotlang::plan::Target::Ei;
+    branin.control.model.escape = 1e-3;
+    let mut batched = branin.clone();
+    batched.control.batch = 2;
+    let mut noisy = noisy_grid(30, 3);
+    noisy.control.model.kind = spotlang::plan::ModelKind::Gp;
+    for plan in [branin, batched, noisy] {
+        let f = builtin(&plan);
+        let (a, b, c) = (
+            tempfile::tempdir().unwrap(),
+            tempfile::tempdir().unwrap(),
+            tempfile::tempdir().unwrap(),
+        );
+        run(&plan, a.path(), f.as_ref(), opts_jobs(1));
+        run(&plan, b.path(), f.as_ref(), opts_jobs(2));
+        let want = journal_of(a.path());
+        assert_eq!(want.len(), plan.control.fun_evals);
+        assert_eq!(want, journal_of(b.path()));
+        let mut kriging = plan.clone();
+        kriging.control.model.kind = spotlang::plan::ModelKind::Kriging;
+        run(&kriging, c.path(), f.as_ref(), opts_jobs(1));
+        let design = plan.control.design.size * plan.control.design.replicates.max(1);
+        assert_eq!(want[..design], journal_of(c.path())[..design]);
+        assert_ne!(want, journal_of(c.path()));
+        let dir = tempfile::tempdir().unwrap();
+        for n in [design + 3, 2] {
+            let opts = Options {
+                stop_after: Some(n),
+                ..Options::default()
+            };
+            run(&plan, dir.path(), f.as_ref(), opts);
+        }
+        let out = run(&plan, dir.path(), f.as_ref(), opts_jobs(2));
+        assert!(out.replayed > 0);
+        assert_eq!(journal_of(dir.path()), want);
+    }
+}

@@ -384,7 +384,7 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
         cx,
         s.get("type"),
         ModelKind::Kriging,
-        &[("kriging", ModelKind::Kriging)],
+        &[("kriging", ModelKind::Kriging), ("gp", ModelKind::Gp)],
         d::unknown_model,
     );
     let target = opt(s.get("target"), Target::Y, |n| {

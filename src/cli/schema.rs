@@ -86,8 +86,8 @@ pub fn json_schema() -> Value {
                     "size": count(), "replicates": count(), "retries": count(),
                     "include_defaults": { "type": "boolean" }
                 }), &[]) ] },
-                "model": { "anyOf": [ { "enum": ["kriging"] }, object(json!({
-                    "type": { "enum": ["kriging"] },
+                "model": { "anyOf": [ { "enum": ["kriging", "gp"] }, object(json!({
+                    "type": { "enum": ["kriging", "gp"] },
                     "target": { "enum": ["y", "s", "ei"] },
                     "use_lambda": { "type": "boolean" },
                     "reinterpolate": { "type": "boolean" },

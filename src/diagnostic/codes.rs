@@ -216,7 +216,8 @@ Fixed:
     design = { type = \"lhd\" }
 ";
     ModelUnknown => "spotlang::model::unknown", Error,
-"The surrogate model type is not known. spotlang implements kriging (SPOT's buildKriging).
+"The surrogate model type is not known. spotlang implements kriging (SPOT's buildKriging) and gp
+(a Matérn-5/2 Gaussian process with MAP hyperparameters).
 
 Wrong:
     model = { type = \"random_forest\" }

@@ -10,7 +10,7 @@ use super::archive::{Archive, BestMean, same};
 use crate::design;
 use crate::optim::{self, DeConfig, SPOT_RETRIES};
 use crate::plan::{OptimizerKind, Plan, Target, VarType};
-use crate::surrogate::{Kriging, KrigingConfig};
+use crate::surrogate::Surrogate;
 use rand::Rng;
 
 /// Proposals tried before giving up on finding a non-duplicate random replacement (D9).
@@ -49,7 +49,12 @@ fn target_for(plan: &Plan, evaluated: usize) -> Target {
 /// The minimizer of `target` over the search box: the best of `restarts` (at least one)
 /// independent searches, ties keeping the earlier one, refined by Nelder–Mead when
 /// `optimizer.polish` > 0.
-fn search<R: Rng + ?Sized>(plan: &Plan, model: &Kriging, target: Target, rng: &mut R) -> Vec<f64> {
+fn search<R: Rng + ?Sized>(
+    plan: &Plan,
+    model: &Surrogate,
+    target: Target,
+    rng: &mut R,
+) -> Vec<f64> {
     search_in(plan, model, target, &[], rng).0
 }
 
@@ -79,7 +84,7 @@ impl Zone {
         &self.center
     }
 
-    fn around(model: &Kriging, center: &[f64]) -> Zone {
+    fn around(model: &Surrogate, center: &[f64]) -> Zone {
         Zone {
             center: center.to_vec(),
             weights: model.kernel_weights(),
@@ -124,7 +129,7 @@ pub struct Escaped {
 /// its criterion value.
 fn search_in<R: Rng + ?Sized>(
     plan: &Plan,
-    model: &Kriging,
+    model: &Surrogate,
     target: Target,
     zones: &[&Zone],
     rng: &mut R,
@@ -196,13 +201,15 @@ fn best_by_mean(x: &[Vec<f64>], y: &[f64]) -> Option<BestMean> {
 /// a model of the data outside every zone, restricted to outside them, so EI compares
 /// against the best found elsewhere and the run explores the next basin with all it knows
 /// of it. The final `exploit_last` steps use the model of all data again.
+#[allow(clippy::too_many_arguments)]
 fn search_escaping<R: Rng + ?Sized>(
     plan: &Plan,
-    model: &Kriging,
+    model: &Surrogate,
     x: &[Vec<f64>],
     y: &[f64],
     evaluated: usize,
     escapes: &mut Vec<Escaped>,
+    warm: Option<&[f64]>,
     rng: &mut R,
 ) -> Vec<f64> {
     let types = plan.types();
@@ -223,7 +230,9 @@ fn search_escaping<R: Rng + ?Sized>(
         let m = if zones.is_empty() {
             model
         } else if ox.len() > plan.dim() + 1 {
-            match Kriging::fit(&ox, &oy, &KrigingConfig::from_plan(plan), rng) {
+            // The GP's warm start for data outside the zones is the full model's, not kept.
+            let mut scratch = warm.map(<[f64]>::to_vec);
+            match Surrogate::fit(plan, &ox, &oy, &mut scratch, rng) {
                 Ok(fitted) => {
                     local = fitted;
                     &local
@@ -259,10 +268,13 @@ fn search_escaping<R: Rng + ?Sized>(
 /// The `plan.control.batch` points of one iteration (at least one), repaired, before the
 /// duplicate and replicate handling. Without successful data (every evaluation failed) the
 /// points are uniform random.
+/// `warm` carries the GP's fitted parameters from one proposal to the next (a warm start
+/// for its MAP fit; unused by Kriging); a resumed run rebuilds it by replaying the proposals.
 pub fn propose<R: Rng + ?Sized>(
     plan: &Plan,
     archive: &Archive,
     escapes: &mut Vec<Escaped>,
+    warm: &mut Option<Vec<f64>>,
     rng: &mut R,
 ) -> Vec<Vec<f64>> {
     let q = plan.control.batch.max(1);
@@ -270,7 +282,6 @@ pub fn propose<R: Rng + ?Sized>(
         return (0..q).map(|_| random_point(plan, rng)).collect();
     };
     let mut x = archive.x.clone();
-    let cfg = KrigingConfig::from_plan(plan);
     // The constant liar's lie: the best mean over unique points of the model data.
     let lie = (q > 1)
         .then(|| {
@@ -283,10 +294,20 @@ pub fn propose<R: Rng + ?Sized>(
     let per = plan.control.evaluations_per_new_point();
     let mut out = Vec::with_capacity(q);
     for k in 0..q {
-        let p = match Kriging::fit(&x, &y, &cfg, rng) {
+        let p = match Surrogate::fit(plan, &x, &y, warm, rng) {
             Ok(model) => match target_for(plan, archive.len() + k * per) {
                 Target::Ei if plan.control.model.escape > 0.0 => {
-                    search_escaping(plan, &model, &x, &y, archive.len(), escapes, rng)
+                    let w = warm.clone();
+                    search_escaping(
+                        plan,
+                        &model,
+                        &x,
+                        &y,
+                        archive.len(),
+                        escapes,
+                        w.as_deref(),
+                        rng,
+                    )
                 }
                 t => search(plan, &model, t, rng),
             },
@@ -371,8 +392,11 @@ mod tests {
             .iter()
             .map(|x| crate::objective::functions::branin(x[0], x[1]))
             .collect();
-        let cfg = KrigingConfig::from_plan(&plan);
-        let model = Kriging::fit(&xs, &ys, &cfg, &mut ChaCha8Rng::seed_from_u64(1)).unwrap();
+        let cfg = crate::surrogate::KrigingConfig::from_plan(&plan);
+        let model = Surrogate::Kriging(
+            crate::surrogate::Kriging::fit(&xs, &ys, &cfg, &mut ChaCha8Rng::seed_from_u64(1))
+                .unwrap(),
+        );
         let mut better = 0;
         for seed in 0..8 {
             for target in [Target::Ei, Target::Y] {

@@ -389,6 +389,7 @@ pub fn tune(
     let mut sequential_seconds = 0.0;
     let mut iterations = 0;
     let mut escapes: Vec<infill::Escaped> = Vec::new();
+    let mut warm: Option<Vec<f64>> = None;
     let save =
         |s: &Session, escapes: &[infill::Escaped], status, termination, iterations, seconds| {
             State {
@@ -450,7 +451,7 @@ pub fn tune(
         iterations += 1;
         let live_before = s.fresh;
         let t0 = Instant::now();
-        let points = infill::propose(plan, &s.archive, &mut escapes, &mut rng);
+        let points = infill::propose(plan, &s.archive, &mut escapes, &mut warm, &mut rng);
         let points = if c.noise {
             points
         } else {

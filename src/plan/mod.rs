@@ -214,6 +214,8 @@ pub struct ModelControl {
 #[serde(rename_all = "snake_case")]
 pub enum ModelKind {
     Kriging,
+    /// Matérn-5/2 ARD Gaussian process with MAP hyperparameters (`surrogate::gp`).
+    Gp,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

@@ -41,6 +41,7 @@
 //! between machines with different instructions, never between runs on one machine.
 
 pub mod ei;
+pub mod gp;
 pub mod likelihood;
 pub mod linalg;
 
@@ -742,4 +743,71 @@ fn best_mean_over_unique(x: &[Vec<f64>], y: &[f64]) -> f64 {
         .values()
         .map(|(s, c)| s / *c as f64)
         .fold(f64::INFINITY, f64::min)
+}
+
+/// The surrogate a plan's `model.type` names, fitted: SPOT's [`Kriging`] or the [`gp::Gp`].
+#[derive(Debug, Clone)]
+pub enum Surrogate {
+    Kriging(Kriging),
+    Gp(gp::Gp),
+}
+
+impl Surrogate {
+    /// Fits the plan's model. Kriging draws its MLE's random numbers from `rng`; the GP's
+    /// MAP fit draws none and starts from `warm` (the previous GP fit's parameters), which
+    /// it updates.
+    pub fn fit<R: Rng + ?Sized>(
+        plan: &Plan,
+        x: &[Vec<f64>],
+        y: &[f64],
+        warm: &mut Option<Vec<f64>>,
+        rng: &mut R,
+    ) -> Result<Surrogate, FitError> {
+        match plan.control.model.kind {
+            crate::plan::ModelKind::Kriging => {
+                Kriging::fit(x, y, &KrigingConfig::from_plan(plan), rng).map(Surrogate::Kriging)
+            }
+            crate::plan::ModelKind::Gp => {
+                let (lower, upper) = plan.bounds();
+                let cfg = gp::GpConfig {
+                    types: plan.types(),
+                    lower,
+                    upper,
+                    noise: plan.control.noise,
+                };
+                let g = gp::Gp::fit(x, y, &cfg, warm.as_deref())?;
+                *warm = Some(g.params().to_vec());
+                Ok(Surrogate::Gp(g))
+            }
+        }
+    }
+
+    pub fn infill(&self, target: Target, x: &[f64]) -> f64 {
+        match self {
+            Surrogate::Kriging(m) => m.infill(target, x),
+            Surrogate::Gp(m) => m.infill(target, x),
+        }
+    }
+
+    pub fn infill_many(&self, target: Target, xs: &[Vec<f64>]) -> Vec<f64> {
+        match self {
+            Surrogate::Kriging(m) => m.infill_many(target, xs),
+            Surrogate::Gp(m) => m.infill_many(target, xs),
+        }
+    }
+
+    /// See [`Kriging::kernel_weights`].
+    pub fn kernel_weights(&self) -> Vec<f64> {
+        match self {
+            Surrogate::Kriging(m) => m.kernel_weights(),
+            Surrogate::Gp(m) => m.kernel_weights(),
+        }
+    }
+
+    pub fn predict(&self, x: &[f64]) -> Prediction {
+        match self {
+            Surrogate::Kriging(m) => m.predict(x),
+            Surrogate::Gp(m) => m.predict(x),
+        }
+    }
 }

@@ -1,0 +1,757 @@
+//! `model.type = "gp"`: a Gaussian process with a Matérn-5/2 ARD kernel and MAP
+//! hyperparameters (docs/engine.md, "The GP model").
+//!
+//! - Inputs scaled to [0, 1] by the tuning box (integers as continuous values, factors by
+//!   their code, compared by a Hamming term: squared distance 0 or 1 per factor dimension);
+//!   y standardized (mean 0, sd 1; a constant y keeps sd 1).
+//! - Kernel `k(x, x') = s · m(r²)`, `r² = Σ_l θ_l d_l²` (θ_l the inverse squared length
+//!   scale), `m(r²) = (1 + √5 r + 5/3 r²) e^{−√5 r}`; noise variance `σ²` on the diagonal,
+//!   fitted when `noise = true`, else fixed at [`MIN_NOISE`].
+//! - Hyperparameters: the maximum a posteriori of the log marginal likelihood plus log priors
+//!   on each θ_l (`−0.1/θ − 0.1θ`), on s (Gamma, shape 2, rate 1) and on σ² (Gamma, shape 1.1,
+//!   rate 30), with σ² ≥ [`MIN_NOISE`]: the priors and constants of Optuna's `GPSampler`
+//!   (`optuna/_gp/prior.py`), written here from their description.
+//! - Fitted by L-BFGS on the log-parameters with the analytic gradient
+//!   `∂ log p / ∂φ = ½ tr((ααᵀ − K⁻¹) ∂K/∂φ)`, started from the previous fit's parameters
+//!   (a warm start; all ones for the first fit). Deterministic: no random numbers.
+
+use super::ei;
+use super::linalg;
+use super::{FitError, Prediction};
+use crate::plan::{Target, VarType};
+use rayon::prelude::*;
+
+/// Smallest noise variance (standardized y); the jitter of a noise-free model.
+pub const MIN_NOISE: f64 = 1e-6;
+/// Gradient max-norm at which the MAP fit stops (Optuna's `gtol`).
+const GTOL: f64 = 1e-2;
+/// Iterations of the MAP fit at most.
+const MAX_ITER: usize = 200;
+/// L-BFGS memory.
+const MEMORY: usize = 10;
+/// Log-parameters are kept within ±this (a guard; the priors keep the optimum far inside).
+const LOG_BOUND: f64 = 15.0;
+
+/// What a GP fit needs to know about the space.
+#[derive(Debug, Clone, PartialEq)]
+pub struct GpConfig {
+    pub types: Vec<VarType>,
+    /// The tuning box, which scales the inputs to [0, 1].
+    pub lower: Vec<f64>,
+    pub upper: Vec<f64>,
+    /// Fit the noise variance (`control.noise`); otherwise it is fixed at [`MIN_NOISE`].
+    pub noise: bool,
+}
+
+/// A fitted GP.
+#[derive(Debug, Clone)]
+pub struct Gp {
+    types: Vec<VarType>,
+    n: usize,
+    k: usize,
+    lower: Vec<f64>,
+    range: Vec<f64>,
+    /// Scaled inputs, row-major n × k.
+    xs: Vec<f64>,
+    y_mean: f64,
+    y_sd: f64,
+    /// `[ln θ_1 … ln θ_k, ln s, ln(σ² − MIN_NOISE)]` (the last unused without noise).
+    params: Vec<f64>,
+    theta: Vec<f64>,
+    scale: f64,
+    noise_var: f64,
+    /// Cholesky factor of K (column-major lower, [`linalg`]'s storage).
+    chol: Vec<f64>,
+    /// K⁻¹ y (standardized y).
+    alpha: Vec<f64>,
+    /// EI's reference on the raw scale: the best observed y (noise-free) or the best
+    /// posterior mean at the data (noisy).
+    best: f64,
+    /// Objective evaluations the MAP fit used.
+    evaluations: usize,
+}
+
+#[inline]
+fn matern(r2: f64) -> f64 {
+    let r = (5.0 * r2).sqrt();
+    (1.0 + r + 5.0 / 3.0 * r2) * (-r).exp()
+}
+
+/// d m / d(r²).
+#[inline]
+fn matern_deriv(r2: f64) -> f64 {
+    let r = (5.0 * r2).sqrt();
+    -5.0 / 6.0 * (1.0 + r) * (-r).exp()
+}
+
+/// Squared per-dimension distances of the scaled data, `d2[(i·n + j)·k + l]`.
+fn distances(xs: &[f64], n: usize, k: usize, types: &[VarType]) -> Vec<f64> {
+    let mut d2 = vec![0.0; n * n * k];
+    for i in 0..n {
+        for j in 0..n {
+            for l in 0..k {
+                let d = xs[i * k + l] - xs[j * k + l];
+                d2[(i * n + j) * k + l] = if types.get(l) == Some(&VarType::Factor) {
+                    f64::from(d != 0.0)
+                } else {
+                    d * d
+                };
+            }
+        }
+    }
+    d2
+}
+
+/// The MAP objective's pieces at fixed data.
+struct Objective<'a> {
+    n: usize,
+    k: usize,
+    d2: &'a [f64],
+    y: &'a [f64],
+    noise: bool,
+}
+
+impl Objective<'_> {
+    fn noise_var(&self, p: &[f64]) -> f64 {
+        if self.noise {
+            MIN_NOISE + p[self.k + 1].exp()
+        } else {
+            MIN_NOISE
+        }
+    }
+
+    /// K (column-major, full) at log-parameters `p`, and the Matérn derivative matrix.
+    fn kernel(&self, p: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let (n, k) = (self.n, self.k);
+        let theta: Vec<f64> = p[..k].iter().map(|v| v.exp()).collect();
+        let s = p[k].exp();
+        let nv = self.noise_var(p);
+        let mut kmat = vec![0.0; n * n];
+        let mut dm = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..=i {
+                let row = &self.d2[(i * n + j) * k..(i * n + j + 1) * k];
+                let r2: f64 = row.iter().zip(&theta).map(|(d, t)| d * t).sum();
+                let v = s * matern(r2);
+                let dv = s * matern_deriv(r2);
+                kmat[i + j * n] = v;
+                kmat[j + i * n] = v;
+                dm[i + j * n] = dv;
+                dm[j + i * n] = dv;
+            }
+            kmat[i + i * n] += nv;
+        }
+        (kmat, dm)
+    }
+
+    /// Negative log posterior (up to a constant) and its gradient; +∞ where K is not
+    /// positive definite.
+    fn value_grad(&self, p: &[f64]) -> (f64, Vec<f64>) {
+        let (n, k) = (self.n, self.k);
+        let np = p.len();
+        let (kmat, dm) = self.kernel(p);
+        let mut l = kmat.clone();
+        if !linalg::cholesky(&mut l, n) {
+            return (f64::INFINITY, vec![0.0; np]);
+        }
+        let mut alpha = self.y.to_vec();
+        linalg::chol_solve(&l, n, &mut alpha);
+        let nll = 0.5 * linalg::dot(self.y, &alpha)
+            + 0.5 * linalg::chol_ln_det(&l, n)
+            + 0.5 * n as f64 * (2.0 * std::f64::consts::PI).ln();
+        // K⁻¹, column by column.
+        let mut kinv = vec![0.0; n * n];
+        for j in 0..n {
+            let col = &mut kinv[j * n..(j + 1) * n];
+            col[j] = 1.0;
+            linalg::chol_solve(&l, n, col);
+        }
+        // W = ααᵀ − K⁻¹; ∂NLL/∂φ = −½ Σ_ij W_ij ∂K_ij/∂φ.
+        let theta: Vec<f64> = p[..k].iter().map(|v| v.exp()).collect();
+        let s = p[k].exp();
+        let nv = self.noise_var(p);
+        let mut g = vec![0.0; np];
+        let mut trace_w = 0.0;
+        for i in 0..n {
+            for j in 0..n {
+                let w = alpha[i] * alpha[j] - kinv[i + j * n];
+                let kij = kmat[i + j * n] - if i == j { nv } else { 0.0 };
+                g[k] -= 0.5 * w * kij;
+                let c = 0.5 * w * dm[i + j * n];
+                let row = &self.d2[(i * n + j) * k..(i * n + j + 1) * k];
+                for l in 0..k {
+                    g[l] -= c * theta[l] * row[l];
+                }
+                if i == j {
+                    trace_w += w;
+                }
+            }
+        }
+        // Priors (log densities up to constants), subtracted.
+        let mut prior = 0.0;
+        for l in 0..k {
+            prior -= 0.1 / theta[l] + 0.1 * theta[l];
+            g[l] += 0.1 * theta[l] - 0.1 / theta[l];
+        }
+        prior += s.ln() - s;
+        g[k] += s - 1.0;
+        if self.noise {
+            let e = p[k + 1].exp();
+            prior += 0.1 * nv.ln() - 30.0 * nv;
+            g[k + 1] = -0.5 * trace_w * e - (0.1 / nv - 30.0) * e;
+        }
+        (nll - prior, g)
+    }
+}
+
+/// A small L-BFGS (two-loop recursion, backtracking Armijo line search) on a box of ±
+/// [`LOG_BOUND`] by projection. Returns the point, its value and the evaluations used.
+type ValueGrad<'a> = dyn Fn(&[f64]) -> (f64, Vec<f64>) + 'a;
+
+fn lbfgs(f: &ValueGrad<'_>, x0: &[f64]) -> (Vec<f64>, f64, usize) {
+    let d = x0.len();
+    let project = |v: &mut [f64]| {
+        for x in v {
+            *x = x.clamp(-LOG_BOUND, LOG_BOUND);
+        }
+    };
+    let mut x = x0.to_vec();
+    project(&mut x);
+    let (mut fx, mut g) = f(&x);
+    let mut evals = 1;
+    if !fx.is_finite() {
+        return (x, fx, evals);
+    }
+    let mut hist: Vec<(Vec<f64>, Vec<f64>, f64)> = Vec::new();
+    for _ in 0..MAX_ITER {
+        if g.iter().all(|v| v.abs() < GTOL) {
+            break;
+        }
+        // Two-loop recursion: direction = −H g.
+        let mut q = g.clone();
+        let mut a = vec![0.0; hist.len()];
+        for (t, (s, y, rho)) in hist.iter().enumerate().rev() {
+            a[t] = rho * dotv(s, &q);
+            for i in 0..d {
+                q[i] -= a[t] * y[i];
+            }
+        }
+        let gamma = hist
+            .last()
+            .map_or(1.0 / norm(&g).max(1.0), |(s, y, _)| dotv(s, y) / dotv(y, y));
+        for v in &mut q {
+            *v *= gamma;
+        }
+        for (t, (s, y, rho)) in hist.iter().enumerate() {
+            let b = rho * dotv(y, &q);
+            for i in 0..d {
+                q[i] += s[i] * (a[t] - b);
+            }
+        }
+        let mut dir: Vec<f64> = q.iter().map(|v| -v).collect();
+        let mut slope = dotv(&g, &dir);
+        if slope >= 0.0 {
+            // Not a descent direction: restart with steepest descent.
+            hist.clear();
+            let sc = 1.0 / norm(&g).max(1.0);
+            dir = g.iter().map(|v| -v * sc).collect();
+            slope = dotv(&g, &dir);
+        }
+        let mut step = 1.0;
+        let mut accepted = None;
+        for _ in 0..30 {
+            let mut xn: Vec<f64> = x.iter().zip(&dir).map(|(a, b)| a + step * b).collect();
+            project(&mut xn);
+            let (fnew, gnew) = f(&xn);
+            evals += 1;
+            if fnew.is_finite() && fnew <= fx + 1e-4 * step * slope {
+                accepted = Some((xn, fnew, gnew));
+                break;
+            }
+            step *= 0.5;
+        }
+        let Some((xn, fnew, gnew)) = accepted else {
+            break;
+        };
+        let s: Vec<f64> = xn.iter().zip(&x).map(|(a, b)| a - b).collect();
+        let y: Vec<f64> = gnew.iter().zip(&g).map(|(a, b)| a - b).collect();
+        let sy = dotv(&s, &y);
+        if sy > 1e-12 {
+            if hist.len() == MEMORY {
+                hist.remove(0);
+            }
+            hist.push((s, y, 1.0 / sy));
+        }
+        let done = (fx - fnew).abs() <= 1e-12 * fx.abs().max(1.0);
+        (x, fx, g) = (xn, fnew, gnew);
+        if done {
+            break;
+        }
+    }
+    (x, fx, evals)
+}
+
+fn dotv(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| x * y).sum()
+}
+
+fn norm(a: &[f64]) -> f64 {
+    dotv(a, a).sqrt()
+}
+
+impl Gp {
+    /// The log-parameters a first fit starts from: θ = s = σ² = 1.
+    pub fn initial_params(k: usize) -> Vec<f64> {
+        let mut p = vec![0.0; k + 2];
+        p[k + 1] = (1.0 - MIN_NOISE).ln();
+        p
+    }
+
+    /// Fits the GP to `x` (tuning scale) and `y`, starting the MAP search at `warm` (the
+    /// [`Gp::params`] of an earlier fit of the same space) or at [`Gp::initial_params`].
+    pub fn fit(
+        x: &[Vec<f64>],
+        y: &[f64],
+        cfg: &GpConfig,
+        warm: Option<&[f64]>,
+    ) -> Result<Gp, FitError> {
+        let n = x.len();
+        if n == 0 {
+            return Err(FitError::Empty);
+        }
+        if y.len() != n {
+            return Err(FitError::Shape { x: n, y: y.len() });
+        }
+        let k = cfg.lower.len();
+        let range: Vec<f64> = cfg
+            .lower
+            .iter()
+            .zip(&cfg.upper)
+            .map(|(l, u)| if u > l { u - l } else { 1.0 })
+            .collect();
+        let mut xs = Vec::with_capacity(n * k);
+        for (row, p) in x.iter().enumerate() {
+            if p.len() != k {
+                return Err(FitError::Dimension {
+                    row,
+                    expected: k,
+                    got: p.len(),
+                });
+            }
+            for l in 0..k {
+                if !p[l].is_finite() {
+                    return Err(FitError::NonFinite { index: row });
+                }
+                xs.push(scale1(cfg.types.get(l), p[l], cfg.lower[l], range[l]));
+            }
+        }
+        if let Some(i) = y.iter().position(|v| !v.is_finite()) {
+            return Err(FitError::NonFinite { index: i });
+        }
+        let y_mean = y.iter().sum::<f64>() / n as f64;
+        let var = y.iter().map(|v| (v - y_mean) * (v - y_mean)).sum::<f64>() / n as f64;
+        let y_sd = if var > 0.0 && var.is_finite() {
+            var.sqrt()
+        } else {
+            1.0
+        };
+        let ys: Vec<f64> = y.iter().map(|v| (v - y_mean) / y_sd).collect();
+        let d2 = distances(&xs, n, k, &cfg.types);
+        let obj = Objective {
+            n,
+            k,
+            d2: &d2,
+            y: &ys,
+            noise: cfg.noise,
+        };
+        let start = match warm {
+            Some(w) if w.len() == k + 2 && w.iter().all(|v| v.is_finite()) => w.to_vec(),
+            _ => Self::initial_params(k),
+        };
+        let f = |p: &[f64]| obj.value_grad(p);
+        let (mut params, mut value, mut evaluations) = lbfgs(&f, &start);
+        if warm.is_some() && !value.is_finite() {
+            // A warm start that fails is retried from the default start, as Optuna does.
+            let (p2, v2, e2) = lbfgs(&f, &Self::initial_params(k));
+            evaluations += e2;
+            (params, value) = (p2, v2);
+        }
+        if !value.is_finite() {
+            params = Self::initial_params(k);
+        }
+        // Factor K; should it fail even there (duplicate rows without noise), add jitter.
+        let theta: Vec<f64> = params[..k].iter().map(|v| v.exp()).collect();
+        let scale = params[k].exp();
+        let mut noise_var = obj.noise_var(&params);
+        let chol = loop {
+            let (kmat, _) = obj.kernel(&params);
+            let mut l = kmat;
+            let extra = noise_var - obj.noise_var(&params);
+            for i in 0..n {
+                l[i + i * n] += extra;
+            }
+            if linalg::cholesky(&mut l, n) {
+                break l;
+            }
+            if noise_var > 1.0 {
+                // Cannot happen for a finite kernel (K + I is positive definite).
+                return Err(FitError::NonFinite { index: 0 });
+            }
+            noise_var *= 10.0;
+        };
+        let mut alpha = ys.clone();
+        linalg::chol_solve(&chol, n, &mut alpha);
+        let mut gp = Gp {
+            types: cfg.types.clone(),
+            n,
+            k,
+            lower: cfg.lower.clone(),
+            range,
+            xs,
+            y_mean,
+            y_sd,
+            params,
+            theta,
+            scale,
+            noise_var,
+            chol,
+            alpha,
+            best: f64::INFINITY,
+            evaluations,
+        };
+        gp.best = if cfg.noise {
+            x.iter()
+                .map(|p| gp.predict(p).mean)
+                .fold(f64::INFINITY, f64::min)
+        } else {
+            y.iter().copied().fold(f64::INFINITY, f64::min)
+        };
+        Ok(gp)
+    }
+
+    /// Prediction at `x` (tuning scale): mean and sd of the latent function (noise excluded).
+    pub fn predict(&self, x: &[f64]) -> Prediction {
+        let mut kv = vec![0.0; self.n];
+        self.predict_into(x, &mut kv)
+    }
+
+    fn predict_into(&self, x: &[f64], kv: &mut [f64]) -> Prediction {
+        let k = self.k;
+        let mut xt = vec![0.0; k];
+        for (l, t) in xt.iter_mut().enumerate() {
+            let v = x.get(l).copied().unwrap_or(f64::NAN);
+            *t = scale1(self.types.get(l), v, self.lower[l], self.range[l]);
+        }
+        for (row, c) in self.xs.chunks_exact(k.max(1)).zip(kv.iter_mut()) {
+            let mut r2 = 0.0;
+            for l in 0..k {
+                let d = xt[l] - row[l];
+                r2 += self.theta[l]
+                    * if self.types.get(l) == Some(&VarType::Factor) {
+                        f64::from(d != 0.0)
+                    } else {
+                        d * d
+                    };
+            }
+            *c = self.scale * matern(r2);
+        }
+        let mean = linalg::dot(kv, &self.alpha);
+        linalg::forward(&self.chol, self.n, kv);
+        let var = (self.scale - linalg::dot(kv, kv)).max(0.0);
+        let sd = self.y_sd * var.sqrt();
+        let mean = self.y_mean + self.y_sd * mean;
+        Prediction {
+            mean: if mean.is_finite() { mean } else { f64::NAN },
+            sd: if sd.is_finite() { sd } else { 0.0 },
+        }
+    }
+
+    /// Predictions for many points (parallel for large batches; the values do not depend
+    /// on it).
+    pub fn predict_many(&self, xs: &[Vec<f64>]) -> Vec<Prediction> {
+        let n = self.n;
+        if xs.len() * n * n < 4_000_000 {
+            let mut kv = vec![0.0; n];
+            return xs.iter().map(|x| self.predict_into(x, &mut kv)).collect();
+        }
+        xs.par_iter()
+            .with_min_len(16)
+            .map_init(|| vec![0.0; n], |kv, x| self.predict_into(x, kv))
+            .collect()
+    }
+
+    /// The value the infill search minimizes, as [`super::Kriging::infill`]: the mean, minus
+    /// the sd, or −log10(EI) against [`Gp::best`] (log space in the tail).
+    pub fn infill(&self, target: Target, x: &[f64]) -> f64 {
+        self.infill_value(target, self.predict(x))
+    }
+
+    pub fn infill_many(&self, target: Target, xs: &[Vec<f64>]) -> Vec<f64> {
+        self.predict_many(xs)
+            .into_iter()
+            .map(|p| self.infill_value(target, p))
+            .collect()
+    }
+
+    fn infill_value(&self, target: Target, p: Prediction) -> f64 {
+        match target {
+            Target::Y => p.mean,
+            Target::S => -p.sd,
+            Target::Ei => ei::neg_log10_ei(p.mean, p.sd, self.best),
+        }
+    }
+
+    /// Weights w_l such that `exp(−Σ w_l d_l²)` (d on the tuning scale; a factor's d is 0
+    /// or 1) is a Gaussian kernel with the GP's length scales: the neighbourhood measure
+    /// of `model.escape`.
+    pub fn kernel_weights(&self) -> Vec<f64> {
+        (0..self.k)
+            .map(|l| {
+                if self.types.get(l) == Some(&VarType::Factor) {
+                    self.theta[l]
+                } else {
+                    self.theta[l] / (self.range[l] * self.range[l])
+                }
+            })
+            .collect()
+    }
+
+    /// The fitted log-parameters (a warm start for the next fit).
+    pub fn params(&self) -> &[f64] {
+        &self.params
+    }
+
+    /// Inverse squared length scales θ (inputs scaled to [0, 1]).
+    pub fn theta(&self) -> &[f64] {
+        &self.theta
+    }
+
+    pub fn signal_variance(&self) -> f64 {
+        self.scale
+    }
+
+    pub fn noise_variance(&self) -> f64 {
+        self.noise_var
+    }
+
+    /// EI's reference value (raw scale).
+    pub fn best(&self) -> f64 {
+        self.best
+    }
+
+    pub fn evaluations(&self) -> usize {
+        self.evaluations
+    }
+
+    /// The negative log posterior (up to a constant) and its gradient at log-parameters `p`
+    /// for data `x`, `y` (for tests).
+    pub fn objective_at(x: &[Vec<f64>], y: &[f64], cfg: &GpConfig, p: &[f64]) -> (f64, Vec<f64>) {
+        let n = x.len();
+        let k = cfg.lower.len();
+        let mut xs = Vec::with_capacity(n * k);
+        for row in x {
+            for (l, v) in row.iter().enumerate().take(k) {
+                let r = cfg.upper[l] - cfg.lower[l];
+                xs.push(scale1(
+                    cfg.types.get(l),
+                    *v,
+                    cfg.lower[l],
+                    if r > 0.0 { r } else { 1.0 },
+                ));
+            }
+        }
+        let d2 = distances(&xs, n, k, &cfg.types);
+        Objective {
+            n,
+            k,
+            d2: &d2,
+            y,
+            noise: cfg.noise,
+        }
+        .value_grad(p)
+    }
+}
+
+/// One coordinate on the model's scale: (v − lower)/range; factor codes rounded and kept as
+/// codes (only equality matters), integers as continuous values.
+#[inline]
+fn scale1(ty: Option<&VarType>, v: f64, lower: f64, range: f64) -> f64 {
+    match ty {
+        Some(VarType::Factor) => v.round_ties_even(),
+        _ => (v - lower) / range,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn data(n: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let x: Vec<Vec<f64>> = (0..n)
+            .map(|_| vec![rng.random::<f64>() * 15.0 - 5.0, rng.random::<f64>() * 15.0])
+            .collect();
+        let y = x
+            .iter()
+            .map(|p| crate::objective::functions::branin(p[0], p[1]))
+            .collect();
+        (x, y)
+    }
+
+    fn cfg(noise: bool) -> GpConfig {
+        GpConfig {
+            types: vec![VarType::Numeric; 2],
+            lower: vec![-5.0, 0.0],
+            upper: vec![10.0, 15.0],
+            noise,
+        }
+    }
+
+    /// The analytic gradient of the MAP objective agrees with central differences, with and
+    /// without fitted noise, and with a factor dimension.
+    #[test]
+    fn gradient_matches_finite_differences() {
+        let (x, y) = data(12, 3);
+        let ys: Vec<f64> = y.iter().map(|v| (v - 50.0) / 40.0).collect();
+        let mut cases = vec![(cfg(false), x.clone()), (cfg(true), x.clone())];
+        let mut fac = cfg(true);
+        fac.types[1] = VarType::Factor;
+        fac.lower[1] = 1.0;
+        fac.upper[1] = 3.0;
+        let xf: Vec<Vec<f64>> = x
+            .iter()
+            .map(|p| vec![p[0], 1.0 + (p[1] / 5.0).floor().min(2.0)])
+            .collect();
+        cases.push((fac, xf));
+        for (c, xx) in cases {
+            let p = vec![0.3, -0.7, 0.2, -2.0];
+            let (_, g) = Gp::objective_at(&xx, &ys, &c, &p);
+            let last = if c.noise { 4 } else { 3 };
+            for i in 0..last {
+                let h = 1e-5;
+                let (mut a, mut b) = (p.clone(), p.clone());
+                a[i] += h;
+                b[i] -= h;
+                let fd = (Gp::objective_at(&xx, &ys, &c, &a).0
+                    - Gp::objective_at(&xx, &ys, &c, &b).0)
+                    / (2.0 * h);
+                assert!(
+                    (fd - g[i]).abs() < 1e-5 * fd.abs().max(1.0),
+                    "param {i}: analytic {} vs fd {fd}",
+                    g[i]
+                );
+            }
+            if !c.noise {
+                assert_eq!(g[3], 0.0);
+            }
+        }
+    }
+
+    /// The Matérn-5/2 shape: 1 at distance 0, decreasing, and the derivative is the slope.
+    #[test]
+    fn matern_shape() {
+        assert_eq!(matern(0.0), 1.0);
+        let mut last = 1.0;
+        for i in 1..50 {
+            let r2 = i as f64 * 0.1;
+            let v = matern(r2);
+            assert!(v < last && v > 0.0);
+            last = v;
+            let h = 1e-6;
+            let fd = (matern(r2 + h) - matern(r2 - h)) / (2.0 * h);
+            assert!((fd - matern_deriv(r2)).abs() < 1e-7);
+        }
+    }
+
+    /// A noise-free fit interpolates its data (to the jitter) with sd near 0 there, is larger
+    /// away from the data, and the fit is deterministic.
+    #[test]
+    fn noise_free_fit_interpolates_and_is_deterministic() {
+        let (x, y) = data(20, 7);
+        let gp = Gp::fit(&x, &y, &cfg(false), None).unwrap();
+        let m = y.iter().sum::<f64>() / y.len() as f64;
+        let ysd = (y.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / y.len() as f64).sqrt();
+        for (p, v) in x.iter().zip(&y) {
+            let pr = gp.predict(p);
+            assert!(
+                (pr.mean - v).abs() < 1e-3 * (1.0 + v.abs()),
+                "{} vs {v}",
+                pr.mean
+            );
+            // The jitter (1e-6 of the variance) leaves about 1e-3 sd of y at the data.
+            assert!(pr.sd < 5e-3 * ysd, "sd {} at a data point", pr.sd);
+        }
+        let far = gp.predict(&[10.0, 15.0]);
+        assert!(far.sd > 0.05 * ysd, "sd {} far from the data", far.sd);
+        let again = Gp::fit(&x, &y, &cfg(false), None).unwrap();
+        assert_eq!(gp.params(), again.params());
+        assert_eq!(gp.predict(&[1.0, 2.0]), again.predict(&[1.0, 2.0]));
+        assert_eq!(gp.noise_variance(), MIN_NOISE);
+        assert_eq!(gp.best(), y.iter().copied().fold(f64::INFINITY, f64::min));
+        // The MAP fit moved from the start and stopped near a stationary point.
+        assert_ne!(gp.params(), Gp::initial_params(2).as_slice());
+        let (_, g) = Gp::objective_at(&x, &standardized(&y), &cfg(false), gp.params());
+        assert!(g[..3].iter().all(|v| v.abs() < 0.1), "gradient {g:?}");
+        // A warm start from the fit itself gives a fit at least as good.
+        let warm = Gp::fit(&x, &y, &cfg(false), Some(gp.params())).unwrap();
+        let val = |p: &[f64]| Gp::objective_at(&x, &standardized(&y), &cfg(false), p).0;
+        assert!(val(warm.params()) <= val(gp.params()) + 1e-9);
+    }
+
+    fn standardized(y: &[f64]) -> Vec<f64> {
+        let n = y.len() as f64;
+        let m = y.iter().sum::<f64>() / n;
+        let sd = (y.iter().map(|v| (v - m) * (v - m)).sum::<f64>() / n).sqrt();
+        y.iter().map(|v| (v - m) / sd).collect()
+    }
+
+    /// With noise on, replicated noisy observations give a fitted noise variance above the
+    /// minimum and a mean that smooths (does not interpolate) the replicates.
+    #[test]
+    fn noisy_fit_estimates_noise() {
+        let (x0, _) = data(15, 11);
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let mut x = Vec::new();
+        let mut y = Vec::new();
+        for p in &x0 {
+            for _ in 0..3 {
+                x.push(p.clone());
+                y.push(
+                    crate::objective::functions::branin(p[0], p[1])
+                        + 20.0 * (rng.random::<f64>() - 0.5),
+                );
+            }
+        }
+        let gp = Gp::fit(&x, &y, &cfg(true), None).unwrap();
+        assert!(gp.noise_variance() > 1e-3, "noise {}", gp.noise_variance());
+        let pr = gp.predict(&x[0]);
+        let mean3 = (y[0] + y[1] + y[2]) / 3.0;
+        assert!((pr.mean - y[0]).abs() > 1e-6 || (pr.mean - mean3).abs() < 1e-6);
+        assert!(gp.best() >= pr.mean.min(gp.best()));
+        assert!(gp.best().is_finite());
+    }
+
+    #[test]
+    fn bad_input_is_an_error() {
+        let c = cfg(false);
+        assert_eq!(Gp::fit(&[], &[], &c, None).unwrap_err(), FitError::Empty);
+        assert!(matches!(
+            Gp::fit(&[vec![0.0, 1.0]], &[1.0, 2.0], &c, None),
+            Err(FitError::Shape { .. })
+        ));
+        assert!(matches!(
+            Gp::fit(&[vec![0.0]], &[1.0], &c, None),
+            Err(FitError::Dimension { .. })
+        ));
+        assert!(matches!(
+            Gp::fit(&[vec![0.0, f64::NAN]], &[1.0], &c, None),
+            Err(FitError::NonFinite { .. })
+        ));
+        // Constant y and a single point still fit.
+        let gp = Gp::fit(&[vec![0.0, 1.0], vec![2.0, 3.0]], &[4.0, 4.0], &c, None).unwrap();
+        assert!((gp.predict(&[0.0, 1.0]).mean - 4.0).abs() < 1e-9);
+        assert!(Gp::fit(&[vec![0.0, 1.0]], &[4.0], &c, None).is_ok());
+    }
+}
