@@ -327,3 +327,33 @@ fn profile_is_checked_and_only_fills_unset_keys() {
     let help = out.diags[0].help.clone().unwrap_or_default();
     assert!(help.contains("spot"), "{help}");
 }
+
+/// `model.type = "gp"` is accepted in both spellings and under both profiles; an unknown
+/// type is refused with its span and a help that names both models.
+#[test]
+fn model_type_gp_is_checked() {
+    use spotlang::plan::ModelKind;
+    let spec = |control: &str| {
+        format!(
+            "[experiment]\nname = \"t\"\nobjective = \"sphere\"\n\
+             [tunevars.x1]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\
+             [control]\nfun_evals = 30\n{control}\n"
+        )
+    };
+    for control in [
+        "model = \"gp\"",
+        "model = { type = \"gp\", target = \"ei\" }",
+        "profile = \"spot\"\nmodel = { type = \"gp\" }",
+    ] {
+        let out = compile_str(&spec(control), Format::Toml);
+        assert!(!out.has_errors(), "{control}: {:?}", out.diags);
+        assert_eq!(out.plan.expect("valid").control.model.kind, ModelKind::Gp);
+    }
+    let spot = compile_str(&spec("profile = \"spot\""), Format::Toml);
+    assert_eq!(spot.plan.expect("valid").control.model.kind, ModelKind::Kriging);
+    let src = spec("model = { type = \"gpr\" }");
+    assert_eq!(rejected_at(&src, "spotlang::model::unknown"), "\"gpr\"");
+    let out = compile_str(&src, Format::Toml);
+    let help = out.diags[0].help.clone().unwrap_or_default();
+    assert!(help.contains("gp") && help.contains("kriging"), "{help}");
+}

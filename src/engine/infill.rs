@@ -176,6 +176,26 @@ fn search_in<R: Rng + ?Sized>(
         }
     }
     let (mut x, mut y) = best.expect("at least one search runs");
+    if let Surrogate::Gp(g) = model {
+        // The GP's second search: candidates around the incumbents and across the box, then
+        // projected descents from the best few, which reach faces and corners (module docs
+        // of `optim::multistart`).
+        let step_one: Vec<bool> = types.iter().map(|t| *t == VarType::Integer).collect();
+        let skip: Vec<bool> = types.iter().map(|t| *t == VarType::Factor).collect();
+        let r = optim::multistart::multistart(
+            &mut f,
+            &lower,
+            &upper,
+            g.incumbents(),
+            &step_one,
+            &skip,
+            oc.fun_evals,
+            rng,
+        );
+        if r.y < y {
+            (x, y) = (r.x, r.y);
+        }
+    }
     if oc.polish > 0 {
         let p = optim::nelder_mead(&mut f, &x, y, &lower, &upper, oc.polish);
         (x, y) = (p.x, p.y);

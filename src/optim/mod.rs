@@ -5,6 +5,7 @@
 
 mod de;
 mod lhd_search;
+pub mod multistart;
 mod nelder_mead;
 
 pub use de::{de_batch, generations};
