@@ -350,7 +350,29 @@ fn model_type_gp_is_checked() {
         assert_eq!(out.plan.expect("valid").control.model.kind, ModelKind::Gp);
     }
     let spot = compile_str(&spec("profile = \"spot\""), Format::Toml);
-    assert_eq!(spot.plan.expect("valid").control.model.kind, ModelKind::Kriging);
+    assert_eq!(
+        spot.plan.expect("valid").control.model.kind,
+        ModelKind::Kriging
+    );
+    // Under the default profile the model stays Kriging unless named; naming `gp` makes the
+    // default design 10 points where Kriging's is 3·dim + 2 (here capped at half of 40).
+    let wide = |control: &str| {
+        let mut vars = String::new();
+        for i in 1..=5 {
+            vars += &format!("[tunevars.x{i}]\ntype = \"numeric\"\nlower = 0\nupper = 1\n");
+        }
+        let src = format!(
+            "[experiment]\nname = \"t\"\nobjective = \"sphere\"\n{vars}\
+             [control]\nfun_evals = 40\n{control}\n"
+        );
+        let out = compile_str(&src, Format::Toml);
+        assert!(!out.has_errors(), "{:?}", out.diags);
+        out.plan.expect("valid").control
+    };
+    let k = wide("");
+    assert_eq!((k.model.kind, k.design.size), (ModelKind::Kriging, 17));
+    let g = wide("model = \"gp\"");
+    assert_eq!((g.model.kind, g.design.size), (ModelKind::Gp, 10));
     let src = spec("model = { type = \"gpr\" }");
     assert_eq!(rejected_at(&src, "spotlang::model::unknown"), "\"gpr\"");
     let out = compile_str(&src, Format::Toml);

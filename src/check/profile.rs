@@ -7,7 +7,9 @@
 
 use super::Cx;
 use crate::diagnostic as d;
-use crate::plan::{DesignControl, ModelControl, OptimizerControl, OptimizerKind, Profile, Target};
+use crate::plan::{
+    DesignControl, ModelControl, ModelKind, OptimizerControl, OptimizerKind, Profile, Target,
+};
 use crate::syntax::{NodeKind, Table};
 
 /// The profile a spec names; `default` when it names none. `None` only on an error.
@@ -40,15 +42,21 @@ fn is_set(t: &Table, sub: &str, key: &str) -> bool {
     }
 }
 
-/// Initial design size of the default profile: 10 points, or 3·k + 2 in k dimensions when
-/// that is more (Branin 10, Hartmann-6 20, the sizes measured), at most half the budget.
+/// Initial design size of the default profile: with `model.type = "gp"`, 10 points (Optuna's
+/// GPSampler starts with 10 random trials; on YAHPO's 7-D lcbench 10 beat 23); with Kriging 10, or
+/// 3·k + 2 in k dimensions when that is more (Branin 10, Hartmann-6 20, the sizes measured).
+/// At most half the budget.
 pub fn default_design_size(
     dim: usize,
     fun_evals: usize,
     replicates: usize,
     defaults: bool,
+    model: ModelKind,
 ) -> usize {
-    let wanted = (3 * dim + 2).max(10);
+    let wanted = match model {
+        ModelKind::Gp => 10,
+        ModelKind::Kriging => (3 * dim + 2).max(10),
+    };
     let half = (fun_evals / (2 * replicates.max(1))).saturating_sub(usize::from(defaults));
     wanted.min(half).max(1)
 }
@@ -69,9 +77,13 @@ pub(super) fn apply(
     }
     let k = dim.max(1);
     let mut initial = None;
+    // The model stays SPOT's Kriging unless the spec names `gp`: the GP won on YAHPO and
+    // noisy Rosenbrock but lost Branin, Hartmann-6 and the mixed space (docs/engine.md).
+    let kind = model.as_ref().map_or(ModelKind::Kriging, |m| m.kind);
     if let Some(des) = design {
         if !is_set(t, "design", "size") {
-            des.size = default_design_size(dim, fun_evals, des.replicates, des.include_defaults);
+            des.size =
+                default_design_size(dim, fun_evals, des.replicates, des.include_defaults, kind);
         }
         initial = Some((des.size + usize::from(des.include_defaults)) * des.replicates);
     }

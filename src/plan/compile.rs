@@ -219,6 +219,12 @@ fn deviations(plan: &Plan) -> Vec<String> {
 fn refinements(plan: &Plan, out: &mut Vec<String>) {
     let c = &plan.control;
     let (m, o) = (&c.model, &c.optimizer);
+    if m.kind == super::ModelKind::Gp {
+        out.push(format!(
+            "Surrogate: a Gaussian process (Matérn-5/2 ARD kernel on inputs scaled to [0, 1] by the box, standardized y, MAP hyperparameters, noise {}), searched by the optimizer and then by candidates plus projected local descents; SPOT's model is Kriging with a Gaussian kernel.",
+            if c.noise { "fitted" } else { "fixed at a 1e-6 jitter" }
+        ));
+    }
     if c.profile == super::Profile::Default {
         out.push("Profile (default): the controls this spec does not set take spotlang's measured-best values, not SPOT's defaults (profile = \"spot\" restores SPOT's); each setting of this plan that differs from SPOT's defaults follows.".into());
         if c.design.size != 10 {

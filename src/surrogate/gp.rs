@@ -112,8 +112,62 @@ struct Objective<'a> {
     n: usize,
     k: usize,
     d2: &'a [f64],
+    /// Standardized y, the mean of a row's replicates.
     y: &'a [f64],
+    /// Replicates per row: its noise variance is σ² / reps.
+    reps: &'a [f64],
+    /// Within-row sum of squares of the replicates (standardized) and the number of
+    /// replicate evaluations beyond the first of each row: with them the likelihood of the
+    /// row means is the likelihood of every evaluation.
+    ss_within: f64,
+    extra: f64,
     noise: bool,
+}
+
+/// Rows grouped by equal x (with noise; without, every row is its own group): the distinct
+/// scaled rows, the mean standardized y of each, the replicate counts, the within-group sum
+/// of squares and the number of evaluations beyond one per group.
+struct Grouped {
+    xs: Vec<f64>,
+    y: Vec<f64>,
+    reps: Vec<f64>,
+    ss_within: f64,
+    extra: f64,
+}
+
+fn group(x: &[Vec<f64>], xs: &[f64], ys: &[f64], k: usize, noise: bool) -> Grouped {
+    let mut first: Vec<usize> = Vec::new();
+    let mut members: Vec<Vec<usize>> = Vec::new();
+    for i in 0..x.len() {
+        let at = if noise {
+            first.iter().position(|&f| x[f] == x[i])
+        } else {
+            None
+        };
+        match at {
+            Some(g) => members[g].push(i),
+            None => {
+                first.push(i);
+                members.push(vec![i]);
+            }
+        }
+    }
+    let mut g = Grouped {
+        xs: Vec::with_capacity(first.len() * k),
+        y: Vec::with_capacity(first.len()),
+        reps: Vec::with_capacity(first.len()),
+        ss_within: 0.0,
+        extra: 0.0,
+    };
+    for (f, m) in first.iter().zip(&members) {
+        g.xs.extend_from_slice(&xs[f * k..(f + 1) * k]);
+        let mean = m.iter().map(|&i| ys[i]).sum::<f64>() / m.len() as f64;
+        g.ss_within += m.iter().map(|&i| (ys[i] - mean).powi(2)).sum::<f64>();
+        g.extra += (m.len() - 1) as f64;
+        g.y.push(mean);
+        g.reps.push(m.len() as f64);
+    }
+    g
 }
 
 impl Objective<'_> {
@@ -144,7 +198,7 @@ impl Objective<'_> {
                 dm[i + j * n] = dv;
                 dm[j + i * n] = dv;
             }
-            kmat[i + i * n] += nv;
+            kmat[i + i * n] += nv / self.reps[i];
         }
         (kmat, dm)
     }
@@ -163,6 +217,8 @@ impl Objective<'_> {
         linalg::chol_solve(&l, n, &mut alpha);
         let nll = 0.5 * linalg::dot(self.y, &alpha)
             + 0.5 * linalg::chol_ln_det(&l, n)
+            + 0.5 * self.ss_within / self.noise_var(p)
+            + 0.5 * self.extra * self.noise_var(p).ln()
             + 0.5 * n as f64 * (2.0 * std::f64::consts::PI).ln();
         // K⁻¹, column by column.
         let mut kinv = vec![0.0; n * n];
@@ -180,7 +236,7 @@ impl Objective<'_> {
         for i in 0..n {
             for j in 0..n {
                 let w = alpha[i] * alpha[j] - kinv[i + j * n];
-                let kij = kmat[i + j * n] - if i == j { nv } else { 0.0 };
+                let kij = kmat[i + j * n] - if i == j { nv / self.reps[i] } else { 0.0 };
                 g[k] -= 0.5 * w * kij;
                 let c = 0.5 * w * dm[i + j * n];
                 let row = &self.d2[(i * n + j) * k..(i * n + j + 1) * k];
@@ -188,7 +244,7 @@ impl Objective<'_> {
                     g[l] -= c * theta[l] * row[l];
                 }
                 if i == j {
-                    trace_w += w;
+                    trace_w += w / self.reps[i];
                 }
             }
         }
@@ -203,7 +259,8 @@ impl Objective<'_> {
         if self.noise {
             let e = p[k + 1].exp();
             prior += 0.1 * nv.ln() - 30.0 * nv;
-            g[k + 1] = -0.5 * trace_w * e - (0.1 / nv - 30.0) * e;
+            g[k + 1] = -0.5 * trace_w * e - (0.1 / nv - 30.0) * e
+                + (-0.5 * self.ss_within / (nv * nv) + 0.5 * self.extra / nv) * e;
         }
         (nll - prior, g)
     }
@@ -361,12 +418,20 @@ impl Gp {
             1.0
         };
         let ys: Vec<f64> = y.iter().map(|v| (v - y_mean) / y_sd).collect();
+        // With noise, replicates of a point are one row (their mean, noise σ² / count): the
+        // same likelihood at a fraction of the cost.
+        let grouped = group(x, &xs, &ys, k, cfg.noise);
+        let (xs, ys) = (grouped.xs, grouped.y);
+        let n = ys.len();
         let d2 = distances(&xs, n, k, &cfg.types);
         let obj = Objective {
             n,
             k,
             d2: &d2,
             y: &ys,
+            reps: &grouped.reps,
+            ss_within: grouped.ss_within,
+            extra: grouped.extra,
             noise: cfg.noise,
         };
         let start = match warm {
@@ -581,12 +646,16 @@ impl Gp {
                 ));
             }
         }
-        let d2 = distances(&xs, n, k, &cfg.types);
+        let g = group(x, &xs, y, k, cfg.noise);
+        let d2 = distances(&g.xs, g.y.len(), k, &cfg.types);
         Objective {
-            n,
+            n: g.y.len(),
             k,
             d2: &d2,
-            y,
+            y: &g.y,
+            reps: &g.reps,
+            ss_within: g.ss_within,
+            extra: g.extra,
             noise: cfg.noise,
         }
         .value_grad(p)
@@ -646,6 +715,12 @@ mod tests {
             .map(|p| vec![p[0], 1.0 + (p[1] / 5.0).floor().min(2.0)])
             .collect();
         cases.push((fac, xf));
+        // Replicated rows (grouped into their means with noise on).
+        let mut xr = x.clone();
+        xr[1] = xr[0].clone();
+        xr[2] = xr[0].clone();
+        xr[4] = xr[3].clone();
+        cases.push((cfg(true), xr));
         for (c, xx) in cases {
             let p = vec![0.3, -0.7, 0.2, -2.0];
             let (_, g) = Gp::objective_at(&xx, &ys, &c, &p);
@@ -668,6 +743,35 @@ mod tests {
                 assert_eq!(g[3], 0.0);
             }
         }
+    }
+
+    /// Grouping replicates into their means keeps the likelihood of every evaluation: the
+    /// grouped objective differs from the one on the same rows moved apart by 1e-9 (so none
+    /// group) by a constant only.
+    #[test]
+    fn grouped_replicates_keep_the_likelihood() {
+        let (x0, y) = data(8, 5);
+        let mut x = Vec::new();
+        let mut apart = Vec::new();
+        for (i, p) in x0.iter().enumerate() {
+            for r in 0..1 + i % 3 {
+                x.push(p.clone());
+                apart.push(vec![p[0] + 1e-9 * r as f64, p[1]]);
+            }
+        }
+        let ys: Vec<f64> = (0..x.len())
+            .map(|i| (y[i % y.len()] - 50.0) / 40.0 + 0.1 * (i as f64).sin())
+            .collect();
+        let c = cfg(true);
+        let at = |xx: &[Vec<f64>], p: &[f64]| Gp::objective_at(xx, &ys, &c, p).0;
+        let (p1, p2) = ([0.3, -0.7, 0.2, -2.0], [1.0, 0.5, -0.3, -1.0]);
+        let grouped = at(&x, &p1) - at(&x, &p2);
+        let full = at(&apart, &p1) - at(&apart, &p2);
+        assert!(
+            (grouped - full).abs() < 1e-5 * full.abs().max(1.0),
+            "{grouped} vs {full}"
+        );
+        assert!(at(&x, &p1).is_finite());
     }
 
     /// The Matérn-5/2 shape: 1 at distance 0, decreasing, and the derivative is the slope.
