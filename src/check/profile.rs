@@ -77,8 +77,8 @@ pub(super) fn apply(
     }
     let k = dim.max(1);
     let mut initial = None;
-    // The model stays SPOT's Kriging unless the spec names `gp`: the GP won on YAHPO and
-    // noisy Rosenbrock but lost Branin, Hartmann-6 and the mixed space (docs/engine.md).
+    // The model stays SPOT's Kriging unless the spec names `gp`: the GP won on YAHPO but
+    // lost Branin, Hartmann-6 and the mixed space (docs/engine.md).
     let kind = model.as_ref().map_or(ModelKind::Kriging, |m| m.kind);
     if let Some(des) = design {
         if !is_set(t, "design", "size") {
