@@ -446,6 +446,7 @@ pub fn tune(
     let mut sequential_seconds = 0.0;
     let mut iterations = 0;
     let mut escapes: Vec<infill::Escaped> = Vec::new();
+    let mut warm: Option<Vec<f64>> = None;
     let save =
         |s: &Session, escapes: &[infill::Escaped], status, termination, iterations, seconds| {
             State {
@@ -520,7 +521,7 @@ pub fn tune(
         } else {
             plan
         };
-        let points = infill::propose(proposer, &s.archive, &mut escapes, &mut rng);
+        let points = infill::propose(proposer, &s.archive, &mut escapes, &mut warm, &mut rng);
         let points = if c.noise {
             points
         } else {
