@@ -458,6 +458,59 @@ fn slurm_worker_over_its_timeout_is_a_timeout_failure() {
     );
 }
 
+/// A worker still busy when the executor's `time` (Slurm's smallest, 1 minute) runs out is
+/// lost to the time limit; with `retries = 0` its evaluation is failed with that reason, the
+/// attempt is logged, and no job is left in the queue.
+#[test]
+fn slurm_worker_past_its_slurm_time_limit_fails_with_its_reason() {
+    let Some(_slurm) = slurm() else { return };
+    let tmp = tempfile::tempdir().unwrap();
+    let spec = tmp.path().join("sphere.toml");
+    std::fs::write(
+        &spec,
+        format!(
+            "[experiment]\nname = \"sphere\"\nobjective = \"command\"\n\n\
+             [objective]\ncommand = [{:?}, {:?}]\nenv = {{ SPHERE_SLEEP = \"300\" }}\n\n\
+             [tunevars.x]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\n\
+             [control]\nfun_evals = 1\ndesign = {{ type = \"lhd\", size = 1 }}\n\
+             executor = {{ type = \"slurm\", time = \"1\", retries = 0, \
+             srun_args = [\"--job-name=spotlang-timelimit\"] }}\n",
+            python(),
+            fixtures().join("sphere.py").display().to_string()
+        ),
+    )
+    .unwrap();
+    let dir = tmp.path().join("slurm");
+    let t0 = Instant::now();
+    run(&spec, &dir, &[]);
+    let j = journal_of(&dir);
+    assert_eq!(j.len(), 1, "{j:?}");
+    assert!(j[0].y.is_none(), "{j:?}");
+    let why = j[0].error.as_deref().unwrap_or("");
+    assert!(
+        why.ends_with("(worker lost: past its Slurm time limit)"),
+        "{why}"
+    );
+    assert!(why.contains("DUE TO TIME LIMIT"), "{why}");
+    let a = attempts(&dir);
+    assert_eq!(a.len(), 1, "{a:?}");
+    assert_eq!(a[0]["attempt"], 1);
+    assert_eq!(a[0]["lost"], "past its Slurm time limit", "{a:?}");
+    assert_eq!(a[0]["then"], "failed");
+    assert!(why.starts_with(a[0]["reason"].as_str().unwrap()), "{a:?}");
+    // Limit 1 minute, checked by Slurm about every 30 s, then KillWait (2 s locally).
+    assert!(
+        t0.elapsed() < Duration::from_secs(150),
+        "{:?}",
+        t0.elapsed()
+    );
+    wait_for(
+        "the timed-out job to leave the queue",
+        Duration::from_secs(20),
+        || queued("spotlang-timelimit") == 0,
+    );
+}
+
 /// The driver killed with SIGKILL mid-run leaves no job behind, and the rerun resumes to the
 /// local run's journal.
 #[test]

@@ -111,10 +111,11 @@ fn through_srun(launch: &mut Launch, exec: &Executor, ctx: &Context) -> Result<(
     Ok(())
 }
 
-/// The failure an evaluation is journalled with once its retries are spent.
-pub fn spent(reason: String, attempts: usize, retries: usize) -> EvalError {
+/// The failure an evaluation is journalled with once its retries are spent. Without retries
+/// the journal says how the worker was lost (`reason` alone may read as a crash of its own).
+pub fn spent(reason: String, why: &str, attempts: usize, retries: usize) -> EvalError {
     if retries == 0 {
-        EvalError::Failed(reason)
+        EvalError::Failed(format!("{reason} (worker lost: {why})"))
     } else {
         EvalError::Failed(format!(
             "{reason} (worker lost {attempts} times; retries spent)"

@@ -203,7 +203,7 @@ impl Objective for CommandObjective {
                     let retry = attempt <= self.retries;
                     executor::record_attempt(self, params, seed, attempt, &why, &reason, retry);
                     if !retry {
-                        return Err(executor::spent(reason, attempt, self.retries));
+                        return Err(executor::spent(reason, &why, attempt, self.retries));
                     }
                 }
                 Err(EvalError::Failed(msg)) if self.builtin => {
