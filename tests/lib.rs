@@ -16,4 +16,5 @@ mod run_folder;
 mod slurm;
 mod smoke;
 mod specs;
+mod support;
 mod ux;

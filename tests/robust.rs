@@ -21,17 +21,7 @@ fn workers() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/workers")
 }
 
-/// The interpreter behind `python3` (a version-manager shim on PATH would be slow to start).
-fn python() -> String {
-    Command::new("python3")
-        .args(["-c", "import sys; print(sys.executable)"])
-        .output()
-        .ok()
-        .and_then(|o| String::from_utf8(o.stdout).ok())
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "python3".into())
-}
+use crate::support::python;
 
 /// The binary, run from `cwd` (never the repository root).
 fn spotlang(cwd: &Path, args: &[&str]) -> Output {

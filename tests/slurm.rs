@@ -55,16 +55,7 @@ fn journal_of(dir: &Path) -> Vec<Record> {
     v
 }
 
-fn python() -> String {
-    Command::new("python3")
-        .args(["-c", "import sys; print(sys.executable)"])
-        .output()
-        .ok()
-        .and_then(|o| String::from_utf8(o.stdout).ok())
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "python3".into())
-}
+use crate::support::python;
 
 /// A small experiment on the fixture worker plain.py (x numeric, n integer, act factor), with
 /// `extra` lines added to `[objective]` and `[control]`.

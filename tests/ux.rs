@@ -28,17 +28,7 @@ fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
 }
 
-/// The interpreter behind `python3` (a version-manager shim on PATH starts slowly).
-fn python() -> String {
-    Command::new("python3")
-        .args(["-c", "import sys; print(sys.executable)"])
-        .output()
-        .ok()
-        .and_then(|o| String::from_utf8(o.stdout).ok())
-        .map(|s| s.trim().to_string())
-        .filter(|s| !s.is_empty())
-        .unwrap_or_else(|| "python3".into())
-}
+use crate::support::python;
 
 /// A folder with the Python example's objective and helper, and a small spec `quad.toml`
 /// naming `command` (with `{python}` replaced) and, optionally, a validation block.
