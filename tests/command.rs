@@ -66,13 +66,7 @@ fn worker(script: &str, timeout: Option<f64>) -> CommandObjective {
     .expect("python3 and the fixtures exist")
 }
 
-fn params(x: f64, n: i64, act: &str) -> Params {
-    let mut p = Params::new();
-    p.insert("x".into(), Value::Num(x));
-    p.insert("n".into(), Value::Int(n));
-    p.insert("act".into(), Value::Str(act.into()));
-    p
-}
+use crate::support::params;
 
 /// What tests/fixtures/workers/common.py computes, in the same order of operations.
 fn expected(x: f64, n: i64, act: &str, seed: u64) -> f64 {

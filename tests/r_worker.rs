@@ -11,7 +11,7 @@ use spotlang::journal::{self, Phase, Record, Status};
 use spotlang::objective::command::CommandObjective;
 use spotlang::objective::{Context, EvalError, Evaluation, Objective};
 use spotlang::plan::{CommandMode, CommandSpec};
-use spotlang::value::{Params, Value};
+use spotlang::value::Value;
 use std::io::{BufRead, BufReader, Write};
 use std::path::{Path, PathBuf};
 use std::process::{Command, Stdio};
@@ -82,13 +82,7 @@ fn objective(argv: &[&str], mode: CommandMode, env: &[(&str, &str)]) -> CommandO
     CommandObjective::new(&spec(argv, mode, env), &ctx).expect("Rscript and the fixtures exist")
 }
 
-fn params(x: f64, n: i64, act: &str) -> Params {
-    let mut p = Params::new();
-    p.insert("x".into(), Value::Num(x));
-    p.insert("n".into(), Value::Int(n));
-    p.insert("act".into(), Value::Str(act.into()));
-    p
-}
+use crate::support::params;
 
 /// What tests/fixtures/workers/r_helper_fn.R computes, in the same order of operations.
 fn expected(x: f64, n: i64, act: &str, seed: u64) -> f64 {

@@ -1,5 +1,6 @@
 //! Helpers shared by the integration test modules.
 
+use spotlang::value::{Params, Value};
 use std::process::Command;
 
 /// The interpreter behind `python3`, resolved once per call: a version-manager shim on PATH
@@ -13,4 +14,14 @@ pub(crate) fn python() -> String {
         .map(|s| s.trim().to_string())
         .filter(|s| !s.is_empty())
         .unwrap_or_else(|| "python3".into())
+}
+
+/// Parameters `x`, `n`, `act` of the worker fixtures (`common.py`, `r_helper_fn.R`), typed as
+/// their specs declare them.
+pub(crate) fn params(x: f64, n: i64, act: &str) -> Params {
+    let mut p = Params::new();
+    p.insert("x".into(), Value::Num(x));
+    p.insert("n".into(), Value::Int(n));
+    p.insert("act".into(), Value::Str(act.into()));
+    p
 }

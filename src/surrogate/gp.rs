@@ -586,15 +586,7 @@ impl Gp {
     /// or 1) is a Gaussian kernel with the GP's length scales: the neighbourhood measure
     /// of `model.escape`.
     pub fn kernel_weights(&self) -> Vec<f64> {
-        (0..self.k)
-            .map(|l| {
-                if self.types.get(l) == Some(&VarType::Factor) {
-                    self.theta[l]
-                } else {
-                    self.theta[l] / (self.range[l] * self.range[l])
-                }
-            })
-            .collect()
+        super::kernel_weights(&self.theta, &self.range, &self.types)
     }
 
     /// The data's best distinct rows by y, best first (starting points of a search).

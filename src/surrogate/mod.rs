@@ -376,15 +376,7 @@ impl Kriging {
     /// difference of two (rounded) coordinates, or for a factor 0 or 1 (its w_l is θ_l).
     /// This lets a caller keep a correlation neighbourhood after the model is gone.
     pub fn kernel_weights(&self) -> Vec<f64> {
-        (0..self.k)
-            .map(|l| {
-                if self.types.get(l) == Some(&VarType::Factor) {
-                    self.theta[l]
-                } else {
-                    self.theta[l] / (self.x_range[l] * self.x_range[l])
-                }
-            })
-            .collect()
+        kernel_weights(&self.theta, &self.x_range, &self.types)
     }
 
     fn infill_value(target: Target, p: Prediction, best: f64) -> f64 {
@@ -810,4 +802,22 @@ impl Surrogate {
             Surrogate::Gp(m) => m.predict(x),
         }
     }
+}
+
+/// θ per unit of the input scale: a factor's θ as it is (its d is 0 or 1), a numeric one's
+/// divided by the squared range the model scaled that input by. Both surrogates' escape zones
+/// use it, so a zone is measured the same way whichever model set it.
+pub(crate) fn kernel_weights(theta: &[f64], range: &[f64], types: &[VarType]) -> Vec<f64> {
+    theta
+        .iter()
+        .zip(range)
+        .enumerate()
+        .map(|(l, (t, r))| {
+            if types.get(l) == Some(&VarType::Factor) {
+                *t
+            } else {
+                t / (r * r)
+            }
+        })
+        .collect()
 }
