@@ -5,7 +5,10 @@
 //! at the defaults). `cargo bench --bench ddpg -- learning` runs the 10-seed learning check
 //! (defaults, 100 episodes; minutes). Name sections to run only those. Single-threaded; the
 //! figures move with whatever else the machine runs, so each timing is the best and the median
-//! of several repeats.
+//! of several repeats. Every run first prints the CPU, its features, the kernel path taken
+//! (`SPOTLANG_KERNEL=avx2` or `portable` times another machine's path) and that path's FMA
+//! peak from a measured clock (`benches/machine.rs`); GFLOP/s figures are also given as a
+//! percentage of it.
 
 use spotlang::objective::Objective;
 use spotlang::objective::pendulum::DdpgPendulum;
@@ -16,6 +19,9 @@ use spotlang::objective::pendulum::layers::Activation;
 use spotlang::value::{Params, Value};
 use std::hint::black_box;
 use std::time::Instant;
+
+mod machine;
+use machine::Machine;
 
 /// CPU time of this thread in seconds (Linux `schedstat`), so that the figures say what a
 /// core spent on the work, not how long the shared machine made it wait; `None` elsewhere.
@@ -55,23 +61,24 @@ fn median(v: &mut [f64]) -> f64 {
     v[v.len() / 2]
 }
 
-/// GFLOP/s of `f` (2·m·k·n FLOP per call) by CPU time: best and median of 7 rounds of 200.
+/// GFLOP/s of `f` (2·m·k·n FLOP per call) by CPU time: best and median of 7 rounds of
+/// 2,000 calls (≥ 0.1 s each: the thread CPU clock ticks in milliseconds here).
 fn rate(flop: f64, mut f: impl FnMut()) -> (f64, f64) {
     let mut rates = Vec::new();
     for _ in 0..7 {
         let t = Clock::start();
-        for _ in 0..200 {
+        for _ in 0..2000 {
             f();
         }
-        rates.push(200.0 * flop / t.read().1 / 1e9);
+        rates.push(2000.0 * flop / t.read().1 / 1e9);
     }
     let best = rates.iter().cloned().fold(0.0, f64::max);
     (best, median(&mut rates))
 }
 
-fn bench_gemm() {
+fn bench_gemm(mach: &Machine) {
     println!(
-        "## gemm on the H = 256 layer shapes, GFLOP/s (CPU time) best / median of 7 × 200 calls"
+        "## gemm on the H = 256 layer shapes, GFLOP/s (CPU time) best / median of 7 × 2,000 calls, best as % of the path's f32 peak"
     );
     println!(
         "(kernel: {:?}; matrixmultiply's sgemm for comparison, which allocates per call)",
@@ -144,13 +151,18 @@ fn bench_gemm() {
             black_box(&out);
         });
         println!(
-            "{name}: ours {:6.1} / {:6.1}   matrixmultiply {:6.1} / {:6.1}",
-            ours.0, ours.1, mm.0, mm.1
+            "{name}: ours {:6.1} / {:6.1} ({:4.1} %)   matrixmultiply {:6.1} / {:6.1} ({:4.1} %)",
+            ours.0,
+            ours.1,
+            mach.pct_f32(ours.0),
+            mm.0,
+            mm.1,
+            mach.pct_f32(mm.0)
         );
     }
 }
 
-fn bench_steps() {
+fn bench_steps(mach: &Machine) {
     println!(
         "## training steps (one env step = policy forward + critic and actor update at batch 64)"
     );
@@ -158,7 +170,7 @@ fn bench_steps() {
         "s/episode by CPU time (best, median of 5 rounds) and by wall clock (best); steps/s and GFLOP/s from the best CPU time"
     );
     println!("(each round runs enough episodes for ≥ 0.2 s: the CPU clock ticks in milliseconds)");
-    println!("H    act     cpu best  cpu median  wall best  steps/s  GFLOP/s");
+    println!("H    act     cpu best  cpu median  wall best  steps/s  GFLOP/s  % of peak");
     for (h, act, per_round) in [
         (8, Activation::Relu, 50),
         (64, Activation::Relu, 10),
@@ -189,10 +201,11 @@ fn bench_steps() {
         let wall_best = wall.iter().cloned().fold(f64::INFINITY, f64::min);
         let med = median(&mut cpu);
         let steps = 200.0 / best;
+        let gflops = flops_per_step(h) * steps / 1e9;
         println!(
-            "{h:<4} {:<7} {best:8.4}  {med:10.4}  {wall_best:9.4}  {steps:7.0}  {:7.1}",
+            "{h:<4} {:<7} {best:8.4}  {med:10.4}  {wall_best:9.4}  {steps:7.0}  {gflops:7.1}  {:8.1}",
             format!("{act:?}").to_lowercase(),
-            flops_per_step(h) * steps / 1e9
+            mach.pct_f32(gflops)
         );
     }
 }
@@ -238,11 +251,13 @@ fn main() {
         .filter(|a| !a.starts_with('-'))
         .collect();
     let wants = |name: &str| args.is_empty() || args.iter().any(|a| a == name);
+    let mach = Machine::measure();
+    mach.print();
     if wants("gemm") {
-        bench_gemm();
+        bench_gemm(&mach);
     }
     if wants("steps") {
-        bench_steps();
+        bench_steps(&mach);
     }
     if wants("eval50") {
         bench_eval50();

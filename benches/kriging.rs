@@ -23,9 +23,12 @@ use rand_chacha::ChaCha8Rng;
 use spotlang::design;
 use spotlang::optim::{self, DeConfig};
 use spotlang::plan::{Target, VarType};
-use spotlang::surrogate::{Kriging, KrigingConfig};
+use spotlang::surrogate::{Kriging, KrigingConfig, linalg};
 use std::hint::black_box;
 use std::time::Instant;
+
+mod machine;
+use machine::Machine;
 
 const K: usize = 6;
 
@@ -90,9 +93,49 @@ fn median(mut v: Vec<f64>) -> f64 {
     v[v.len() / 2]
 }
 
+/// The Cholesky factorization alone at the likelihood's sizes: GFLOP/s (n³/3 FLOP) by thread
+/// CPU time, best of 5 rounds, and as a percentage of the path's f64 peak.
+fn bench_cholesky(mach: &Machine) {
+    println!("Cholesky of a Kriging correlation matrix (n³/3 FLOP), best of 5 rounds");
+    for n in [60usize, 150, 300] {
+        let mut rng = ChaCha8Rng::seed_from_u64(7);
+        let types = vec![VarType::Numeric; K];
+        let x = design::uniform(&mut rng, &vec![0.0; K], &vec![1.0; K], &types, n);
+        let mut psi = vec![0.0; n * n];
+        for i in 0..n {
+            for j in 0..n {
+                let d: f64 = (0..K).map(|l| 3.0 * (x[i][l] - x[j][l]).powi(2)).sum();
+                psi[i + j * n] = (-d).exp() + if i == j { 1e-6 } else { 0.0 };
+            }
+        }
+        let mut a = psi.clone();
+        let reps = (3e9 / (n * n * n) as f64).ceil() as usize; // ≥ 0.05 s a round
+        let mut best = f64::INFINITY;
+        for _ in 0..5 {
+            let (_, _, c) = timed(|| {
+                for _ in 0..reps {
+                    a.copy_from_slice(&psi);
+                    assert!(linalg::cholesky(&mut a, n), "positive definite");
+                }
+                black_box(&a);
+            });
+            best = best.min(c / reps as f64);
+        }
+        let gflops = (n * n * n) as f64 / 3.0 / best / 1e9;
+        println!(
+            "  n = {n:>3}: {:8.1} µs, {gflops:5.1} GFLOP/s = {:4.1} % of the f64 peak",
+            best * 1e6,
+            mach.pct_f64(gflops)
+        );
+    }
+}
+
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let reps = if quick { 1 } else { 3 };
+    let mach = Machine::measure();
+    mach.print();
+    bench_cholesky(&mach);
     let types = vec![VarType::Numeric; K];
     let lower = vec![0.0; K];
     let upper = vec![1.0; K];

@@ -144,3 +144,40 @@ fn explain_and_schema() {
         "ei"
     );
 }
+
+/// `--version` names the kernel path this CPU takes, and `SPOTLANG_KERNEL` moves it down.
+#[test]
+fn version_prints_the_kernel_path() {
+    let run = |kernel: Option<&str>| {
+        let mut c = Command::new(env!("CARGO_BIN_EXE_spotlang"));
+        c.arg("--version").current_dir(std::env::temp_dir());
+        match kernel {
+            Some(k) => c.env("SPOTLANG_KERNEL", k),
+            None => c.env_remove("SPOTLANG_KERNEL"),
+        };
+        let o = c.output().expect("the binary runs");
+        assert_eq!(code(&o), 0);
+        String::from_utf8_lossy(&o.stdout).into_owned()
+    };
+    let plain = run(None);
+    assert!(plain.starts_with(&format!("spotlang {}", env!("CARGO_PKG_VERSION"))));
+    let path = spotlang::simd::choose(None).name();
+    assert!(
+        plain.contains(&format!("kernel path: {path} (CPU: ")),
+        "{plain}"
+    );
+    let portable = run(Some("portable"));
+    assert!(
+        portable.contains("kernel path: portable (CPU: "),
+        "{portable}"
+    );
+    if path != "portable" {
+        assert!(portable.contains("chosen by SPOTLANG_KERNEL"), "{portable}");
+    }
+    let unknown = run(Some("sse9"));
+    assert!(
+        unknown.contains(&format!("kernel path: {path} ")),
+        "{unknown}"
+    );
+    assert!(unknown.contains("names no path, ignored"), "{unknown}");
+}

@@ -31,6 +31,7 @@ pub const EXIT_USAGE: u8 = 2;
 #[command(
     name = "spotlang",
     version,
+    long_version = crate::simd::long_version(),
     about = "SPOT-style tuning experiments from a declarative spec"
 )]
 pub struct Cli {

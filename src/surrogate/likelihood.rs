@@ -192,7 +192,7 @@ pub fn build_psi(
             // SAFETY: the CPU supports AVX-512F (checked at run time by `level`).
             return unsafe { build_psi_avx512(dist, theta, lambda, psi, colsum, full) };
         }
-        linalg::Level::Avx2 => {
+        linalg::Level::Avx2Fma => {
             // SAFETY: the CPU supports AVX2 and FMA (checked at run time by `level`).
             return unsafe { build_psi_avx2(dist, theta, lambda, psi, colsum, full) };
         }

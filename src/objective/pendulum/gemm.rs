@@ -11,8 +11,6 @@
 //! was as fast on these shapes but allocates its packing buffers on every call (see
 //! `cargo bench --bench ddpg -- gemm`).
 
-use std::sync::OnceLock;
-
 /// A read-only strided matrix view: element (i, j) is `data[i * rs + j * cs]`.
 #[derive(Clone, Copy)]
 pub struct View<'a> {
@@ -45,55 +43,21 @@ impl<'a> View<'a> {
     }
 }
 
-/// Which kernel runs.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum Kernel {
-    /// Hand-written AVX-512 register tiles (4 rows × 64 columns).
-    Avx512,
-    /// The portable register tiles compiled for AVX2 with fused multiply-adds.
-    Avx2Fma,
-    /// The portable register tiles for the baseline target.
-    Portable,
-}
-
-/// This environment variable picks a kernel (`avx512`, `avx2`, `portable`) instead of the
-/// fastest one the CPU has, e.g. to test or time the paths other machines take; a kernel the
-/// CPU lacks is never picked.
-pub const KERNEL_ENV: &str = "SPOTLANG_KERNEL";
+/// The environment variable that picks a kernel path.
+pub use crate::simd::KERNEL_ENV;
+/// Which kernel runs: the crate's one SIMD dispatch ([`crate::simd`]): hand-written AVX-512
+/// tiles (4 rows × 64 columns), hand-written AVX2 + FMA tiles (6 rows × 16 columns), or the
+/// portable tiles for the baseline target.
+pub use crate::simd::Path as Kernel;
 
 fn supported(k: Kernel) -> bool {
-    match k {
-        #[cfg(target_arch = "x86_64")]
-        Kernel::Avx512 => std::arch::is_x86_feature_detected!("avx512f"),
-        #[cfg(target_arch = "x86_64")]
-        Kernel::Avx2Fma => {
-            std::arch::is_x86_feature_detected!("avx2")
-                && std::arch::is_x86_feature_detected!("fma")
-        }
-        Kernel::Portable => true,
-        #[allow(unreachable_patterns)]
-        _ => false,
-    }
+    k.supported()
 }
 
 /// The kernel in use: the fastest this CPU supports, or the one [`KERNEL_ENV`] asks for
 /// (decided once per process).
 pub fn kernel() -> Kernel {
-    static K: OnceLock<Kernel> = OnceLock::new();
-    *K.get_or_init(|| {
-        let asked = match std::env::var(KERNEL_ENV).as_deref() {
-            Ok("avx512") => Some(Kernel::Avx512),
-            Ok("avx2") => Some(Kernel::Avx2Fma),
-            Ok("portable") => Some(Kernel::Portable),
-            _ => None,
-        };
-        let order = [Kernel::Avx512, Kernel::Avx2Fma, Kernel::Portable];
-        asked
-            .into_iter()
-            .chain(order)
-            .find(|&k| supported(k))
-            .unwrap_or(Kernel::Portable)
-    })
+    crate::simd::path()
 }
 
 /// `C[m×n] ← A[m×k]·B[k×n]`, or `C ← C + A·B` with `accumulate`. B and C are row-major with
@@ -155,14 +119,18 @@ pub fn gemm_with(
         }
         #[cfg(target_arch = "x86_64")]
         Kernel::Avx2Fma => {
-            // SAFETY: AVX2 and FMA are present (checked just above); the body is safe code.
-            unsafe { tiled_avx2(m, k, n, a, b, ldb, c, ldc, accumulate) }
+            // SAFETY: AVX2 and FMA are present (checked just above); the asserts keep every
+            // index the kernel touches inside the slices (as for AVX-512; the column tail
+            // uses masked loads and stores).
+            unsafe { avx2::gemm(m, k, n, a, b, ldb, c, ldc, accumulate) }
         }
         _ => tiled::gemm::<false>(m, k, n, a, b, ldb, c, ldc, accumulate),
     }
 }
 
-#[cfg(target_arch = "x86_64")]
+/// The portable tiles compiled for AVX2 + FMA: the AVX2 path before its hand-written tiles,
+/// kept as the reference they must match bit for bit.
+#[cfg(all(test, target_arch = "x86_64"))]
 #[allow(clippy::too_many_arguments)]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn tiled_avx2(
@@ -264,6 +232,143 @@ mod tiled {
             let crow = &mut c[(i0 + r) * ldc + j0..(i0 + r) * ldc + j0 + NR];
             for (cv, v) in crow.iter_mut().zip(row) {
                 *cv = if accumulate { *cv + v } else { *v };
+            }
+        }
+    }
+}
+
+/// AVX2 + FMA register tiles of 6 rows × 16 columns (12 of the 16 ymm registers accumulate,
+/// two hold the row of B, one the broadcast element of A), walked column block by column
+/// block so that a `k × 16` panel of B (16 KiB at k = 256) stays in L1 while A streams past.
+///
+/// Each element of C is the same chain of fused multiply-adds as in the portable tiles built
+/// for FMA (`acc = fma(a_il, b_lj, acc)` for l = 0, 1, …, from 0, then `c + acc`; the columns
+/// past the last full 16 chain from C itself), so the AVX2 path's results did not change
+/// when these tiles replaced them (a test compares the bits).
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use super::View;
+    use std::arch::x86_64::*;
+
+    const MR: usize = 6;
+    const NR: usize = 16;
+
+    #[allow(clippy::too_many_arguments)]
+    #[target_feature(enable = "avx2,fma")]
+    pub(super) unsafe fn gemm(
+        m: usize,
+        k: usize,
+        n: usize,
+        a: View<'_>,
+        b: &[f32],
+        ldb: usize,
+        c: &mut [f32],
+        ldc: usize,
+        accumulate: bool,
+    ) {
+        let (ap, bp, cp) = (a.data.as_ptr(), b.as_ptr(), c.as_mut_ptr());
+        let full = n / NR * NR;
+        // SAFETY (for every pointer offset below): the caller's bounds checks cover every
+        // (i, l, j) with i < m, l < k, j < n; tiles touch only such elements, and the tail
+        // loads and stores only lanes j < n under a mask.
+        unsafe {
+            for j0 in (0..full).step_by(NR) {
+                let mut i0 = 0;
+                while i0 < m {
+                    let mr = (m - i0).min(MR);
+                    let args = (
+                        k,
+                        ap.add(i0 * a.rs),
+                        a.rs,
+                        a.cs,
+                        bp.add(j0),
+                        ldb,
+                        cp.add(i0 * ldc + j0),
+                        ldc,
+                        accumulate,
+                    );
+                    match mr {
+                        6 => tile::<6>(args),
+                        5 => tile::<5>(args),
+                        4 => tile::<4>(args),
+                        3 => tile::<3>(args),
+                        2 => tile::<2>(args),
+                        _ => tile::<1>(args),
+                    }
+                    i0 += mr;
+                }
+            }
+            if full < n {
+                let w = n - full;
+                let lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+                let m0 = _mm256_cmpgt_epi32(_mm256_set1_epi32(w.min(8) as i32), lane);
+                let m1 = _mm256_cmpgt_epi32(_mm256_set1_epi32(w.saturating_sub(8) as i32), lane);
+                for i in 0..m {
+                    let crow = cp.add(i * ldc + full);
+                    let (mut c0, mut c1) = if accumulate {
+                        (
+                            _mm256_maskload_ps(crow, m0),
+                            _mm256_maskload_ps(crow.add(8), m1),
+                        )
+                    } else {
+                        (_mm256_setzero_ps(), _mm256_setzero_ps())
+                    };
+                    for l in 0..k {
+                        let x = _mm256_broadcast_ss(&*ap.add(i * a.rs + l * a.cs));
+                        let brow = bp.add(l * ldb + full);
+                        c0 = _mm256_fmadd_ps(x, _mm256_maskload_ps(brow, m0), c0);
+                        c1 = _mm256_fmadd_ps(x, _mm256_maskload_ps(brow.add(8), m1), c1);
+                    }
+                    _mm256_maskstore_ps(crow, m0, c0);
+                    _mm256_maskstore_ps(crow.add(8), m1, c1);
+                }
+            }
+        }
+    }
+
+    type TileArgs = (
+        usize,
+        *const f32,
+        usize,
+        usize,
+        *const f32,
+        usize,
+        *mut f32,
+        usize,
+        bool,
+    );
+
+    /// One `R × 16` tile of C over all `k` steps.
+    #[inline]
+    #[target_feature(enable = "avx2,fma")]
+    unsafe fn tile<const R: usize>(args: TileArgs) {
+        let (k, a, rsa, csa, b, ldb, c, ldc, accumulate) = args;
+        let mut acc = [[_mm256_setzero_ps(); 2]; R];
+        // SAFETY: in bounds by the caller's contract (rows < R, l < k, 16 columns of B and C).
+        unsafe {
+            for l in 0..k {
+                let brow = b.add(l * ldb);
+                let b0 = _mm256_loadu_ps(brow);
+                let b1 = _mm256_loadu_ps(brow.add(8));
+                let al = a.add(l * csa);
+                for (r, row) in acc.iter_mut().enumerate() {
+                    let x = _mm256_broadcast_ss(&*al.add(r * rsa));
+                    row[0] = _mm256_fmadd_ps(x, b0, row[0]);
+                    row[1] = _mm256_fmadd_ps(x, b1, row[1]);
+                }
+            }
+            for (r, row) in acc.iter().enumerate() {
+                let p = c.add(r * ldc);
+                let (o0, o1) = if accumulate {
+                    (
+                        _mm256_add_ps(_mm256_loadu_ps(p), row[0]),
+                        _mm256_add_ps(_mm256_loadu_ps(p.add(8)), row[1]),
+                    )
+                } else {
+                    (row[0], row[1])
+                };
+                _mm256_storeu_ps(p, o0);
+                _mm256_storeu_ps(p.add(8), o1);
             }
         }
     }
@@ -489,6 +594,52 @@ mod tests {
                 assert!((0..m).all(|i| {
                     (0..n).all(|j| (f64::from(c[i * ldc + j]) - want[i * n + j]).abs() < 1e-4)
                 }));
+            }
+        }
+    }
+
+    #[cfg(target_arch = "x86_64")]
+    #[test]
+    fn the_avx2_tiles_have_the_bits_of_the_portable_fma_tiles() {
+        if !Kernel::Avx2Fma.supported() {
+            return;
+        }
+        for (m, k, n) in [
+            (1, 3, 1),
+            (7, 5, 3),
+            (13, 300, 64),
+            (6, 129, 70),
+            (64, 256, 17),
+            (256, 64, 256),
+            (3, 0, 33),
+        ] {
+            let at: Vec<f32> = (0..m * k).map(|i| (i as f32 * 0.37).sin()).collect();
+            let ldb = n + 5;
+            let b: Vec<f32> = (0..k * ldb)
+                .map(|i| (i as f32 * 0.91).cos() * 1e-3)
+                .collect();
+            for a in [View::transposed(&at, m), View::rows(&at, k)] {
+                for accumulate in [false, true] {
+                    let ldc = n + 2;
+                    let init: Vec<f32> = (0..m * ldc).map(|i| (i as f32 * 0.13).tan()).collect();
+                    let (mut want, mut got) = (init.clone(), init.clone());
+                    // SAFETY: AVX2 and FMA present (checked above); shapes in bounds.
+                    unsafe { tiled_avx2(m, k, n, a, &b, ldb, &mut want, ldc, accumulate) };
+                    gemm_with(
+                        Kernel::Avx2Fma,
+                        m,
+                        k,
+                        n,
+                        a,
+                        &b,
+                        ldb,
+                        &mut got,
+                        ldc,
+                        accumulate,
+                    );
+                    let bits = |v: &[f32]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+                    assert_eq!(bits(&got), bits(&want), "{m}×{k}×{n} acc {accumulate}");
+                }
             }
         }
     }

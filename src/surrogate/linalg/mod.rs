@@ -1,0 +1,223 @@
+//! Dense kernels for the Kriging likelihood: Cholesky, triangular solves and a 1-norm
+//! condition estimate, on plain `n × n` buffers so the likelihood can reuse its buffers across
+//! evaluations and allocate nothing.
+//!
+//! Storage: a matrix or factor is **column-major lower**, `L_ij` (i ≥ j) at `l[i + j·n]` —
+//! the same memory as a row-major upper triangle, so for the symmetric Ψ either reading holds.
+//! Column-major because every kernel then runs down contiguous columns: the factorization's
+//! inner product broadcasts one entry of a column against 24 contiguous rows of another, and
+//! the solves are column sweeps (forward) or contiguous dot products (backward). Only the lower
+//! triangle is meaningful; the strict upper triangle is never read (the factorization may
+//! overwrite it).
+
+// Every kernel exists in up to three builds, one file each: the baseline target
+// (`portable.rs`: the kernels in plain Rust, generic over fused multiply-adds, which the other
+// builds compile with FMA where they have no hand-written twin), AVX2 + FMA (`avx2.rs`) and
+// AVX-512 (`avx512.rs`), chosen at run time ([`level`]). Their results differ in the last bits (FMA rounds once, the
+// AVX-512 factorization groups its sums differently), but on one machine every call takes the
+// same path, so fits stay reproducible there.
+
+/// The instruction set the kernels use on this machine: the crate's one SIMD dispatch.
+pub use crate::simd::Path as Level;
+
+/// Which build of the kernels runs here ([`crate::simd::path`]: detected once, or chosen by
+/// `SPOTLANG_KERNEL`).
+#[inline]
+pub fn level() -> Level {
+    crate::simd::path()
+}
+
+/// Whether an AVX2 + FMA (or better) build runs on this machine.
+#[inline]
+pub fn fast_kernels() -> bool {
+    level() != Level::Portable
+}
+
+/// `c + a·b`, fused where the kernel was compiled for FMA.
+#[inline(always)]
+pub(crate) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
+    if FMA { a.mul_add(b, c) } else { a * b + c }
+}
+
+mod portable;
+pub(crate) use portable::exp_neg_kernel;
+use portable::*;
+#[cfg(target_arch = "x86_64")]
+mod avx2;
+#[cfg(target_arch = "x86_64")]
+pub(crate) mod avx512;
+#[cfg(test)]
+mod tests;
+
+/// Rows per register tile of the factorization in each build: 24 rows × 8 columns are 24 of
+/// AVX-512's 32 vector registers; AVX2 has 16, so its hand-written tile takes 12 rows and the
+/// group's 8 columns in two passes of 4 (12 accumulators); the portable build takes 4.
+const MR_AVX512: usize = 24;
+const MR_AVX2: usize = 12;
+const MR_PORTABLE: usize = 4;
+
+/// Runs the build of a kernel that [`level`] picks: `$fast` (AVX2 + FMA), `$f512` (AVX-512),
+/// or the portable expression.
+macro_rules! dispatch {
+    ($fast:expr, $f512:expr, $portable:expr) => {{
+        #[cfg(target_arch = "x86_64")]
+        match level() {
+            // SAFETY: the CPU supports AVX-512F (which implies AVX2 and FMA), checked at run
+            // time by `level`.
+            Level::Avx512 => return unsafe { $f512 },
+            // SAFETY: the CPU supports AVX2 and FMA, checked at run time by `level`.
+            Level::Avx2Fma => return unsafe { $fast },
+            Level::Portable => {}
+        }
+        $portable
+    }};
+}
+
+/// Dot product (vectorized; see the kernels' note on reproducibility).
+#[inline]
+pub fn dot(a: &[f64], b: &[f64]) -> f64 {
+    dispatch!(
+        avx2::dot(a, b),
+        avx512::dot512(a, b),
+        dot_kernel::<false>(a, b)
+    )
+}
+
+/// Cholesky factorization `A = L Lᵀ` in place (column-major lower triangle read and written;
+/// the strict upper triangle may be overwritten and must not be relied on). Returns false,
+/// leaving the buffer partly overwritten, when a pivot is not positive (the matrix is not
+/// numerically positive definite) or not finite.
+pub fn cholesky(a: &mut [f64], n: usize) -> bool {
+    dispatch!(
+        avx2::cholesky(a, n),
+        avx512::cholesky512(a, n),
+        cholesky_kernel::<false, MR_PORTABLE, HAND_NONE>(a, n)
+    )
+}
+
+/// The portable build of [`cholesky`], for tests.
+#[cfg(test)]
+fn cholesky_portable(a: &mut [f64], n: usize) -> bool {
+    cholesky_kernel::<false, MR_PORTABLE, HAND_NONE>(a, n)
+}
+
+/// Solves `L z = b` in place (forward substitution, a sweep down the columns of L).
+pub fn forward(l: &[f64], n: usize, b: &mut [f64]) {
+    dispatch!(
+        avx2::forward(l, n, b),
+        avx512::forward512(l, n, b),
+        forward_kernel::<false>(l, n, b)
+    )
+}
+
+/// [`forward`] for two right-hand sides at once (one pass over L instead of two); each result
+/// has the same bits as [`forward`] would give it.
+pub fn forward2(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
+    dispatch!(
+        avx2::forward2(l, n, b1, b2),
+        avx512::forward2_512(l, n, b1, b2),
+        forward2_kernel::<false>(l, n, b1, b2)
+    )
+}
+
+/// Solves `Lᵀ x = b` in place (backward substitution, a contiguous dot product per column).
+pub fn backward(l: &[f64], n: usize, b: &mut [f64]) {
+    dispatch!(
+        avx2::backward(l, n, b),
+        avx512::backward512(l, n, b),
+        backward_kernel::<false>(l, n, b)
+    )
+}
+
+/// `v ← exp(−v)` elementwise for `v ≥ 0`, vectorized: `exp(x) = 2^m · e^r` with
+/// `m = round(x/ln 2)`, `|r| ≤ ln2/2` and `e^r` by its degree-12 Taylor polynomial; accurate to
+/// a few ulp (tested against `f64::exp`). Arguments beyond 708 give exp(−708) ≈ 3e-308.
+pub fn exp_neg(v: &mut [f64]) {
+    dispatch!(
+        avx2::exp_neg(v),
+        avx512::exp_neg512(v),
+        exp_neg_kernel::<false>(v)
+    )
+}
+
+/// Solves `(L Lᵀ) x = b` in place.
+pub fn chol_solve(l: &[f64], n: usize, b: &mut [f64]) {
+    forward(l, n, b);
+    backward(l, n, b);
+}
+
+/// `2 Σ ln L_ii`: the log-determinant of `L Lᵀ`.
+pub fn chol_ln_det(l: &[f64], n: usize) -> f64 {
+    2.0 * (0..n).map(|i| l[i * n + i].abs().ln()).sum::<f64>()
+}
+
+/// Estimates `‖A⁻¹‖₁` of a symmetric matrix with Hager's method as refined by Higham
+/// (LAPACK `dlacn2`, at most 5 iterations, plus Higham's alternative test vector), given a
+/// solver `solve(b)` that overwrites `b` with `A⁻¹ b`. `work` needs three vectors of length n.
+/// The estimate is a lower bound, usually exact.
+pub fn inv_norm1_estimate(
+    n: usize,
+    solve: &mut dyn FnMut(&mut [f64]),
+    x: &mut [f64],
+    xi: &mut [f64],
+    z: &mut [f64],
+) -> f64 {
+    if n == 0 {
+        return 0.0;
+    }
+    let sign = |v: f64| if v >= 0.0 { 1.0 } else { -1.0 };
+    let norm1 = |v: &[f64]| v.iter().map(|e| e.abs()).sum::<f64>();
+    let argmax = |v: &[f64]| {
+        let mut j = 0;
+        for (i, e) in v.iter().enumerate() {
+            if e.abs() > v[j].abs() {
+                j = i;
+            }
+        }
+        j
+    };
+    x.fill(1.0 / n as f64);
+    solve(x);
+    if n == 1 {
+        return x[0].abs();
+    }
+    let mut est = norm1(x);
+    for (s, v) in xi.iter_mut().zip(x.iter()) {
+        *s = sign(*v);
+    }
+    z.copy_from_slice(xi);
+    solve(z);
+    let mut j = argmax(z);
+    let mut iter = 2;
+    loop {
+        x.fill(0.0);
+        x[j] = 1.0;
+        solve(x);
+        let est_old = est;
+        est = norm1(x);
+        let same_signs = x.iter().zip(xi.iter()).all(|(v, s)| sign(*v) == *s);
+        if same_signs || est <= est_old {
+            est = est.max(est_old);
+            break;
+        }
+        for (s, v) in xi.iter_mut().zip(x.iter()) {
+            *s = sign(*v);
+        }
+        z.copy_from_slice(xi);
+        solve(z);
+        let j_last = j;
+        j = argmax(z);
+        if z[j_last].abs() == z[j].abs() || iter >= 5 {
+            break;
+        }
+        iter += 1;
+    }
+    // Higham's alternative vector guards against the estimator's known bad cases.
+    for (i, v) in x.iter_mut().enumerate() {
+        let s = if i % 2 == 0 { 1.0 } else { -1.0 };
+        *v = s * (1.0 + i as f64 / (n - 1) as f64);
+    }
+    solve(x);
+    let alt = 2.0 * norm1(x) / (3.0 * n as f64);
+    est.max(alt)
+}

@@ -1,0 +1,232 @@
+use super::*;
+
+fn spd(n: usize) -> Vec<f64> {
+    // A Gaussian-kernel matrix on a 1-D grid plus a small nugget: SPD, moderately
+    // ill-conditioned.
+    let mut a = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            let d = (i as f64 - j as f64) / n as f64;
+            a[i * n + j] = (-10.0 * d * d).exp() + if i == j { 1e-3 } else { 0.0 };
+        }
+    }
+    a
+}
+
+#[test]
+fn cholesky_solves_and_matches_nalgebra() {
+    for n in [1usize, 2, 7, 33] {
+        let a = spd(n);
+        let mut l = a.clone();
+        assert!(cholesky(&mut l, n));
+        let m = nalgebra::DMatrix::from_row_slice(n, n, &a);
+        let c = nalgebra::Cholesky::new(m.clone()).expect("SPD by construction");
+        let lref = c.l();
+        for i in 0..n {
+            for j in 0..=i {
+                assert!((l[i + j * n] - lref[(i, j)]).abs() < 1e-12 * (1.0 + lref[(i, j)].abs()));
+            }
+        }
+        let b: Vec<f64> = (0..n).map(|i| (i as f64).sin() + 0.5).collect();
+        let mut x = b.clone();
+        chol_solve(&l, n, &mut x);
+        let r = &m * nalgebra::DVector::from_column_slice(&x);
+        for i in 0..n {
+            assert!((r[i] - b[i]).abs() < 1e-8, "{} vs {}", r[i], b[i]);
+        }
+        let det = m.determinant();
+        assert!((chol_ln_det(&l, n) - det.ln()).abs() < 1e-8 * det.ln().abs().max(1.0));
+    }
+}
+
+#[test]
+fn exp_neg_is_accurate_to_a_few_ulp() {
+    let mut xs: Vec<f64> = (0..19_940).map(|i| i as f64 * 0.0355).collect();
+    xs.extend([
+        0.0,
+        1e-300,
+        1e-12,
+        0.5 * std::f64::consts::LN_2,
+        700.0,
+        708.0,
+    ]);
+    let mut v = xs.clone();
+    exp_neg(&mut v);
+    let mut w = xs.clone();
+    exp_neg_kernel::<false>(&mut w);
+    for ((x, a), b) in xs.iter().zip(&v).zip(&w) {
+        let want = (-x).exp();
+        for got in [a, b] {
+            assert!(
+                (got - want).abs() <= 4.0 * f64::EPSILON * want,
+                "exp(-{x}): {got} vs {want}"
+            );
+        }
+    }
+    let mut big = vec![800.0, f64::INFINITY, f64::NAN];
+    exp_neg(&mut big);
+    assert!(big[0] < 1e-307 && big[1] < 1e-307 && big[2].is_nan());
+}
+
+#[test]
+fn the_avx512_exp_has_the_bits_of_the_fma_kernel() {
+    #[cfg(target_arch = "x86_64")]
+    if level() == Level::Avx512 {
+        let mut xs: Vec<f64> = (0..4_001).map(|i| i as f64 * 0.1777).collect();
+        xs.extend([0.0, -0.0, 1e-300, 708.0, 709.0, f64::INFINITY, f64::NAN]);
+        let mut v = xs.clone();
+        // SAFETY: AVX-512F was detected just above.
+        unsafe { avx512::exp_neg512(&mut v) };
+        let mut w = xs.clone();
+        exp_neg_kernel::<true>(&mut w);
+        for ((x, a), b) in xs.iter().zip(&v).zip(&w) {
+            assert_eq!(a.to_bits(), b.to_bits(), "exp(-{x})");
+        }
+    }
+}
+
+#[test]
+fn fused_forward_solves_equal_two_single_ones() {
+    let n = 77;
+    let mut l = spd(n);
+    assert!(cholesky(&mut l, n));
+    let b1: Vec<f64> = (0..n).map(|i| 1.0 + (i as f64).cos()).collect();
+    let b2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.3).sin()).collect();
+    let (mut x1, mut x2) = (b1.clone(), b2.clone());
+    forward2(&l, n, &mut x1, &mut x2);
+    let (mut y1, mut y2) = (b1, b2);
+    forward(&l, n, &mut y1);
+    forward(&l, n, &mut y2);
+    assert_eq!(x1, y1);
+    assert_eq!(x2, y2);
+}
+
+#[test]
+fn portable_and_fast_kernels_agree() {
+    for n in [3usize, 4, 9, 50] {
+        let a = spd(n);
+        let (mut l1, mut l2) = (a.clone(), a.clone());
+        assert!(cholesky_portable(&mut l1, n));
+        assert!(cholesky(&mut l2, n));
+        for i in 0..n {
+            for j in 0..=i {
+                let (x, y) = (l1[i + j * n], l2[i + j * n]);
+                assert!(
+                    (x - y).abs() <= 1e-11 * (1.0 + x.abs()),
+                    "{i},{j}: {x} vs {y}"
+                );
+            }
+        }
+        let b: Vec<f64> = (0..n).map(|i| 1.0 + i as f64).collect();
+        let (mut x1, mut x2) = (b.clone(), b.clone());
+        forward_kernel::<false>(&l1, n, &mut x1);
+        backward_kernel::<false>(&l1, n, &mut x1);
+        chol_solve(&l2, n, &mut x2);
+        for (p, q) in x1.iter().zip(&x2) {
+            assert!((p - q).abs() <= 1e-7 * (1.0 + p.abs()), "{p} vs {q}");
+        }
+    }
+}
+
+#[test]
+fn every_build_factors_like_nalgebra_at_all_tile_edges() {
+    for n in [7usize, 8, 9, 31, 32, 33, 40, 64, 65, 130, 200, 301] {
+        let a = spd(n);
+        let m = nalgebra::DMatrix::from_row_slice(n, n, &a);
+        let lref = nalgebra::Cholesky::new(m).expect("SPD by construction").l();
+        let (mut l2, mut l3, mut l4) = (a.clone(), a.clone(), a.clone());
+        assert!(cholesky_portable(&mut l2, n));
+        assert!(cholesky(&mut l3, n));
+        // The AVX2 build too, where this machine has it (it may be running AVX-512).
+        #[cfg(target_arch = "x86_64")]
+        if Level::Avx2Fma.supported() {
+            // SAFETY: AVX2 and FMA were detected.
+            assert!(unsafe { avx2::cholesky(&mut l4, n) });
+        } else {
+            l4.clone_from(&l2);
+        }
+        #[cfg(not(target_arch = "x86_64"))]
+        l4.clone_from(&l2);
+        for i in 0..n {
+            for j in 0..=i {
+                let x = lref[(i, j)];
+                for y in [l2[i + j * n], l3[i + j * n], l4[i + j * n]] {
+                    assert!(
+                        (x - y).abs() <= 1e-9 * (1.0 + x.abs()),
+                        "n={n} {i},{j}: {x} vs {y}"
+                    );
+                }
+            }
+        }
+    }
+    // Failure is reported from inside a later block too.
+    let n = 200;
+    let mut c = spd(n);
+    c[150 * n + 150] = -1.0;
+    assert!(!cholesky(&mut c, n));
+    assert!(!cholesky_portable(
+        &mut spd(n).iter().map(|v| -v).collect::<Vec<_>>(),
+        n
+    ));
+}
+
+#[test]
+fn cholesky_refuses_indefinite_and_nan() {
+    let mut a = vec![1.0, 2.0, 2.0, 1.0];
+    assert!(!cholesky(&mut a, 2));
+    let mut b = vec![f64::NAN, 0.0, 0.0, 1.0];
+    assert!(!cholesky(&mut b, 2));
+    // Indefinite in the last row of a group of four and in a trailing partial group.
+    for n in [4usize, 6] {
+        let mut c = spd(n);
+        c[(n - 1) * n + (n - 1)] = -1.0;
+        assert!(!cholesky(&mut c, n));
+    }
+}
+
+#[test]
+fn norm1_estimate_is_exact_on_kernel_matrices() {
+    for n in [2usize, 5, 40] {
+        let a = spd(n);
+        let m = nalgebra::DMatrix::from_row_slice(n, n, &a);
+        let inv = m.clone().try_inverse().expect("SPD by construction");
+        let exact = (0..n)
+            .map(|j| (0..n).map(|i| inv[(i, j)].abs()).sum::<f64>())
+            .fold(0.0, f64::max);
+        let mut l = a.clone();
+        assert!(cholesky(&mut l, n));
+        let (mut x, mut xi, mut z) = (vec![0.0; n], vec![0.0; n], vec![0.0; n]);
+        let est = inv_norm1_estimate(n, &mut |b| chol_solve(&l, n, b), &mut x, &mut xi, &mut z);
+        assert!(est <= exact * (1.0 + 1e-9));
+        assert!(est >= 0.3 * exact, "estimate {est} vs exact {exact}");
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn the_avx2_tile_has_the_bits_of_the_portable_tiles_built_for_fma() {
+    if !Level::Avx2Fma.supported() {
+        return;
+    }
+    for n in [1usize, 5, 8, 12, 13, 20, 24, 31, 33, 64, 97, 150, 301] {
+        let a = spd(n);
+        let (mut got, mut want) = (a.clone(), a.clone());
+        // SAFETY: AVX2 and FMA were detected.
+        let (ok1, ok2) = unsafe {
+            (
+                avx2::cholesky(&mut got, n),
+                avx2::cholesky_portable_tiles(&mut want, n),
+            )
+        };
+        assert!(ok1 && ok2, "n = {n}");
+        for jj in 0..n {
+            for ii in jj..n {
+                assert_eq!(
+                    got[ii + jj * n].to_bits(),
+                    want[ii + jj * n].to_bits(),
+                    "n = {n}, L[{ii}][{jj}]"
+                );
+            }
+        }
+    }
+}
