@@ -64,10 +64,74 @@ pub fn evaluate_all(
     objective: &dyn Objective,
     tasks: &[Task],
     jobs: usize,
+    on_done: impl FnMut(usize, &Outcome) -> bool,
+) -> Vec<Option<Outcome>> {
+    evaluate_all_filled(objective, tasks, jobs, None, on_done)
+}
+
+/// Evaluations whose configuration and seed are fixed before anything needs them (such as the
+/// default configuration's validation replicates), run on the worker slots a batch leaves
+/// idle: a worker that finds no task of the batch left while others still run one takes the
+/// next of these instead. Their outcomes are kept here, by key, until their owner collects
+/// them ([`Fill::take_done`]); an evaluation's outcome depends only on its task, so running
+/// it early changes nothing but when it runs.
+#[derive(Debug, Default)]
+pub struct Fill {
+    queue: std::sync::Mutex<std::collections::VecDeque<(usize, Task)>>,
+    done: std::sync::Mutex<Vec<(usize, Task, Outcome)>>,
+}
+
+impl Fill {
+    /// A fill of `(key, task)` pairs, taken in this order.
+    pub fn new(tasks: Vec<(usize, Task)>) -> Fill {
+        Fill {
+            queue: std::sync::Mutex::new(tasks.into()),
+            done: std::sync::Mutex::new(Vec::new()),
+        }
+    }
+
+    fn next(&self) -> Option<(usize, Task)> {
+        self.queue.lock().ok()?.pop_front()
+    }
+
+    fn put(&self, key: usize, task: Task, outcome: Outcome) {
+        if let Ok(mut d) = self.done.lock() {
+            d.push((key, task, outcome));
+        }
+    }
+
+    /// How many evaluations are still waiting for an idle slot.
+    pub fn waiting(&self) -> usize {
+        self.queue.lock().map(|q| q.len()).unwrap_or(0)
+    }
+
+    /// The finished evaluations, by key with their task, in the order they finished (and
+    /// forgotten here).
+    pub fn take_done(&self) -> Vec<(usize, Task, Outcome)> {
+        self.done
+            .lock()
+            .map(|mut d| std::mem::take(&mut *d))
+            .unwrap_or_default()
+    }
+}
+
+/// [`evaluate_all`], with `fill`'s evaluations on the slots the batch leaves idle (with more
+/// than one job: `jobs` workers start even for a smaller batch). The call returns when the
+/// batch and the fill evaluations already started are done; the batch's outcomes, callbacks
+/// and stop rule are those of [`evaluate_all`].
+pub fn evaluate_all_filled(
+    objective: &dyn Objective,
+    tasks: &[Task],
+    jobs: usize,
+    fill: Option<&Fill>,
     mut on_done: impl FnMut(usize, &Outcome) -> bool,
 ) -> Vec<Option<Outcome>> {
     let mut out: Vec<Option<Outcome>> = vec![None; tasks.len()];
-    let jobs = jobs.clamp(1, tasks.len().max(1));
+    let fill = fill.filter(|f| jobs > 1 && !tasks.is_empty() && f.waiting() > 0);
+    let jobs = match fill {
+        Some(_) => jobs,
+        None => jobs.clamp(1, tasks.len().max(1)),
+    };
     if jobs == 1 {
         for (i, t) in tasks.iter().enumerate() {
             let o = evaluate_one(objective, t);
@@ -80,20 +144,33 @@ pub fn evaluate_all(
         return out;
     }
     let next = AtomicUsize::new(0);
+    // Batch tasks not yet finished: while some run, an idle worker may take a fill task.
+    let unfinished = AtomicUsize::new(tasks.len());
     let stop = std::sync::atomic::AtomicBool::new(false);
     let (tx, rx) = mpsc::channel::<(usize, Outcome)>();
     std::thread::scope(|scope| {
         for _ in 0..jobs {
             let tx = tx.clone();
-            let (next, stop) = (&next, &stop);
+            let (next, stop, unfinished) = (&next, &stop, &unfinished);
             scope.spawn(move || {
                 loop {
                     if stop.load(Ordering::SeqCst) {
                         break;
                     }
                     let i = next.fetch_add(1, Ordering::SeqCst);
-                    let Some(t) = tasks.get(i) else { break };
+                    let Some(t) = tasks.get(i) else {
+                        // No batch task left: fill the slot while the batch still runs.
+                        let Some(f) = fill else { break };
+                        if unfinished.load(Ordering::SeqCst) == 0 || stop.load(Ordering::SeqCst) {
+                            break;
+                        }
+                        let Some((key, t)) = f.next() else { break };
+                        let o = evaluate_one(objective, &t);
+                        f.put(key, t, o);
+                        continue;
+                    };
                     let o = evaluate_one(objective, t);
+                    unfinished.fetch_sub(1, Ordering::SeqCst);
                     if tx.send((i, o)).is_err() {
                         break;
                     }
@@ -161,6 +238,104 @@ mod tests {
         assert!(matches!(a[13], Some(Err(EvalError::Panicked(ref m))) if m.contains("unlucky")));
         assert!(matches!(a[7], Some(Err(EvalError::Failed(_)))));
         assert_eq!(a[2], Some(Ok(Evaluation::value(0.25 + 2.0))));
+    }
+
+    #[test]
+    fn fill_tasks_run_only_on_idle_slots_and_change_no_batch_outcome() {
+        let t = tasks();
+        let strip = |v: Vec<Option<Outcome>>| {
+            v.into_iter()
+                .map(|o| o.map(|o| o.result))
+                .collect::<Vec<_>>()
+        };
+        let extra: Vec<(usize, Task)> = (0..6)
+            .map(|k| {
+                let mut task = t[k].clone();
+                task.seed += 100;
+                (2 * k + 1, task)
+            })
+            .collect();
+        // one job: no idle slot, nothing runs early
+        let fill = Fill::new(extra.clone());
+        let a = strip(evaluate_all_filled(
+            &Square,
+            &t[..3],
+            1,
+            Some(&fill),
+            |_, _| true,
+        ));
+        assert_eq!(fill.waiting(), 6);
+        assert!(fill.take_done().is_empty());
+        // a batch of one on four jobs leaves three slots idle while it runs
+        let b = strip(evaluate_all_filled(
+            &Square,
+            &t[..3],
+            4,
+            Some(&fill),
+            |_, _| true,
+        ));
+        assert_eq!(a, b);
+        let done = fill.take_done();
+        assert_eq!(
+            done.len() + fill.waiting(),
+            6,
+            "each fill task runs once at most"
+        );
+        for (key, task, outcome) in done {
+            let (k, want) = extra.iter().find(|(k, _)| *k == key).expect("a fill key");
+            assert_eq!((key, &task), (*k, want));
+            assert_eq!(outcome.result, evaluate_one(&Square, want).result);
+        }
+    }
+
+    /// Fill tasks (seed ≥ 100) count themselves; a batch task waits (up to 20 s) until all
+    /// `want` of them ran, which they can only do on the slots the batch leaves idle.
+    struct Waits {
+        ran: AtomicUsize,
+        want: usize,
+    }
+    impl Objective for Waits {
+        fn evaluate(&self, _: &Params, seed: u64) -> Result<Evaluation, EvalError> {
+            if seed >= 100 {
+                self.ran.fetch_add(1, Ordering::SeqCst);
+            } else {
+                let t = Instant::now();
+                while self.ran.load(Ordering::SeqCst) < self.want && t.elapsed().as_secs() < 20 {
+                    std::thread::sleep(std::time::Duration::from_millis(1));
+                }
+            }
+            Ok(Evaluation::value(seed as f64))
+        }
+    }
+
+    #[test]
+    fn idle_slots_run_the_fill_while_the_batch_waits() {
+        let t = tasks();
+        let extra: Vec<(usize, Task)> = (0..5)
+            .map(|k| {
+                (
+                    k,
+                    Task {
+                        params: Params::new(),
+                        seed: 100 + k as u64,
+                    },
+                )
+            })
+            .collect();
+        let obj = Waits {
+            ran: AtomicUsize::new(0),
+            want: 5,
+        };
+        let fill = Fill::new(extra);
+        let out = evaluate_all_filled(&obj, &t[..1], 2, Some(&fill), |_, _| true);
+        assert_eq!(
+            out[0].as_ref().map(|o| o.result.clone()),
+            Some(Ok(Evaluation::value(0.0)))
+        );
+        let mut keys: Vec<usize> = fill.take_done().into_iter().map(|(k, _, _)| k).collect();
+        keys.sort();
+        assert_eq!(keys, vec![0, 1, 2, 3, 4]);
+        assert_eq!(fill.waiting(), 0);
     }
 
     #[test]

@@ -269,3 +269,91 @@ fn validation_follows_a_new_best_after_resume() {
     let third = validate(&plan, dir.path(), &Toy, 1).expect("no-op");
     assert_eq!(third.ran, 0);
 }
+
+/// An objective for the fill test: the tuning batch's task (seed 1000) waits, up to 20 s,
+/// until the validation's default evaluations have run on the slot it leaves idle.
+struct WaitsForFill {
+    others: std::sync::atomic::AtomicUsize,
+    want: usize,
+}
+
+impl spotlang::objective::Objective for WaitsForFill {
+    fn evaluate(
+        &self,
+        p: &spotlang::value::Params,
+        seed: u64,
+    ) -> Result<spotlang::objective::Evaluation, spotlang::objective::EvalError> {
+        use std::sync::atomic::Ordering;
+        if seed == 1000 {
+            let t = std::time::Instant::now();
+            while self.others.load(Ordering::SeqCst) < self.want && t.elapsed().as_secs() < 20 {
+                std::thread::sleep(std::time::Duration::from_millis(1));
+            }
+        } else {
+            self.others.fetch_add(1, Ordering::SeqCst);
+        }
+        spotlang::objective::Objective::evaluate(&Toy, p, seed)
+    }
+}
+
+#[test]
+fn default_evaluations_run_on_idle_slots_give_the_same_validation_records() {
+    use spotlang::analysis::validation::{default_fill, validate_filled};
+    use spotlang::exec::{self, Task};
+    let plan = run_folder::plan(true);
+    let replicates = plan
+        .validation
+        .as_ref()
+        .expect("a validation block")
+        .replicates;
+    let tune = run_folder::tune_records(&plan);
+    let records_of = |dir: &std::path::Path| {
+        let mut v: Vec<_> = journal::read(&dir.join("journal.jsonl"))
+            .expect("journal")
+            .into_iter()
+            .filter(|r| r.phase == Phase::Validate)
+            .collect();
+        for r in &mut v {
+            r.seconds = 0.0;
+        }
+        v
+    };
+    let plain = tempfile::tempdir().expect("tempdir");
+    run_folder::write(plain.path(), &plan, &tune);
+    let s = validate(&plan, plain.path(), &Toy, 1).expect("validation runs");
+    assert_eq!((s.ran, s.early), (2 * replicates, 0));
+
+    let filled = tempfile::tempdir().expect("tempdir");
+    run_folder::write(filled.path(), &plan, &tune);
+    let fill = default_fill(&plan, filled.path()).expect("the defaults' evaluations are fixed");
+    assert_eq!(fill.waiting(), replicates);
+    // A tuning batch of one task on two workers: the idle one runs the fill meanwhile.
+    let obj = WaitsForFill {
+        others: std::sync::atomic::AtomicUsize::new(0),
+        want: replicates,
+    };
+    let batch = [Task {
+        params: plan.params(&tune[0].x, None).expect("params"),
+        seed: 1000,
+    }];
+    let out = exec::evaluate_all_filled(&obj, &batch, 2, Some(&fill), |_, _| true);
+    assert!(out[0].as_ref().is_some_and(|o| o.result.is_ok()));
+    assert_eq!(
+        fill.waiting(),
+        0,
+        "every default evaluation ran on the idle slot"
+    );
+    let s = validate_filled(
+        &plan,
+        filled.path(),
+        &Toy,
+        2,
+        &mut |_, _, _| {},
+        Some(&fill),
+    )
+    .expect("validation runs");
+    assert_eq!((s.ran, s.early), (2 * replicates, replicates));
+    assert_eq!(records_of(filled.path()), records_of(plain.path()));
+    // Resumed: a finished validation has nothing left to fill.
+    assert!(default_fill(&plan, filled.path()).is_none());
+}

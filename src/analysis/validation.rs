@@ -25,6 +25,45 @@ pub struct Arms {
     pub default_x: Vec<f64>,
 }
 
+/// The evaluations of the validation's default arm, fixed before tuning starts (the default
+/// configuration, seeds `seed_start + i`), that `run_dir`'s journal does not hold yet, as a
+/// [`exec::Fill`] for the tuning loop's idle worker slots ([`validate_filled`] then uses
+/// their outcomes instead of running them again). `None` when there is nothing to fill.
+pub fn default_fill(plan: &Plan, run_dir: &Path) -> Option<exec::Fill> {
+    let v = plan.validation.as_ref()?;
+    let mut x = plan.default_x()?;
+    plan.repair(&mut x);
+    let path = run_dir.join("journal.jsonl");
+    let records = if path.exists() {
+        journal::read(&path).ok()?
+    } else {
+        Vec::new()
+    };
+    let params = plan.params(&x, Some(&v.fixed)).ok()?;
+    let tasks: Vec<(usize, Task)> = (0..v.replicates)
+        .map(|i| (2 * i + 1, v.seed_start + i as u64))
+        .filter(|&(eval, seed)| {
+            !records.iter().any(|r| {
+                r.phase == Phase::Validate
+                    && r.eval == eval
+                    && r.status == Status::Ok
+                    && r.seed == seed
+                    && r.x == x
+            })
+        })
+        .map(|(eval, seed)| {
+            (
+                eval,
+                Task {
+                    params: params.clone(),
+                    seed,
+                },
+            )
+        })
+        .collect();
+    (!tasks.is_empty()).then(|| exec::Fill::new(tasks))
+}
+
 /// Which configurations the validation of `plan` compares, given the tuning records.
 pub fn arms(plan: &Plan, records: &[Record]) -> Result<Arms, AnalysisError> {
     let Some(mut default_x) = plan.default_x() else {
@@ -74,6 +113,8 @@ pub struct Session {
     pub retried: usize,
     /// Evaluations run in this session, and how many of them failed.
     pub ran: usize,
+    /// Of those, how many had run early, on worker slots the tuning left idle.
+    pub early: usize,
     pub failed: usize,
     /// Evaluations of the validation in all (2 × replicates).
     pub total: usize,
@@ -104,6 +145,21 @@ pub fn validate_with(
     objective: &dyn Objective,
     jobs: usize,
     progress: &mut dyn FnMut(usize, usize, Option<&str>),
+) -> Result<Session, AnalysisError> {
+    validate_filled(plan, run_dir, objective, jobs, progress, None)
+}
+
+/// [`validate_with`], taking the outcomes of evaluations that already ran on idle slots
+/// during tuning from `fill` ([`default_fill`]): an outcome whose task (parameters and seed)
+/// is the one this validation would run is journalled as if it had just run (first, in
+/// evaluation order); the rest run as usual.
+pub fn validate_filled(
+    plan: &Plan,
+    run_dir: &Path,
+    objective: &dyn Objective,
+    jobs: usize,
+    progress: &mut dyn FnMut(usize, usize, Option<&str>),
+    fill: Option<&exec::Fill>,
 ) -> Result<Session, AnalysisError> {
     let Some(v) = &plan.validation else {
         return Ok(Session::default());
@@ -164,10 +220,18 @@ pub fn validate_with(
     if tasks.is_empty() {
         return Ok(session);
     }
+    let mut early: BTreeMap<usize, exec::Outcome> = BTreeMap::new();
+    for (key, task, outcome) in fill.map(exec::Fill::take_done).unwrap_or_default() {
+        if let Some(i) = evals.iter().position(|&e| e == key)
+            && tasks[i] == task
+        {
+            early.insert(i, outcome);
+        }
+    }
     let mut writer = journal::Writer::open(&path)?;
     let mut failure: Option<std::io::Error> = None;
     let before = done.len();
-    exec::evaluate_all(objective, &tasks, jobs, |i, outcome| {
+    let mut handle = |i: usize, outcome: &exec::Outcome| {
         let eval = evals[i];
         let (config, x, seed) = slot(&arms, v.seed_start, eval);
         let (y, status, error, info) = match &outcome.result {
@@ -201,11 +265,29 @@ pub fn validate_with(
                 false
             }
         }
-    });
+    };
+    let mut go_on = true;
+    let n_early = early.len();
+    for (&i, outcome) in &early {
+        go_on = handle(i, outcome);
+        if !go_on {
+            break;
+        }
+    }
+    if go_on {
+        let rest: Vec<usize> = (0..tasks.len())
+            .filter(|i| !early.contains_key(i))
+            .collect();
+        let rest_tasks: Vec<Task> = rest.iter().map(|&i| tasks[i].clone()).collect();
+        exec::evaluate_all(objective, &rest_tasks, jobs, |j, outcome| {
+            handle(rest[j], outcome)
+        });
+    }
     match failure {
         Some(e) => Err(e.into()),
         None => {
             writer.sync()?;
+            session.early = n_early.min(session.ran);
             Ok(session)
         }
     }

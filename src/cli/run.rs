@@ -116,10 +116,17 @@ pub fn execute(
         jobs,
     };
     let objective = objective::build(plan, &ctx).map_err(|e| RunError::Failed(e.to_string()))?;
+    // The defaults' validation replicates are fixed already: they fill the worker slots the
+    // tuning batches leave idle (their outcomes are journalled by the validation below).
+    let fill = match jobs {
+        0 | 1 => None,
+        _ => crate::analysis::validation::default_fill(plan, dir).map(std::sync::Arc::new),
+    };
     let opts = Options {
         jobs,
         stop_after: None,
         progress,
+        fill: fill.clone(),
     };
     let outcome = match engine::tune(plan, dir, objective.as_ref(), opts) {
         Ok(o) => o,
@@ -135,14 +142,24 @@ pub fn execute(
     let validation = match (&plan.validation, outcome.termination) {
         (Some(_), Some(_)) => {
             let mut show = super::validate::progress_printer(quiet);
-            crate::analysis::validation::validate_with(
+            crate::analysis::validation::validate_filled(
                 plan,
                 dir,
                 objective.as_ref(),
                 jobs,
                 &mut show,
+                fill.as_deref(),
             )
             .map_err(|e| RunError::Failed(format!("validation: {e}")))
+            .inspect(|s| {
+                if !quiet && s.early > 0 {
+                    eprintln!(
+                        "validation: {} of the defaults' evaluations had run early, on worker \
+                         slots the tuning left idle",
+                        s.early
+                    );
+                }
+            })
             .and_then(|s| match s.failed {
                 0 => Ok(()),
                 n => Err(RunError::Failed(format!(

@@ -54,6 +54,9 @@ pub struct Options {
     /// several jobs, the ones already running still finish. For testing resume.
     pub stop_after: Option<usize>,
     pub progress: Box<dyn Progress>,
+    /// Evaluations fixed in advance (the defaults' validation) to run on the worker slots a
+    /// batch leaves idle; their outcomes stay in the [`exec::Fill`] for its owner.
+    pub fill: Option<std::sync::Arc<exec::Fill>>,
 }
 
 impl Default for Options {
@@ -62,6 +65,7 @@ impl Default for Options {
             jobs: 1,
             stop_after: None,
             progress: Box::new(Quiet),
+            fill: None,
         }
     }
 }
@@ -244,17 +248,25 @@ impl Session<'_> {
             let mut failure: Option<EngineError> = None;
             let mut finished: Vec<(usize, Option<f64>)> = Vec::new();
             let (objective, jobs) = (self.objective, self.opts.jobs);
-            exec::evaluate_all(objective, &just_tasks, jobs, |j, outcome| {
-                let (i, task) = &tasks[j];
-                match self.record(base + i, iteration, &rows[*i], task.params.clone(), outcome) {
-                    Ok(y) => finished.push((*i, y)),
-                    Err(e) => {
-                        failure.get_or_insert(e);
-                        return false;
+            let fill = self.opts.fill.clone();
+            exec::evaluate_all_filled(
+                objective,
+                &just_tasks,
+                jobs,
+                fill.as_deref(),
+                |j, outcome| {
+                    let (i, task) = &tasks[j];
+                    match self.record(base + i, iteration, &rows[*i], task.params.clone(), outcome)
+                    {
+                        Ok(y) => finished.push((*i, y)),
+                        Err(e) => {
+                            failure.get_or_insert(e);
+                            return false;
+                        }
                     }
-                }
-                !self.stop_reached()
-            });
+                    !self.stop_reached()
+                },
+            );
             if let Some(e) = failure {
                 return Err(e);
             }
