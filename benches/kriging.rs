@@ -100,7 +100,7 @@ fn bench_cholesky(mach: &Machine) {
     for n in [60usize, 150, 300] {
         let mut rng = ChaCha8Rng::seed_from_u64(7);
         let types = vec![VarType::Numeric; K];
-        let x = design::uniform(&mut rng, &vec![0.0; K], &vec![1.0; K], &types, n);
+        let x = design::uniform(&mut rng, &[0.0; K], &[1.0; K], &types, n);
         let mut psi = vec![0.0; n * n];
         for i in 0..n {
             for j in 0..n {

@@ -42,7 +42,7 @@ pub(super) fn x2_tile(
     // touches inside the n × n buffer.
     unsafe {
         let p = a.as_mut_ptr();
-        match (rows.div_ceil(4), rows % 4 == 0) {
+        match (rows.div_ceil(4), rows.is_multiple_of(4)) {
             (0, _) => {}
             (1, true) => tile::<1, true>(p, n, i, rows, j, k, solve),
             (1, false) => tile::<1, false>(p, n, i, rows, j, k, solve),
