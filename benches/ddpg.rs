@@ -14,7 +14,7 @@ use spotlang::objective::Objective;
 use spotlang::objective::pendulum::DdpgPendulum;
 use spotlang::objective::pendulum::agent::{BATCH, Config, Ddpg, flops_per_step};
 use spotlang::objective::pendulum::denormal::FlushDenormals;
-use spotlang::objective::pendulum::gemm::{View, gemm, kernel, padded};
+use spotlang::objective::pendulum::gemm::{Kernel, View, gemm, gemm_former_avx2, kernel, padded};
 use spotlang::objective::pendulum::layers::Activation;
 use spotlang::value::{Params, Value};
 use std::hint::black_box;
@@ -81,7 +81,7 @@ fn bench_gemm(mach: &Machine) {
         "## gemm on the H = 256 layer shapes, GFLOP/s (CPU time) best / median of 7 × 2,000 calls, best as % of the path's f32 peak"
     );
     println!(
-        "(kernel: {:?}; matrixmultiply's sgemm for comparison, which allocates per call)",
+        "(kernel: {:?}; matrixmultiply's sgemm for comparison, which allocates per call and picks its own kernel by CPU detection, ignoring SPOTLANG_KERNEL)",
         kernel()
     );
     let (h, b) = (256, BATCH);
@@ -150,6 +150,18 @@ fn bench_gemm(mach: &Machine) {
             }
             black_box(&out);
         });
+        if kernel() == Kernel::Avx2Fma {
+            let former = rate(flop, || {
+                gemm_former_avx2(m, k, n, a, bm, ldb, &mut out, n, false);
+                black_box(&out);
+            });
+            println!(
+                "{name}: the AVX2 path's former kernel (portable tiles built for AVX2) {:6.1} / {:6.1} ({:4.1} %)",
+                former.0,
+                former.1,
+                mach.pct_f32(former.0)
+            );
+        }
         println!(
             "{name}: ours {:6.1} / {:6.1} ({:4.1} %)   matrixmultiply {:6.1} / {:6.1} ({:4.1} %)",
             ours.0,

@@ -77,6 +77,41 @@ pub fn gemm(
     gemm_with(kernel(), m, k, n, a, b, ldb, c, ldc, accumulate);
 }
 
+/// [`gemm`] with the AVX2 path's former kernel (the portable tiles built for AVX2 + FMA: the
+/// same bits as today's AVX2 tiles, slower), for the benchmark's comparison; false (nothing
+/// done) where the CPU lacks AVX2 or FMA.
+#[doc(hidden)]
+#[allow(clippy::too_many_arguments)]
+pub fn gemm_former_avx2(
+    m: usize,
+    k: usize,
+    n: usize,
+    a: View<'_>,
+    b: &[f32],
+    ldb: usize,
+    c: &mut [f32],
+    ldc: usize,
+    accumulate: bool,
+) -> bool {
+    #[cfg(target_arch = "x86_64")]
+    if Kernel::Avx2Fma.supported() && m > 0 && n > 0 {
+        assert!(a.fits(m, k), "gemm: A out of bounds");
+        assert!(
+            k == 0 || (ldb >= n && (k - 1) * ldb + n <= b.len()),
+            "gemm: B out of bounds"
+        );
+        assert!(
+            ldc >= n && (m - 1) * ldc + n <= c.len(),
+            "gemm: C out of bounds"
+        );
+        // SAFETY: AVX2 and FMA were detected just above; the body is safe code.
+        unsafe { tiled_avx2(m, k, n, a, b, ldb, c, ldc, accumulate) };
+        return true;
+    }
+    let _ = (m, k, n, a, b, ldb, c, ldc, accumulate);
+    false
+}
+
 /// [`gemm`] on a chosen kernel (for tests and benchmarks).
 #[allow(clippy::too_many_arguments)]
 pub fn gemm_with(
@@ -130,7 +165,7 @@ pub fn gemm_with(
 
 /// The portable tiles compiled for AVX2 + FMA: the AVX2 path before its hand-written tiles,
 /// kept as the reference they must match bit for bit.
-#[cfg(all(test, target_arch = "x86_64"))]
+#[cfg(target_arch = "x86_64")]
 #[allow(clippy::too_many_arguments)]
 #[target_feature(enable = "avx2,fma")]
 unsafe fn tiled_avx2(

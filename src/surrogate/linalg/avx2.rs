@@ -12,8 +12,7 @@ const PREFETCH: usize = 16;
 const KB: usize = 32;
 
 /// The former AVX2 factorization (portable tiles of 8 rows compiled for AVX2 + FMA): the
-/// reference the hand-written tile must match bit for bit.
-#[cfg(test)]
+/// reference the hand-written tile must match bit for bit, and the benchmark's baseline.
 #[target_feature(enable = "avx2,fma")]
 pub fn cholesky_portable_tiles(a: &mut [f64], n: usize) -> bool {
     super::cholesky_kernel::<true, 8, HAND_NONE>(a, n)

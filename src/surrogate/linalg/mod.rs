@@ -95,6 +95,19 @@ pub fn cholesky(a: &mut [f64], n: usize) -> bool {
     )
 }
 
+/// The AVX2 build of [`cholesky`] before its hand-written tile (the same bits, slower), for
+/// the benchmark's comparison; `None` where the CPU lacks AVX2 or FMA.
+#[doc(hidden)]
+pub fn cholesky_former_avx2(a: &mut [f64], n: usize) -> Option<bool> {
+    #[cfg(target_arch = "x86_64")]
+    if Level::Avx2Fma.supported() {
+        // SAFETY: AVX2 and FMA were detected just above.
+        return Some(unsafe { avx2::cholesky_portable_tiles(a, n) });
+    }
+    let _ = (a, n);
+    None
+}
+
 /// The portable build of [`cholesky`], for tests.
 #[cfg(test)]
 fn cholesky_portable(a: &mut [f64], n: usize) -> bool {
