@@ -5,6 +5,8 @@
 
 pub mod check;
 pub mod compare;
+pub mod continuation;
+pub mod diff;
 pub mod eval;
 pub mod explain;
 pub mod fmt;

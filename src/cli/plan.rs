@@ -1,4 +1,5 @@
-//! `spotlang plan FILE [--format text|json]`: the compiled plan.
+//! `spotlang plan FILE [--format text|json]`: the compiled plan (`--diff A B`: how two
+//! specs' plans differ, `src/cli/diff.rs`).
 //!
 //! `json` is the pretty JSON of the [`Plan`] (byte-identical for a TOML spec and its `.spot`
 //! twin); `text` lays the search space out as the book's Table 11.1 does (name, type, default,
@@ -19,13 +20,25 @@ pub enum PlanFormat {
 #[derive(Debug, clap::Args)]
 pub struct Args {
     /// The spec file.
-    pub file: PathBuf,
+    #[arg(required_unless_present = "diff")]
+    pub file: Option<PathBuf>,
     #[arg(long, value_enum, default_value = "text")]
     pub format: PlanFormat,
+    /// Compare the compiled plans of two specs instead: every key that differs, as a rerun
+    /// into a run folder of A with spec B would list it.
+    #[arg(long, num_args = 2, value_names = ["A", "B"], conflicts_with = "file")]
+    pub diff: Option<Vec<PathBuf>>,
 }
 
 pub fn run(args: Args) -> ExitCode {
-    match load(&args.file) {
+    if let Some(pair) = &args.diff {
+        return super::diff::run(pair, args.format == PlanFormat::Json);
+    }
+    let Some(file) = &args.file else {
+        eprintln!("spotlang plan: a spec file, or --diff A B, is needed");
+        return ExitCode::from(super::EXIT_USAGE);
+    };
+    match load(file) {
         Ok(l) => {
             eprint!("{}", l.warnings);
             match args.format {

@@ -94,6 +94,12 @@ pub fn execute(
     let quiet = progress.is_quiet();
     // Held until the run is reported: no second process writes this folder meanwhile.
     let _lock = engine::run_dir::lock(dir).map_err(|e| RunError::Failed(e.to_string()))?;
+    // Only the budget raised: recorded, and the run goes on from its journal.
+    match super::continuation::raise_if_budget_only(dir, plan, source) {
+        Ok(Some(note)) => eprintln!("{note}"),
+        Ok(None) => {}
+        Err(e) => return Err(RunError::Failed(e.to_string())),
+    }
     let prepared = engine::run_dir::prepare(dir, plan, source).map_err(|e| match e {
         engine::RunDirError::Io { .. } => RunError::Usage(e.to_string()),
         _ => RunError::Failed(e.to_string()),

@@ -24,6 +24,7 @@
 
 mod archive;
 mod box_plan;
+pub mod continuation;
 mod infill;
 pub mod progress;
 pub mod run_dir;
@@ -441,7 +442,9 @@ pub fn tune(
         failing: false,
         worked: false,
     };
-    let c = &plan.control;
+    // The plan in force at each archive size: earlier plans until a budget raise.
+    let stages = continuation::Stages::new(plan, continuation::read(dir)?);
+    let c = &stages.at(0).control;
     let mut rng = ChaCha8Rng::seed_from_u64(c.seed_spot);
     let mut sequential_seconds = 0.0;
     let mut iterations = 0;
@@ -468,7 +471,7 @@ pub fn tune(
             .write(dir)
         };
 
-    let design = initial_design(plan, &mut rng);
+    let design = initial_design(stages.at(0), &mut rng);
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(design.len() * c.design.replicates);
     for _ in 0..c.design.replicates.max(1) {
         rows.extend(design.iter().cloned());
@@ -488,6 +491,8 @@ pub fn tune(
             iterations,
             sequential_seconds,
         )?;
+        let plan = stages.at(s.archive.len());
+        let c = &plan.control;
         if s.archive.len() >= c.fun_evals {
             break Some(Termination::Budget);
         }

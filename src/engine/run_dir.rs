@@ -96,11 +96,33 @@ pub fn fingerprint(plan: &Plan) -> String {
         .collect()
 }
 
-/// Every leaf where two JSON documents differ, as `path: old → new` lines, sorted by path.
-pub fn differences(old: &serde_json::Value, new: &serde_json::Value) -> Vec<String> {
+/// One leaf where two plans differ: its key path, both values (`None`: absent) and whether
+/// it follows from other differences rather than being set in the spec.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Difference {
+    pub key: String,
+    pub old: Option<serde_json::Value>,
+    pub new: Option<serde_json::Value>,
+    pub derived: bool,
+}
+
+impl std::fmt::Display for Difference {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        let show = |v: &Option<serde_json::Value>| {
+            v.as_ref()
+                .map_or_else(|| "(absent)".to_string(), |v| v.to_string())
+        };
+        write!(f, "{}: {} → {}", self.key, show(&self.old), show(&self.new))?;
+        if self.derived {
+            write!(f, " (follows from the above)")?;
+        }
+        Ok(())
+    }
+}
+
+fn leaves(old: &serde_json::Value, new: &serde_json::Value) -> Vec<Difference> {
     use serde_json::Value as J;
-    fn walk(path: &str, a: Option<&J>, b: Option<&J>, out: &mut Vec<String>) {
-        let show = |v: Option<&J>| v.map_or_else(|| "(absent)".to_string(), |v| v.to_string());
+    fn walk(path: &str, a: Option<&J>, b: Option<&J>, out: &mut Vec<Difference>) {
         match (a, b) {
             (Some(J::Object(x)), Some(J::Object(y))) => {
                 let mut keys: Vec<&String> = x.keys().chain(y.keys()).collect();
@@ -120,7 +142,12 @@ pub fn differences(old: &serde_json::Value, new: &serde_json::Value) -> Vec<Stri
                     walk(&format!("{path}[{i}]"), Some(p), Some(q), out);
                 }
             }
-            (a, b) if a != b => out.push(format!("{path}: {} → {}", show(a), show(b))),
+            (a, b) if a != b => out.push(Difference {
+                key: path.to_string(),
+                old: a.cloned(),
+                new: b.cloned(),
+                derived: false,
+            }),
             _ => {}
         }
     }
@@ -129,21 +156,35 @@ pub fn differences(old: &serde_json::Value, new: &serde_json::Value) -> Vec<Stri
     out
 }
 
-/// The differences the user made in the spec first, then those derived from them (the
-/// budget breakdown, the validation seeds, the deviation texts), marked as such.
-fn user_first(diffs: Vec<String>) -> Vec<String> {
+/// Every leaf where two JSON documents differ, as `path: old → new` lines, sorted by path.
+pub fn differences(old: &serde_json::Value, new: &serde_json::Value) -> Vec<String> {
+    leaves(old, new).iter().map(ToString::to_string).collect()
+}
+
+/// The differences between two plans (as JSON) that a run folder cares about (`control.jobs`
+/// and the executor left out): those the user made in the spec first, then those derived
+/// from them (the budget breakdown, the validation seeds, the deviation texts), marked as
+/// such. What a rerun into a folder of another plan is refused with, and what
+/// `spotlang plan --diff` prints.
+pub fn plan_differences(old: serde_json::Value, new: serde_json::Value) -> Vec<Difference> {
     let derived = |d: &str| {
         ["budget.", "deviations", "validation.seed_start", "version"]
             .iter()
             .any(|p| d.starts_with(p))
     };
-    let (user, rest): (Vec<String>, Vec<String>) = diffs.into_iter().partition(|d| !derived(d));
-    user.into_iter()
-        .chain(
-            rest.into_iter()
-                .map(|d| format!("{d} (follows from the above)")),
-        )
-        .collect()
+    let (user, mut rest): (Vec<Difference>, Vec<Difference>) =
+        leaves(&comparable_json(old), &comparable_json(new))
+            .into_iter()
+            .partition(|d| !derived(&d.key));
+    for d in &mut rest {
+        d.derived = true;
+    }
+    user.into_iter().chain(rest).collect()
+}
+
+/// A plan as the JSON [`plan_differences`] compares.
+pub fn plan_json(plan: &Plan) -> serde_json::Value {
+    serde_json::to_value(plan).expect("a Plan always serializes (plain data)")
 }
 
 /// What [`prepare`] found.
@@ -171,7 +212,10 @@ pub fn prepare(
                     path: plan_path.clone(),
                     reason: format!("not a plan: {e}"),
                 })?;
-            let diffs = user_first(differences(&comparable_json(old), &comparable(plan)));
+            let diffs: Vec<String> = plan_differences(old, plan_json(plan))
+                .iter()
+                .map(ToString::to_string)
+                .collect();
             if !diffs.is_empty() {
                 return Err(RunDirError::Changed {
                     dir: dir.to_path_buf(),

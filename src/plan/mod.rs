@@ -9,6 +9,7 @@
 //! the natural-scale parameters an objective receives.
 
 pub mod compile;
+pub mod rebudget;
 
 use crate::expr::Expr;
 use crate::transform::Transform;
