@@ -35,6 +35,20 @@ pub enum Phase {
     Tune,
     /// Best vs. default after tuning.
     Validate,
+    /// Evaluations of earlier runs a warm-started run begins with (`control.warm_start`),
+    /// copied from their journals; not part of the budget (docs/engine.md, "Warm start").
+    Warm,
+}
+
+impl Phase {
+    /// Journal order: warm-start evaluations, tuning, validation.
+    fn rank(self) -> u8 {
+        match self {
+            Phase::Warm => 0,
+            Phase::Tune => 1,
+            Phase::Validate => 2,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -97,7 +111,7 @@ pub fn read(path: &Path) -> io::Result<Vec<Record>> {
             }
         }
     }
-    out.sort_by_key(|r| (r.phase == Phase::Validate, r.eval));
+    out.sort_by_key(|r| (r.phase.rank(), r.eval));
     Ok(out)
 }
 

@@ -272,6 +272,7 @@ pub(super) fn control(
         super::profile::apply(p, t, dim, (fe, noise, reps), des, m, opt);
     }
     let executor = super::executor::executor(cx, t.get("executor"), dim);
+    let warm_start = warm_start(cx, t.get("warm_start"));
 
     if let (Some(false), Some(r)) = (noise, replicates)
         && r > 1
@@ -316,6 +317,7 @@ pub(super) fn control(
         imputation: imputation?,
         stop_after_failures: stop_after_failures?,
         executor: executor?,
+        warm_start: warm_start?,
     })
 }
 
@@ -687,4 +689,40 @@ pub(super) fn validation(
             delta: delta?,
         },
     })
+}
+
+/// `control.warm_start`: a list of paths (strings) of earlier run folders or journals. What
+/// they hold is checked by `spotlang check` and `run` against the files (cli/warm.rs); here
+/// only the form.
+fn warm_start(cx: &mut Cx, node: Option<&Node>) -> Option<Vec<String>> {
+    let Some(n) = node else {
+        return Some(Vec::new());
+    };
+    let NodeKind::Array(items) = &n.kind else {
+        cx.push(d::wrong_type(
+            "warm_start",
+            n.span,
+            "an array of paths",
+            n.kind_name(),
+        ));
+        return None;
+    };
+    let mut out = Vec::with_capacity(items.len());
+    let mut ok = true;
+    for item in items {
+        match cx.string("warm_start", item) {
+            Some("") => {
+                cx.push(d::wrong_type(
+                    "warm_start",
+                    item.span,
+                    "a non-empty path",
+                    "an empty string",
+                ));
+                ok = false;
+            }
+            Some(s) => out.push(s.to_string()),
+            None => ok = false,
+        }
+    }
+    ok.then_some(out)
 }

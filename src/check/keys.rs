@@ -21,6 +21,7 @@ pub const CONTROL: &[&str] = &[
     "max_time",
     "plots",
     "stop_after_failures",
+    "warm_start",
     "jobs",
     "batch",
     "design",

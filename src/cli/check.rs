@@ -133,6 +133,10 @@ fn diagnose(path: &Path) -> (Vec<Diag>, String, bool) {
     {
         diags.push(problem);
     }
+    if let Some(plan) = &out.plan {
+        let warm = super::warm::resolve(plan, &spec_folder(path), &src, Some(format));
+        diags.extend(warm.diags);
+    }
     (diags, src, true)
 }
 
@@ -189,6 +193,25 @@ pub fn run(args: Args) -> ExitCode {
                     eprint!("{rendered}");
                     errors += 1;
                     continue;
+                }
+                let warm = super::warm::resolve(
+                    &l.plan,
+                    &spec_folder(path),
+                    &l.source,
+                    Format::from_path(path),
+                );
+                let name = path.display().to_string();
+                if let Some(rendered) = super::warm::render(&warm, &name, &l.source) {
+                    eprint!("{rendered}");
+                }
+                if warm.has_errors() {
+                    errors += 1;
+                    continue;
+                }
+                if !args.quiet {
+                    for line in warm.summary_lines() {
+                        eprintln!("{}: {line}", path.display());
+                    }
                 }
                 if !args.quiet {
                     let d = l.plan.dim();

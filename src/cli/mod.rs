@@ -17,6 +17,7 @@ pub mod run;
 pub mod sbatch;
 pub mod schema;
 pub mod validate;
+pub mod warm;
 pub mod worker;
 
 use clap::{Parser, Subcommand};

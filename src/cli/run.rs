@@ -107,6 +107,18 @@ pub fn execute(
     if prepared == engine::Prepared::Resumed {
         eprintln!("spotlang: resuming {}", dir.display());
     }
+    // A warm start is copied into a new folder once; later its journal is the source.
+    if !plan.control.warm_start.is_empty() && super::warm::pending(dir) {
+        let (src, ext) = source.unwrap_or(("", "toml"));
+        let format = crate::syntax::Format::from_path(Path::new(&format!("spec.{ext}")));
+        let resolved = super::warm::resolve(plan, spec_dir, src, format);
+        if resolved.has_errors() {
+            let text = super::warm::render(&resolved, &format!("spec.{ext}"), src);
+            return Err(RunError::Failed(text.unwrap_or_default()));
+        }
+        let n = super::warm::write(dir, &resolved).map_err(RunError::Usage)?;
+        eprintln!("spotlang: warm start with {n} earlier evaluations (not counted in the budget)");
+    }
     if plan.experiment.command.is_some() {
         // `spotlang validate DIR` resolves the program from here, whatever folder it runs in.
         super::validate::write_origin(dir, spec_dir).map_err(|e| {
@@ -271,6 +283,19 @@ pub fn run(args: Args) -> ExitCode {
     {
         eprint!("{rendered}");
         return ExitCode::from(EXIT_ERRORS);
+    }
+    // The warm start's sources, checked before a folder is made (a folder that has copied
+    // them no longer needs them).
+    if !plan.control.warm_start.is_empty() && super::warm::pending(&dir) {
+        let format = crate::syntax::Format::from_path(&args.spec);
+        let resolved = super::warm::resolve(&plan, &spec_dir, &loaded.source, format);
+        let name = args.spec.display().to_string();
+        if let Some(text) = super::warm::render(&resolved, &name, &loaded.source) {
+            eprint!("{text}");
+        }
+        if resolved.has_errors() {
+            return ExitCode::from(EXIT_ERRORS);
+        }
     }
     catch_interrupt();
     let progress: Box<dyn progress::Progress> = if args.quiet {

@@ -35,6 +35,7 @@ fn object(props: Value, required: &[&str]) -> Value {
 pub fn json_schema() -> Value {
     let transforms: Vec<&str> = crate::transform::Transform::all_names().collect();
     let value = json!({ "type": ["string", "number", "integer"] });
+    let warm_start = json!({ "type": "array", "items": { "type": "string", "minLength": 1 }, "description": "earlier run folders or journals to start from, relative to the spec's folder" });
     let fraction = json!({ "anyOf": [
         { "type": "number", "minimum": 0, "exclusiveMaximum": 1 }, { "type": "string" }
     ] });
@@ -48,7 +49,7 @@ pub fn json_schema() -> Value {
                     "time": { "type": "string", "description": "per worker, as srun --time: minutes or [D-]HH:MM:SS" },
                     "srun_args": { "type": "array", "items": { "type": "string" } }
                 }), &[]) ] });
-    json!({
+    let mut schema = json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "$id": "https://spotlang.invalid/spec.schema.json",
         "title": "spotlang experiment spec (TOML form)",
@@ -130,7 +131,15 @@ pub fn json_schema() -> Value {
                 "severity": object(json!({ "alpha": number(), "beta": number(), "delta": number() }), &[])
             }), &[])
         }
-    })
+    });
+    // Added after the fact: one more key in the literal above overflows json!'s recursion.
+    if let Some(props) = schema
+        .pointer_mut("/properties/control/properties")
+        .and_then(Value::as_object_mut)
+    {
+        props.insert("warm_start".into(), warm_start);
+    }
+    schema
 }
 
 pub fn run(_args: Args) -> ExitCode {

@@ -692,6 +692,140 @@ Wrong:
 Fixed:
     levels = [\"relu\", \"tanh\"]
 ";
+    WarmUnreadable => "spotlang::warm::unreadable", Error,
+"An entry of `control.warm_start` names no readable run: a run folder (with `journal.jsonl`)
+or a journal file. Paths are relative to the spec's folder.
+
+Wrong:
+    [control]
+    warm_start = [\"runs/brannin\"]
+
+Fixed:
+    [control]
+    warm_start = [\"runs/branin\"]
+";
+    WarmObjective => "spotlang::warm::objective", Error,
+"The earlier run measured another objective: its values mean something else, so they cannot
+start this run.
+
+Wrong:
+    # runs/sphere was a run of objective = \"sphere\"
+    [experiment]
+    objective = \"branin\"
+    [control]
+    warm_start = [\"runs/sphere\"]
+
+Fixed:
+    [control]
+    warm_start = [\"runs/branin\"]   # a run of the same objective
+";
+    WarmNoPlan => "spotlang::warm::no_plan", Warning,
+"A warm-start journal has no `plan.json` beside it, so its objective and fixed variables
+cannot be compared with this spec's; its parameters are mapped by name as they are.
+
+Wrong:
+    warm_start = [\"saved/journal.jsonl\"]   # copied without its plan.json
+
+Fixed:
+    warm_start = [\"runs/branin\"]           # the whole run folder
+";
+    WarmVariableGone => "spotlang::warm::variable_gone", Warning,
+"The earlier run tuned a variable this spec neither tunes nor fixes (renamed or removed): its
+values are ignored, so the old results are read as if it did not matter.
+
+Wrong:
+    # the old run tuned `lr`; this spec calls it `learning_rate`
+    [tunevars.learning_rate]
+
+Fixed:
+    [tunevars.lr]     # keep the name, so old values map onto it
+";
+    WarmVariableFixed => "spotlang::warm::variable_fixed", Warning,
+"The earlier run tuned a variable this spec fixes: only its evaluations at the fixed value are
+used.
+
+Wrong:
+    [fixvars]
+    x2 = 3.3       # tuned in the old run: few old points have exactly this value
+
+Fixed:
+    [tunevars.x2]  # tune it again, or accept the smaller warm start
+";
+    WarmVariableMissing => "spotlang::warm::variable_missing", Error,
+"This spec tunes a variable the earlier run did not have, and it has no default: no old
+evaluation says where it was, so none can be used. With a default, old evaluations are taken
+at the default (a warning, `spotlang::warm::variable_default`).
+
+Wrong:
+    [tunevars.x3]
+    type = \"numeric\"
+    lower = 0
+    upper = 1
+
+Fixed:
+    [tunevars.x3]
+    type = \"numeric\"
+    lower = 0
+    upper = 1
+    default = 0.5   # the value the old run used, if it had one
+";
+    WarmVariableDefault => "spotlang::warm::variable_default", Warning,
+"This spec tunes a variable the earlier run did not have; its old evaluations are taken at the
+variable's default. Right when the old run used that value (e.g. it was fixed there).
+
+Wrong:
+    [tunevars.x3]
+    default = 0.5   # the old run had x3 fixed at 0.9
+
+Fixed:
+    [tunevars.x3]
+    default = 0.9
+";
+    WarmOutsideBounds => "spotlang::warm::outside_bounds", Warning,
+"Some evaluations of the earlier run have a value outside this spec's bounds (natural scale)
+or off an integer variable's grid; they are left out of the warm start.
+
+Wrong:
+    [tunevars.x1]
+    lower = 0       # the old run searched [-5, 10]
+    upper = 10
+
+Fixed:
+    [tunevars.x1]
+    lower = -5      # or accept that the old points below 0 are not used
+    upper = 10
+";
+    WarmLevelRemoved => "spotlang::warm::level_removed", Warning,
+"Some evaluations of the earlier run use a factor level this spec no longer has; they are left
+out of the warm start.
+
+Wrong:
+    levels = [\"relu\", \"tanh\"]            # the old run also tried \"swish\"
+
+Fixed:
+    levels = [\"relu\", \"tanh\", \"swish\"]
+";
+    WarmFixedDiffers => "spotlang::warm::fixed_differs", Warning,
+"A fixed variable has another value than in the earlier run (or is fixed on one side only):
+the old results were measured under other conditions and may not carry over.
+
+Wrong:
+    [fixvars]
+    max_episodes = 200   # 100 in the old run
+
+Fixed:
+    [fixvars]
+    max_episodes = 100
+";
+    WarmNothingUsed => "spotlang::warm::nothing_used", Warning,
+"No evaluation of a warm-start source fits this spec's space; it contributes nothing.
+
+Wrong:
+    warm_start = [\"runs/wide\"]   # every old point lies outside the new bounds
+
+Fixed:
+    warm_start = []                # or widen the bounds
+";
     InternalBug => "spotlang::internal::bug", Error,
 "spotlang reached a state it should not. Please report the spec that triggered it.
 

@@ -1009,3 +1009,185 @@ pub fn executor_bad_value(key: &str, span: Span, value: &str, expected: &str) ->
     .label(span, format!("expected {expected}"))
     .help(format!("write it as {expected}"))
 }
+
+// ---- control.warm_start (checked against the files by `spotlang check` and `run`)
+
+pub fn warm_unreadable(span: Span, source: &str, why: &str) -> Diag {
+    Diag::new(
+        Code::WarmUnreadable,
+        format!(
+            "warm start `{}` cannot be read: {}",
+            sanitize(source),
+            sanitize(why)
+        ),
+    )
+    .label(span, "no run here")
+    .help("name a spotlang run folder or its journal.jsonl, relative to the spec's folder")
+}
+
+pub fn warm_objective(span: Span, source: &str, old: &str, new: &str) -> Diag {
+    Diag::new(
+        Code::WarmObjective,
+        format!(
+            "warm start `{}` is a run of objective `{}`, this spec tunes `{}`",
+            sanitize(source),
+            sanitize(old),
+            sanitize(new)
+        ),
+    )
+    .label(span, "another objective")
+    .help("warm-start only from runs of the same objective; remove this entry")
+}
+
+pub fn warm_no_plan(span: Span, source: &str) -> Diag {
+    Diag::new(
+        Code::WarmNoPlan,
+        format!(
+            "warm start `{}` has no plan.json beside its journal: objective and fixed variables are not compared",
+            sanitize(source)
+        ),
+    )
+    .label(span, "journal without its plan")
+    .help("name the whole run folder to have them compared")
+}
+
+pub fn warm_variable_gone(span: Span, source: &str, name: &str, new_names: &[&str]) -> Diag {
+    let hint = did_you_mean(name, new_names).map_or(String::new(), |h| format!("; {h}"));
+    Diag::new(
+        Code::WarmVariableGone,
+        format!(
+            "`{}` was tuned in warm start `{}` but is not in this spec's space; its values are ignored",
+            sanitize(name),
+            sanitize(source)
+        ),
+    )
+    .label(span, format!("tunes `{}`", sanitize(name)))
+    .help(format!(
+        "keep the variable's name to map its old values{hint}"
+    ))
+}
+
+pub fn warm_variable_fixed(
+    span: Span,
+    source: &str,
+    name: &str,
+    value: &str,
+    dropped: usize,
+) -> Diag {
+    Diag::new(
+        Code::WarmVariableFixed,
+        format!(
+            "`{}` was tuned in warm start `{}` and is fixed at {} now: {dropped} old evaluations at other values are left out",
+            sanitize(name),
+            sanitize(source),
+            sanitize(value)
+        ),
+    )
+    .label(span, format!("tunes `{}`", sanitize(name)))
+    .help("tune the variable again to use all old evaluations")
+}
+
+pub fn warm_variable_missing(span: Span, source: &str, name: &str) -> Diag {
+    Diag::new(
+        Code::WarmVariableMissing,
+        format!(
+            "warm start `{}` has no value of the tuned variable `{}`, and `{}` has no default: no old evaluation can be placed",
+            sanitize(source),
+            sanitize(name),
+            sanitize(name)
+        ),
+    )
+    .label(span, format!("lacks `{}`", sanitize(name)))
+    .help(format!(
+        "give `{}` the default the old run used, or warm-start from a run that tuned it (a renamed variable keeps its old name)",
+        sanitize(name)
+    ))
+}
+
+pub fn warm_variable_default(span: Span, source: &str, name: &str, default: &str) -> Diag {
+    Diag::new(
+        Code::WarmVariableDefault,
+        format!(
+            "warm start `{}` has no value of `{}`: its evaluations are taken at the default {}",
+            sanitize(source),
+            sanitize(name),
+            sanitize(default)
+        ),
+    )
+    .label(span, format!("lacks `{}`", sanitize(name)))
+    .help("right if the old run used that value; otherwise change the default or drop the entry")
+}
+
+pub fn warm_outside_bounds(
+    span: Span,
+    source: &str,
+    name: &str,
+    bounds: (&str, &str),
+    dropped: usize,
+) -> Diag {
+    Diag::new(
+        Code::WarmOutsideBounds,
+        format!(
+            "{dropped} evaluations of warm start `{}` have `{}` outside [{}, {}] (natural scale) or off its grid; they are left out",
+            sanitize(source),
+            sanitize(name),
+            sanitize(bounds.0),
+            sanitize(bounds.1)
+        ),
+    )
+    .label(span, format!("{dropped} left out"))
+    .help(format!(
+        "widen the bounds of `{}` to use them",
+        sanitize(name)
+    ))
+}
+
+pub fn warm_level_removed(
+    span: Span,
+    source: &str,
+    name: &str,
+    level: &str,
+    dropped: usize,
+) -> Diag {
+    Diag::new(
+        Code::WarmLevelRemoved,
+        format!(
+            "{dropped} evaluations of warm start `{}` use the level `{}` of `{}`, which this spec does not have; they are left out",
+            sanitize(source),
+            sanitize(level),
+            sanitize(name)
+        ),
+    )
+    .label(span, format!("{dropped} left out"))
+    .help(format!(
+        "add the level `{}` back to use them",
+        sanitize(level)
+    ))
+}
+
+pub fn warm_fixed_differs(span: Span, source: &str, name: &str, old: &str, new: &str) -> Diag {
+    Diag::new(
+        Code::WarmFixedDiffers,
+        format!(
+            "fixed variable `{}` is {} in warm start `{}` and {} here: the old results were measured under other conditions",
+            sanitize(name),
+            sanitize(old),
+            sanitize(source),
+            sanitize(new)
+        ),
+    )
+    .label(span, "other conditions")
+    .help("fix it as the old run did, or accept that the warm start may mislead the model")
+}
+
+pub fn warm_nothing_used(span: Span, source: &str, total: usize) -> Diag {
+    Diag::new(
+        Code::WarmNothingUsed,
+        format!(
+            "none of the {total} evaluations of warm start `{}` fits this spec's space",
+            sanitize(source)
+        ),
+    )
+    .label(span, "contributes nothing")
+    .help("remove the entry, or widen the space (the other warm-start diagnostics say why)")
+}

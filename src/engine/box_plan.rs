@@ -87,6 +87,7 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
             },
             stop_after_failures: None,
             executor: Default::default(),
+            warm_start: Vec::new(),
         },
         budget: Budget {
             fun_evals,

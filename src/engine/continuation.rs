@@ -127,6 +127,24 @@ impl<'a> Stages<'a> {
         Stages { list }
     }
 
+    /// The stages of a run whose archive starts with `warm` warm-start evaluations: every
+    /// budget, and every raise point, counted over the archive.
+    pub fn shifted(self, warm: usize) -> Stages<'a> {
+        if warm == 0 {
+            return self;
+        }
+        let list = self
+            .list
+            .into_iter()
+            .map(|(from, p)| {
+                let mut p = p.into_owned();
+                p.control.fun_evals += warm;
+                (from + warm, std::borrow::Cow::Owned(p))
+            })
+            .collect();
+        Stages { list }
+    }
+
     /// The plan in force when the archive holds `n` evaluations.
     pub fn at(&self, n: usize) -> &Plan {
         self.list

@@ -28,6 +28,7 @@ pub mod continuation;
 mod infill;
 pub mod progress;
 pub mod run_dir;
+pub mod warm_start;
 
 pub use archive::{Archive, BestMean};
 pub use box_plan::{box_plan, refresh_budget};
@@ -138,12 +139,15 @@ struct Session<'a> {
     failing: bool,
     /// Whether an evaluation run in this session succeeded.
     worked: bool,
+    /// Warm-start evaluations at the head of the archive (not journalled as tuning, not
+    /// counted in the budget): archive index = offset + tuning eval.
+    offset: usize,
 }
 
 impl Session<'_> {
     fn update(&self, iteration: usize) -> Update {
         Update {
-            done: self.archive.len(),
+            done: self.archive.len() - self.offset,
             budget: self.plan.control.fun_evals,
             iteration,
             best: self.best_seen,
@@ -180,7 +184,7 @@ impl Session<'_> {
     /// what finished is in the journal).
     fn run_batch(&mut self, points: Vec<Vec<f64>>, iteration: usize) -> Result<bool, EngineError> {
         let rows = self.rows(points);
-        let base = self.archive.len();
+        let base = self.archive.len() - self.offset;
         self.batch_done = 0;
         let mut results: Vec<Option<Option<f64>>> = vec![None; rows.len()];
         let mut tasks: Vec<(usize, Task)> = Vec::new();
@@ -403,6 +407,14 @@ fn expand(plan: &Plan, archive: &Archive, points: Vec<Vec<f64>>) -> Vec<Vec<f64>
     rows
 }
 
+/// The warm-start evaluations of a journal, in order.
+fn warm_records(path: &Path) -> std::io::Result<Vec<Record>> {
+    Ok(journal::read(path)?
+        .into_iter()
+        .filter(|r| r.phase == Phase::Warm)
+        .collect())
+}
+
 /// Runs (or resumes) the tuning phase of `plan` in the prepared run folder `dir`
 /// ([`run_dir::prepare`]), appending every evaluation to its journal.
 pub fn tune(
@@ -441,9 +453,21 @@ pub fn tune(
         last_reason: String::new(),
         failing: false,
         worked: false,
+        offset: 0,
     };
+    // Warm start: the evaluations copied into the journal come first, outside the budget.
+    for r in warm_records(&journal_path).map_err(jerr)? {
+        let y = match r.status {
+            Status::Ok => r.y,
+            Status::Failed => None,
+        };
+        s.see(y);
+        s.archive.push(r.x, y);
+        s.offset += 1;
+    }
+    let w = s.offset;
     // The plan in force at each archive size: earlier plans until a budget raise.
-    let stages = continuation::Stages::new(plan, continuation::read(dir)?);
+    let stages = continuation::Stages::new(plan, continuation::read(dir)?).shifted(w);
     let c = &stages.at(0).control;
     let mut rng = ChaCha8Rng::seed_from_u64(c.seed_spot);
     let mut sequential_seconds = 0.0;
@@ -456,7 +480,7 @@ pub fn tune(
                 fingerprint: fingerprint.clone(),
                 status,
                 termination,
-                evaluations: s.archive.len(),
+                evaluations: s.archive.len() - s.offset,
                 iterations,
                 sequential_seconds: seconds,
                 escapes: escapes
@@ -471,12 +495,27 @@ pub fn tune(
             .write(dir)
         };
 
-    let design = initial_design(stages.at(0), &mut rng);
+    // The warm-start evaluations take the place of as many design points.
+    let design = if w == 0 {
+        initial_design(stages.at(0), &mut rng)
+    } else {
+        let mut p = stages.at(0).clone();
+        p.control.design.size = p.control.design.size.saturating_sub(w);
+        if p.control.design.size == 0 {
+            let mut start: Vec<Vec<f64>> = Vec::new();
+            if p.control.design.include_defaults {
+                start.extend(p.default_x());
+            }
+            start
+        } else {
+            initial_design(&p, &mut rng)
+        }
+    };
     let mut rows: Vec<Vec<f64>> = Vec::with_capacity(design.len() * c.design.replicates);
     for _ in 0..c.design.replicates.max(1) {
         rows.extend(design.iter().cloned());
     }
-    rows.truncate(c.fun_evals);
+    rows.truncate(c.fun_evals - w);
     let mut completed = s.run_batch(rows, 0)?;
     let termination = loop {
         if !completed {
@@ -498,7 +537,7 @@ pub fn tune(
         }
         // A journalled continuation was run before, whatever the clock says now; otherwise
         // the time limit, counted over every session, decides.
-        if !s.previous.contains_key(&s.archive.len()) {
+        if !s.previous.contains_key(&(s.archive.len() - w)) {
             if let Some(st) = &state {
                 if st.termination == Some(Termination::TimeLimit) {
                     sequential_seconds = sequential_seconds.max(st.sequential_seconds);
@@ -574,7 +613,7 @@ pub fn tune(
         .map(|(i, y)| (s.archive.x[i].clone(), y));
     Ok(Outcome {
         termination,
-        evaluations: s.archive.len(),
+        evaluations: s.archive.len() - w,
         iterations,
         replayed: s.replayed,
         best,

@@ -145,6 +145,11 @@ pub struct Control {
     /// it is the local default, and never part of the fingerprint: it changes no result.
     #[serde(default, skip_serializing_if = "crate::executor::Executor::is_default")]
     pub executor: crate::executor::Executor,
+    /// Earlier run folders or journals whose evaluations this run starts from, as the spec
+    /// writes them (relative to the spec's folder); docs/engine.md, "Warm start". Left out
+    /// of the JSON when empty.
+    #[serde(default, skip_serializing_if = "Vec::is_empty")]
+    pub warm_start: Vec<String>,
 }
 
 /// The tuner a spec's unset controls come from (`control.profile`).

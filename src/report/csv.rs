@@ -86,6 +86,7 @@ pub fn results_csv(plan: &Plan, records: &[Record]) -> String {
             match r.phase {
                 Phase::Tune => "tune".to_string(),
                 Phase::Validate => "validate".to_string(),
+                Phase::Warm => "warm".to_string(),
             },
             r.eval.to_string(),
             r.iteration.to_string(),

@@ -37,7 +37,11 @@ pub fn load(run_dir: &Path) -> Result<(Plan, Vec<Record>), ReportError> {
 /// The text report of a run folder (what `report.txt` holds).
 pub fn render_text(run_dir: &Path) -> Result<String, ReportError> {
     let (plan, records) = load(run_dir)?;
-    Ok(tables::report_text(&summary::summarize(&plan, &records)))
+    let raises = crate::engine::continuation::read(run_dir)
+        .map_err(|e| ReportError::Invalid(e.to_string()))?;
+    Ok(tables::report_text(
+        &summary::summarize(&plan, &records).with_raises(&raises),
+    ))
 }
 
 /// The plots of a run: (file name, caption, SVG). Validation plots only when the validation
@@ -131,7 +135,9 @@ pub fn plots(
 /// A pure function of the folder's plan and journal, so `spotlang report DIR` can redo it.
 pub fn write_all(run_dir: &Path) -> Result<(), ReportError> {
     let (plan, records) = load(run_dir)?;
-    let summary = summary::summarize(&plan, &records);
+    let raises = crate::engine::continuation::read(run_dir)
+        .map_err(|e| ReportError::Invalid(e.to_string()))?;
+    let summary = summary::summarize(&plan, &records).with_raises(&raises);
     // Written without following links a stranger may have planted in the folder.
     let write = crate::engine::run_dir::write_file;
     write(

@@ -34,6 +34,13 @@ pub struct Summary {
     pub initial_evaluations: usize,
     pub deviations: Vec<String>,
     pub validation: Option<ValidationSummary>,
+    /// Evaluations of earlier runs this run started from (`control.warm_start`), outside
+    /// `evaluations` and the budget; absent when none.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub warm_start_evaluations: usize,
+    /// The budget raises of the run folder (`budget.jsonl`), oldest first; absent when none.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub budget_raises: Vec<BudgetRaise>,
     /// The search space as `spotlang plan` shows it (header row first); for the reports,
     /// not for `summary.json` (the plan is in `plan.json`).
     #[serde(skip)]
@@ -44,6 +51,35 @@ pub struct Summary {
     /// The controls with SPOT's defaults filled in, as text lines.
     #[serde(skip)]
     pub controls: String,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+/// One budget raise: when, after how many tuning evaluations, and from what to what.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BudgetRaise {
+    pub time: String,
+    pub at_evaluations: usize,
+    pub from: crate::engine::continuation::Limits,
+    pub to: crate::engine::continuation::Limits,
+}
+
+impl Summary {
+    /// Adds what the run folder records beside its journal: the budget raises.
+    pub fn with_raises(mut self, raises: &[crate::engine::continuation::Raise]) -> Summary {
+        self.budget_raises = raises
+            .iter()
+            .map(|r| BudgetRaise {
+                time: r.time.clone(),
+                at_evaluations: r.at_evaluations,
+                from: r.from,
+                to: r.to,
+            })
+            .collect();
+        self
+    }
 }
 
 /// The best configuration by mean over its replicates (D7).
@@ -178,6 +214,8 @@ pub fn summarize(plan: &Plan, records: &[Record]) -> Summary {
         initial_evaluations: plan.budget.initial_evaluations,
         deviations: plan.deviations.clone(),
         validation,
+        warm_start_evaluations: records.iter().filter(|r| r.phase == Phase::Warm).count(),
+        budget_raises: Vec::new(),
         search_space: crate::cli::plan::search_space_rows(plan),
         search_space_notes: {
             let full = crate::cli::plan::search_space(plan);

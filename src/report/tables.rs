@@ -181,6 +181,22 @@ pub fn report_text(s: &Summary) -> String {
         s.seed_spot,
         s.seed_fun
     ));
+    if s.warm_start_evaluations > 0 {
+        out.push_str(&format!(
+            "Warm start: {} evaluations of earlier runs (control.warm_start) informed the model and took the place of as many initial design points; \
+             they are not counted above, and the best below is this run's own\n",
+            s.warm_start_evaluations
+        ));
+    }
+    for r in &s.budget_raises {
+        out.push_str(&format!(
+            "Budget raised {} after {} evaluations: {} → {}\n",
+            r.time,
+            r.at_evaluations,
+            r.from.describe(),
+            r.to.describe()
+        ));
+    }
     match (&s.best_single, &s.best_x) {
         (Some(b), Some(x)) => out.push_str(&format!(
             "Best single evaluation: y = {} (evaluation {}, seed {})\n  {}\n",
