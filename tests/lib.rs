@@ -7,6 +7,7 @@ mod diagnostics;
 mod engine;
 mod fuzz_parsers;
 mod golden;
+mod growth;
 mod numerics;
 mod pendulum;
 mod r_worker;
