@@ -21,6 +21,11 @@
 //! results brings it to the same state, so the resumed run proposes exactly what the
 //! uninterrupted one did; the journal then differs only in `seconds` and line order. The
 //! journalled `x` and `seed` of each replayed evaluation are checked against the replay.
+//!
+//! **More budget, warm starts.** A folder whose budget was raised replays each decision with
+//! the plan in force at that archive size ([`continuation::Stages`]); warm-start records
+//! (journal phase `warm`, [`warm_start`]) head the archive outside the budget and take the
+//! place of as many design points.
 
 mod archive;
 mod box_plan;

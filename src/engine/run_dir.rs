@@ -39,7 +39,8 @@ pub enum RunDirError {
     #[error(
         "{dir} holds a run of a different plan; refusing to mix them in one journal.\n\
          What changed (run folder → this spec):\n{}\n\
-         Use another --out folder, or restore the spec.",
+         Use another --out folder, or restore the spec (raising only control.fun_evals or \
+         control.max_time continues a run).",
         .differences.iter().map(|d| format!("  - {d}")).collect::<Vec<_>>().join("\n")
     )]
     Changed {
