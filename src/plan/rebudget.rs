@@ -71,8 +71,8 @@ name = "b"
 objective = "branin"
 
 [tunevars]
-x1 = { type = "float", lower = -5, upper = 10 }
-x2 = { type = "float", lower = 0, upper = 15 }
+x1 = { type = "numeric", lower = -5, upper = 10 }
+x2 = { type = "numeric", lower = 0, upper = 15 }
 
 [control]
 fun_evals = 60
