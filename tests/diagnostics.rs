@@ -79,7 +79,8 @@ fn enough_bad_specs_in_both_syntaxes() {
         Code::InternalBug,
     ];
     for c in Code::ALL {
-        if !untriggerable.contains(c) {
+        // The warm-start codes compare a spec with earlier run folders: tests/growth.rs.
+        if !untriggerable.contains(c) && !c.as_str().starts_with("spotlang::warm::") {
             assert!(covered.contains(c), "no bad spec for {c}");
         }
     }

@@ -491,6 +491,39 @@ fn warm_start_diagnostics_name_each_problem() {
         (code, codes(&d)),
         (Some(0), vec!["spotlang::warm::fixed_differs".to_string()])
     );
+    // An old tuned variable fixed now: only the old points at its value.
+    let (code, d) = warm_diags(
+        r,
+        &new_command_spec(act, "[fixvars]\nepochs = 10\nlr = 0.001\n\n", "command"),
+    );
+    assert_eq!(
+        (code, codes(&d)),
+        (Some(0), vec!["spotlang::warm::variable_fixed".to_string()])
+    );
+    let text = stderr(&spotlang(r, &["check", "new.toml"]));
+    assert!(text.contains("1 of 4 evaluations used"), "{text}");
+    // No old point in the space: said as such.
+    let away = lr.replace("lower = -4, upper = -1", "lower = -2, upper = -1.5");
+    let (code, d) = warm_diags(
+        r,
+        &new_command_spec(&format!("{away}\n{act}"), fixed, "command"),
+    );
+    assert_eq!(code, Some(0));
+    assert_eq!(
+        codes(&d),
+        vec![
+            "spotlang::warm::outside_bounds",
+            "spotlang::warm::nothing_used"
+        ]
+    );
+    // A journal without its plan: mapped by name, not compared.
+    std::fs::create_dir_all(r.join("bare")).unwrap();
+    std::fs::copy(r.join("old/journal.jsonl"), r.join("bare/journal.jsonl")).unwrap();
+    let (code, d) = warm_diags(r, &same.replace("[\"old\"]", "[\"bare/journal.jsonl\"]"));
+    assert_eq!(
+        (code, codes(&d)),
+        (Some(0), vec!["spotlang::warm::no_plan".to_string()])
+    );
     // Another objective: an error.
     let (code, d) = warm_diags(
         r,

@@ -534,14 +534,14 @@ fn plan_mismatch_lists_user_keys_first() {
     assert_eq!(code(&r), 0, "{}", stderr(&r));
     std::fs::write(
         dir.path().join("b.toml"),
-        spec.replace("fun_evals = 12", "fun_evals = 13"),
+        spec.replace("size = 10", "size = 9"),
     )
     .expect("write");
     let r = spotlang_in(dir.path(), &["run", "b.toml", "--out", "run", "--quiet"]);
     assert_eq!(code(&r), 1);
     let err = stderr(&r);
     let user = err
-        .find("control.fun_evals: 12 → 13")
+        .find("control.design.size: 10 → 9")
         .expect("the user's change");
     let derived = err.find("budget.").expect("a derived change");
     assert!(user < derived, "{err}");
