@@ -83,7 +83,8 @@ pub struct Outcome {
     pub iterations: usize,
     /// Evaluations taken from the journal rather than run.
     pub replayed: usize,
-    /// SPOT's best single evaluation: tuning-scale x and y.
+    /// SPOT's best single evaluation: tuning-scale x and y (of this run's own evaluations,
+    /// warm-start ones aside).
     pub best: Option<(Vec<f64>, f64)>,
     /// The best configuration by mean over its replicates (D7).
     pub best_mean: Option<BestMean>,
@@ -612,17 +613,25 @@ pub fn tune(
             reason: s.last_reason,
         });
     }
-    let best = s
-        .archive
-        .best_single()
-        .map(|(i, y)| (s.archive.x[i].clone(), y));
+    // The run's result is its own evaluations, as the report's (warm-start ones aside).
+    let own = if w == 0 {
+        None
+    } else {
+        Some(Archive {
+            x: s.archive.x[w..].to_vec(),
+            y: s.archive.y[w..].to_vec(),
+        })
+    };
+    let own = own.as_ref().unwrap_or(&s.archive);
+    let best = own.best_single().map(|(i, y)| (own.x[i].clone(), y));
+    let best_mean = own.best_mean();
     Ok(Outcome {
         termination,
         evaluations: s.archive.len() - w,
         iterations,
         replayed: s.replayed,
         best,
-        best_mean: s.archive.best_mean(),
+        best_mean,
         archive: s.archive,
         escapes,
     })
