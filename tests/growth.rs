@@ -438,6 +438,9 @@ fn warm_start_diagnostics_name_each_problem() {
     assert_eq!(Some(d[0].2), entry, "labelled at the warm_start entry");
     let text = stderr(&spotlang(r, &["check", "new.toml"]));
     assert!(text.contains("3 of 4 evaluations used"), "{text}");
+    let j = json_of(&spotlang(r, &["check", "new.toml", "--format", "json"]));
+    assert_eq!(j["files"][0]["warm_start"][0]["used"], 3);
+    assert_eq!(j["files"][0]["warm_start"][0]["evaluations"], 4);
     // A removed factor level.
     let fewer = act.replace(", \"swish\"", "");
     let (code, d) = warm_diags(

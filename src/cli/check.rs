@@ -107,8 +107,9 @@ fn diag_json(d: &Diag, src: &str) -> serde_json::Value {
     })
 }
 
-/// Every diagnostic of one file (the command check included), and whether it could be read.
-fn diagnose(path: &Path) -> (Vec<Diag>, String, bool) {
+/// Every diagnostic of one file (the command and warm-start checks included), whether it
+/// could be read, and each warm-start source's `{source, evaluations, used}`.
+fn diagnose(path: &Path) -> (Vec<Diag>, String, bool, Vec<serde_json::Value>) {
     let (src, format) = match read(path) {
         Ok(x) => x,
         Err(_) => {
@@ -123,7 +124,7 @@ fn diagnose(path: &Path) -> (Vec<Diag>, String, bool) {
             } else {
                 d::unreadable(&name, &why)
             };
-            return (vec![d], String::new(), false);
+            return (vec![d], String::new(), false, Vec::new());
         }
     };
     let out = crate::plan::compile::compile_str(&src, format);
@@ -133,18 +134,24 @@ fn diagnose(path: &Path) -> (Vec<Diag>, String, bool) {
     {
         diags.push(problem);
     }
+    let mut sources = Vec::new();
     if let Some(plan) = &out.plan {
         let warm = super::warm::resolve(plan, &spec_folder(path), &src, Some(format));
+        for (source, _, total, used) in &warm.sources {
+            sources.push(serde_json::json!({
+                "source": source, "evaluations": total, "used": used.len(),
+            }));
+        }
         diags.extend(warm.diags);
     }
-    (diags, src, true)
+    (diags, src, true, sources)
 }
 
 fn run_json(args: &Args) -> ExitCode {
     let (mut errors, mut io) = (0usize, 0usize);
     let mut files = Vec::new();
     for path in &args.files {
-        let (diags, src, readable) = diagnose(path);
+        let (diags, src, readable, warm) = diagnose(path);
         let has_errors = diags.iter().any(Diag::is_error);
         if !readable {
             io += 1;
@@ -155,6 +162,7 @@ fn run_json(args: &Args) -> ExitCode {
             "file": path.display().to_string(),
             "ok": readable && !has_errors,
             "diagnostics": diags.iter().map(|d| diag_json(d, &src)).collect::<Vec<_>>(),
+            "warm_start": warm,
         }));
     }
     let doc = serde_json::json!({ "files": files });
