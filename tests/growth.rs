@@ -670,3 +670,33 @@ fn warm_started_runs_stand_on_their_own_folder() {
     assert_eq!(&grown[..20], &want.1[..]);
     assert_eq!(records(&r.join("w1"), "warm"), want.0);
 }
+
+/// A validated run continued: its old validation is set aside (its seeds follow the budget),
+/// and the journal, validation included, is that of the longer run.
+#[test]
+fn a_validated_run_continues_and_validates_again() {
+    let root = tempfile::tempdir().unwrap();
+    let r = root.path();
+    let spec = |n: usize| {
+        branin(n, false, "")
+            .replace("upper = 10\n", "upper = 10\ndefault = 2.5\n")
+            .replace("upper = 15\n", "upper = 15\ndefault = 7.5\n")
+            + "\n[validation]\nreplicates = 3\n"
+    };
+    write(r, "v14.toml", &spec(14));
+    write(r, "v18.toml", &spec(18));
+    ok(&spotlang(r, &["run", "v18.toml", "--out", "full", "-q"]));
+    ok(&spotlang(r, &["run", "v14.toml", "--out", "grow", "-q"]));
+    let old = records(&r.join("grow"), "validate");
+    assert_eq!(old.len(), 6);
+    ok(&spotlang(r, &["run", "v18.toml", "--out", "grow", "-q"]));
+    assert_eq!(tune(&r.join("grow")), tune(&r.join("full")));
+    assert_eq!(
+        records(&r.join("grow"), "validate"),
+        records(&r.join("full"), "validate")
+    );
+    let aside = std::fs::read_to_string(r.join("grow/validation-superseded.jsonl")).unwrap();
+    assert_eq!(aside.lines().count(), old.len());
+    let summary = json(&r.join("grow/summary.json"));
+    assert_eq!(summary["validation"]["seed_start"], 19);
+}
