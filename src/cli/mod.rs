@@ -5,6 +5,8 @@
 
 pub mod check;
 pub mod compare;
+pub mod continuation;
+pub mod diff;
 pub mod eval;
 pub mod explain;
 pub mod fmt;
@@ -15,6 +17,7 @@ pub mod run;
 pub mod sbatch;
 pub mod schema;
 pub mod validate;
+pub mod warm;
 pub mod worker;
 
 use clap::{Parser, Subcommand};
