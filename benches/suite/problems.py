@@ -302,6 +302,35 @@ def _yahpo(scenario, task):
     return bench
 
 
+@functools.lru_cache(maxsize=None)
+def _surrogate_bounds(bench):
+    """The numeric bounds of a YAHPO scenario's own configuration space, by name.
+
+    YAHPO's spaces store their log-scaled bounds after a log/exp round trip, so they sit a
+    hair inside the decimal bounds the suite declares: learning_rate's lower bound is
+    1.0000000000000009e-4, not 1e-4, and ConfigSpace refuses 1e-4 itself. A tuner that
+    proposes the declared corner exactly (spotlang's searches reach faces and corners) would
+    see that evaluation fail, so values are moved onto the surrogate's bound instead. The move
+    is below 1e-15 relative and changes nothing for a value already inside.
+    """
+    out = {}
+    for hp in bench.get_opt_space().get_hyperparameters():
+        lo, hi = getattr(hp, "lower", None), getattr(hp, "upper", None)
+        if lo is not None and hi is not None:
+            out[hp.name] = (lo, hi)
+    return out
+
+
+def _inside_surrogate_box(bench, params):
+    cfg = dict(params)
+    for name, (lo, hi) in _surrogate_bounds(bench).items():
+        if name in cfg and isinstance(cfg[name], (int, float)):
+            v = float(cfg[name])
+            if v < lo or v > hi:
+                cfg[name] = min(max(v, lo), hi)
+    return cfg
+
+
 def evaluate(problem, params, seed):
     """(y, score) of one evaluation; `seed` drives the noise (and is the BBOB instance)."""
     kind = problem["kind"]
@@ -312,7 +341,7 @@ def evaluate(problem, params, seed):
         return v, v
     if kind == "yahpo":
         bench = _yahpo(problem["scenario"], problem["task"])
-        cfg = dict(params)
+        cfg = _inside_surrogate_box(bench, params)
         with _stdout_to_stderr():
             if problem["scenario"] == "lcbench":
                 cfg.update({"epoch": 52, "OpenML_task_id": problem["task"]})

@@ -530,6 +530,9 @@ fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
     let cr = unit(cx, "cr", 0.5, false, 1.0);
     let restarts = opt(s.get("restarts"), 1, |n| cx.count("restarts", n, dim));
     let polish = opt(s.get("polish"), 0, |n| cx.count_or_zero("polish", n, dim));
+    let multistart = opt(s.get("multistart"), 0, |n| {
+        cx.count_or_zero("multistart", n, dim)
+    });
     if kind == OptimizerKind::De
         && let Some(p) = population
         && p < 4
@@ -551,6 +554,7 @@ fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
         cr: cr?,
         restarts: restarts?,
         polish: polish?,
+        multistart: multistart?,
     })
 }
 

@@ -52,6 +52,7 @@ pub const OPTIMIZER: &[&str] = &[
     "cr",
     "restarts",
     "polish",
+    "multistart",
 ];
 pub const IMPUTATION: &[&str] = &["method", "penalty"];
 pub const EXECUTOR: &[&str] = &[

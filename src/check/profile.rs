@@ -42,10 +42,12 @@ fn is_set(t: &Table, sub: &str, key: &str) -> bool {
     }
 }
 
-/// Initial design size of the default profile: with `model.type = "gp"`, 10 points (Optuna's
-/// GPSampler starts with 10 random trials; on YAHPO's 7-D lcbench 10 beat 23); with Kriging 10, or
-/// 3·k + 2 in k dimensions when that is more (Branin 10, Hartmann-6 20, the sizes measured).
-/// At most half the budget.
+/// Initial design size of the default profile, in distinct configurations. With
+/// `model.type = "gp"`: 10 (Optuna's GPSampler starts with 10 random trials). With Kriging:
+/// a fifth of the budget's distinct points, at least 10 and at most 3·k + 2 in k dimensions
+/// (Branin 50 → 10, Hartmann-6 100 → 20, YAHPO lcbench 7-D 50 → 10: small designs leave the
+/// model-guided search the evaluations, which on lcbench's corners mattered more than the
+/// design's coverage; docs/engine.md has the figures). At most half the budget.
 pub fn default_design_size(
     dim: usize,
     fun_evals: usize,
@@ -53,12 +55,14 @@ pub fn default_design_size(
     defaults: bool,
     model: ModelKind,
 ) -> usize {
+    let points = fun_evals / replicates.max(1);
     let wanted = match model {
         ModelKind::Gp => 10,
-        ModelKind::Kriging => dim.saturating_mul(3).saturating_add(2).max(10),
+        ModelKind::Kriging => (points / 5)
+            .min(dim.saturating_mul(3).saturating_add(2))
+            .max(10),
     };
-    let half =
-        (fun_evals / replicates.max(1).saturating_mul(2)).saturating_sub(usize::from(defaults));
+    let half = (points / 2).saturating_sub(usize::from(defaults));
     wanted.min(half).max(1)
 }
 
@@ -71,8 +75,16 @@ pub(super) fn apply(
     (fun_evals, noise, replicates): (usize, bool, usize),
     design: Option<&mut DesignControl>,
     model: Option<&mut ModelControl>,
-    optimizer: Option<&mut OptimizerControl>,
+    mut optimizer: Option<&mut OptimizerControl>,
 ) {
+    // The GP always had its second search (its corners come from it); a spec that names
+    // `gp` under either profile keeps it unless it sets `optimizer.multistart`.
+    if let (Some(m), Some(o)) = (model.as_deref(), optimizer.as_deref_mut())
+        && m.kind == ModelKind::Gp
+        && !is_set(t, "optimizer", "multistart")
+    {
+        o.multistart = o.fun_evals;
+    }
     if profile == Profile::Spot {
         return;
     }
@@ -132,6 +144,9 @@ pub(super) fn apply(
         }
         if !set("polish") {
             o.polish = k.saturating_mul(100);
+        }
+        if !set("multistart") {
+            o.multistart = o.fun_evals;
         }
     }
 }

@@ -256,6 +256,10 @@ pub fn controls(p: &Plan) -> String {
             format!(", Nelder–Mead polish {}", c.optimizer.polish)
         } else {
             String::new()
+        } + &if c.optimizer.multistart > 0 {
+            format!(", multistart {}", c.optimizer.multistart)
+        } else {
+            String::new()
         }
     );
     let _ = writeln!(

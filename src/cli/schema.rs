@@ -112,7 +112,8 @@ pub fn json_schema() -> Value {
                     "type": { "enum": ["lhd", "de"] },
                     "fun_evals": count(), "population": count(),
                     "f": number(), "cr": number(), "restarts": count(),
-                    "polish": count_or_zero()
+                    "polish": count_or_zero(),
+                    "multistart": count_or_zero()
                 }), &[]) ] },
                 "imputation": object(json!({
                     "method": { "enum": ["max", "mean"] },

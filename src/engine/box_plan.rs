@@ -80,6 +80,7 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
                 cr: 0.5,
                 restarts: 1,
                 polish: 0,
+                multistart: 0,
             },
             imputation: Imputation {
                 method: ImputeMethod::Max,

@@ -176,8 +176,8 @@ fn search_in<R: Rng + ?Sized>(
         }
     }
     let (mut x, mut y) = best.expect("at least one search runs");
-    if let Surrogate::Gp(g) = model {
-        // The GP's second search: candidates around the incumbents and across the box, then
+    if oc.multistart > 0 {
+        // The second search: candidates around the incumbents and across the box, then
         // projected descents from the best few, which reach faces and corners (module docs
         // of `optim::multistart`).
         let step_one: Vec<bool> = types.iter().map(|t| *t == VarType::Integer).collect();
@@ -186,10 +186,10 @@ fn search_in<R: Rng + ?Sized>(
             &mut f,
             &lower,
             &upper,
-            g.incumbents(),
+            model.incumbents(),
             &step_one,
             &skip,
-            oc.fun_evals,
+            oc.multistart,
             rng,
         );
         if r.y < y {

@@ -128,6 +128,7 @@ mod tests {
             cr: 0.9,
             restarts: 1,
             polish: 0,
+            multistart: 0,
         };
         let c = DeConfig::from_optimizer(&opt, 6);
         assert_eq!((c.population, c.fun_evals, c.f, c.cr), (60, 2400, 0.7, 0.9));

@@ -267,6 +267,12 @@ fn refinements(plan: &Plan, out: &mut Vec<String>) {
             o.polish
         ));
     }
+    if o.multistart > 0 {
+        out.push(format!(
+            "Multistart (not in SPOT): after the surrogate search, {} surrogate evaluations on candidates across the box and around the best evaluated points, then projected descents that reach faces and corners; the better point wins.",
+            o.multistart
+        ));
+    }
     if m.escape > 0.0 {
         out.push(format!(
             "Escape (not in SPOT): when the best EI of a search falls below {} times the observed range of y, that basin is set aside and the next search looks outside it.",

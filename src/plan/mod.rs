@@ -256,6 +256,12 @@ pub struct OptimizerControl {
     /// it keep their fingerprint.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub polish: usize,
+    /// Surrogate evaluations of the second search after DE/LHD (`optim::multistart`):
+    /// candidates across the box and around the best evaluated points, then projected
+    /// descents that reach faces and corners; 0 (SPOT's behaviour) skips it. Not serialized
+    /// when 0, so plans that do not use it keep their fingerprint.
+    #[serde(default, skip_serializing_if = "is_zero")]
+    pub multistart: usize,
 }
 
 fn is_zero(n: &usize) -> bool {

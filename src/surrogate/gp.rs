@@ -69,12 +69,9 @@ pub struct Gp {
     best: f64,
     /// Objective evaluations the MAP fit used.
     evaluations: usize,
-    /// The data's best rows by y (tuning scale), best first, at most [`INCUMBENTS`].
+    /// The data's best rows by y (tuning scale), best first, at most [`super::INCUMBENTS`].
     incumbents: Vec<Vec<f64>>,
 }
-
-/// Rows [`Gp::incumbents`] keeps.
-pub const INCUMBENTS: usize = 5;
 
 #[inline]
 fn matern(r2: f64) -> f64 {
@@ -488,18 +485,8 @@ impl Gp {
             alpha,
             best: f64::INFINITY,
             evaluations,
-            incumbents: Vec::new(),
+            incumbents: super::incumbents(x, y),
         };
-        let mut order: Vec<usize> = (0..n).collect();
-        order.sort_by(|a, b| y[*a].total_cmp(&y[*b]).then(a.cmp(b)));
-        for i in order {
-            if gp.incumbents.len() == INCUMBENTS {
-                break;
-            }
-            if !gp.incumbents.contains(&x[i]) {
-                gp.incumbents.push(x[i].clone());
-            }
-        }
         gp.best = if cfg.noise {
             x.iter()
                 .map(|p| gp.predict(p).mean)

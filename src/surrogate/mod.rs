@@ -151,9 +151,36 @@ pub struct Kriging {
     best_mean: f64,
     evaluations: usize,
     guard: Option<String>,
+    /// The data's best rows by y (tuning scale), best first (see [`incumbents`]).
+    incumbents: Vec<Vec<f64>>,
+}
+
+/// Rows the second search (`optim::multistart`) starts around.
+pub const INCUMBENTS: usize = 5;
+
+/// The distinct rows of `x` with the smallest `y`, best first (first on ties), at most
+/// [`INCUMBENTS`]: where the second search perturbs and descends from.
+pub fn incumbents(x: &[Vec<f64>], y: &[f64]) -> Vec<Vec<f64>> {
+    let mut order: Vec<usize> = (0..x.len().min(y.len())).collect();
+    order.sort_by(|a, b| y[*a].total_cmp(&y[*b]).then(a.cmp(b)));
+    let mut out: Vec<Vec<f64>> = Vec::new();
+    for i in order {
+        if out.len() == INCUMBENTS {
+            break;
+        }
+        if !out.contains(&x[i]) {
+            out.push(x[i].clone());
+        }
+    }
+    out
 }
 
 impl Kriging {
+    /// The data's best rows by y, tuning scale, best first (at most [`INCUMBENTS`]).
+    pub fn incumbents(&self) -> &[Vec<f64>] {
+        &self.incumbents
+    }
+
     /// Fits the model: hyperparameters by maximum likelihood (DE). Robust to duplicate rows,
     /// constant y and ill-conditioning: those yield a usable model, never a panic.
     pub fn fit<R: Rng + ?Sized>(
@@ -454,6 +481,7 @@ struct Prepared {
     y: Vec<f64>,
     dist: Distances,
     best_mean: f64,
+    incumbents: Vec<Vec<f64>>,
 }
 
 impl Prepared {
@@ -522,6 +550,7 @@ impl Prepared {
             y: y.to_vec(),
             dist,
             best_mean: best_mean_over_unique(x, y),
+            incumbents: incumbents(x, y),
         })
     }
 
@@ -601,6 +630,7 @@ impl Prepared {
             best_mean: self.best_mean,
             evaluations: 0,
             guard,
+            incumbents: self.incumbents,
         })
     }
 
@@ -637,6 +667,7 @@ impl Prepared {
             best_mean: self.best_mean,
             evaluations: 0,
             guard: guard.map(|g| g + "; no λ helped, so the model is the constant mean"),
+            incumbents: self.incumbents,
         }
     }
 }
@@ -745,6 +776,14 @@ pub enum Surrogate {
 }
 
 impl Surrogate {
+    /// The rows the second search starts around (both models keep the same ones).
+    pub fn incumbents(&self) -> &[Vec<f64>] {
+        match self {
+            Surrogate::Kriging(m) => m.incumbents(),
+            Surrogate::Gp(g) => g.incumbents(),
+        }
+    }
+
     /// Fits the plan's model. Kriging draws its MLE's random numbers from `rng`; the GP's
     /// MAP fit draws none and starts from `warm` (the previous GP fit's parameters), which
     /// it updates.
