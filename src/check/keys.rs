@@ -53,6 +53,7 @@ pub const OPTIMIZER: &[&str] = &[
     "cr",
     "restarts",
     "polish",
+    "multistart",
 ];
 pub const IMPUTATION: &[&str] = &["method", "penalty"];
 pub const EXECUTOR: &[&str] = &[
