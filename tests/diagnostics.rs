@@ -401,24 +401,26 @@ fn model_type_gp_is_checked() {
         spot.plan.expect("valid").control.model.kind,
         ModelKind::Kriging
     );
-    // Under the default profile the model stays Kriging unless named; naming `gp` makes the
-    // default design 10 points where Kriging's is 3·dim + 2 (here capped at half of 40).
-    let wide = |control: &str| {
+    // Under the default profile the model stays Kriging unless named. Kriging's design is a
+    // fifth of the budget, between 10 and 3·dim + 2; naming `gp` makes it 10 points.
+    let wide = |fun_evals: usize, control: &str| {
         let mut vars = String::new();
         for i in 1..=5 {
             vars += &format!("[tunevars.x{i}]\ntype = \"numeric\"\nlower = 0\nupper = 1\n");
         }
         let src = format!(
             "[experiment]\nname = \"t\"\nobjective = \"sphere\"\n{vars}\
-             [control]\nfun_evals = 40\n{control}\n"
+             [control]\nfun_evals = {fun_evals}\n{control}\n"
         );
         let out = compile_str(&src, Format::Toml);
         assert!(!out.has_errors(), "{:?}", out.diags);
         out.plan.expect("valid").control
     };
-    let k = wide("");
+    let k = wide(100, "");
     assert_eq!((k.model.kind, k.design.size), (ModelKind::Kriging, 17));
-    let g = wide("model = \"gp\"");
+    assert_eq!(wide(70, "").design.size, 14);
+    assert_eq!(wide(40, "").design.size, 10);
+    let g = wide(100, "model = \"gp\"");
     assert_eq!((g.model.kind, g.design.size), (ModelKind::Gp, 10));
     let src = spec("model = { type = \"gpr\" }");
     assert_eq!(rejected_at(&src, "spotlang::model::unknown"), "\"gpr\"");
