@@ -28,6 +28,7 @@ pub mod objective;
 pub mod optim;
 pub mod plan;
 pub mod report;
+pub mod span;
 pub mod surrogate;
 pub mod syntax;
 pub mod transform;

@@ -5,7 +5,7 @@
 //! `spotlang::<area>::<snake_case>`, stable, and never reused; `spotlang explain CODE` prints
 //! [`Code::explain`]. Rendering goes through miette's graphical handler.
 
-use crate::syntax::Span;
+use crate::span::Span;
 use std::fmt;
 
 /// Whether a diagnostic stops compilation.
