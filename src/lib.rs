@@ -24,6 +24,7 @@ pub mod exec;
 pub mod executor;
 pub mod expr;
 pub mod journal;
+pub mod numfmt;
 pub mod objective;
 pub mod optim;
 pub mod plan;

@@ -465,10 +465,7 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
                 key,
                 span,
                 a,
-                &format!(
-                    "values below the upper bound {}",
-                    crate::plan::compile::fmt_num(b)
-                ),
+                &format!("values below the upper bound {}", crate::numfmt::fmt_num(b)),
             ));
             None
         }
@@ -519,7 +516,7 @@ fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
                 let range = format!(
                     "{}0, {}]",
                     if lo_open { "(" } else { "[" },
-                    crate::plan::compile::fmt_num(hi)
+                    crate::numfmt::fmt_num(hi)
                 );
                 cx.push(d::out_of_range(key, n.span, x, &range));
                 None

@@ -203,7 +203,7 @@ fn one_tuned(
                     _ => cx.push(d::default_schema_outside(
                         name,
                         name_span,
-                        &crate::plan::compile::fmt_num(v),
+                        &crate::numfmt::fmt_num(v),
                     )),
                 }
             }
@@ -227,7 +227,7 @@ fn numeric_default(cx: &mut Cx, dim: &Dimension, v: f64, span: Span) -> Option<D
         cx.push(d::default_out_of_bounds(
             &dim.name,
             span,
-            &crate::plan::compile::fmt_num(v),
+            &crate::numfmt::fmt_num(v),
             tuning,
             (dim.lower, dim.upper),
             (dim.natural_lower, dim.natural_upper),

@@ -368,7 +368,7 @@ fn list(items: &[&str]) -> String {
 }
 
 fn num(x: f64) -> String {
-    crate::plan::compile::fmt_num(x)
+    crate::numfmt::fmt_num(x)
 }
 
 // ---- constructors: all wording lives below ------------------------------------------------

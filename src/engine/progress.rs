@@ -66,7 +66,7 @@ impl Progress for Quiet {
 
 /// A number for reading: six significant digits at most (full precision is in the journal).
 pub fn short(y: f64) -> String {
-    crate::plan::compile::fmt_num(y)
+    crate::numfmt::fmt_num(y)
 }
 
 fn best(u: &Update) -> String {
