@@ -149,7 +149,7 @@ fn plain_spec(objective: &str, bounds: &[(f64, f64)], control: &str) -> String {
 /// The `default` configuration: the problem's plain spec compiled, so the default profile
 /// fills in every control.
 fn compiled(spec: &str) -> Plan {
-    let out = spotlang::plan::compile::compile_str(spec, spotlang::syntax::Format::Toml);
+    let out = spotlang::frontend::compile_str(spec, spotlang::syntax::Format::Toml);
     assert!(
         !out.has_errors(),
         "the bench spec compiles: {:?}",

@@ -23,6 +23,7 @@ pub mod engine;
 pub mod exec;
 pub mod executor;
 pub mod expr;
+pub mod frontend;
 pub mod journal;
 pub mod numfmt;
 pub mod objective;

@@ -904,7 +904,7 @@ fn python_helper_exits_when_spotlang_dies_mid_evaluation() {
 #[test]
 fn python_example_specs_agree() {
     let dir = PathBuf::from(env!("CARGO_MANIFEST_DIR")).join("examples/python");
-    let load = |f: &str| match spotlang::plan::compile::load(&dir.join(f)) {
+    let load = |f: &str| match spotlang::frontend::load(&dir.join(f)) {
         Ok(l) => l.plan,
         Err(e) => panic!("{f}: {}", e.rendered),
     };

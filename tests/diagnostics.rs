@@ -4,7 +4,7 @@
 //! has a bad spec.
 
 use spotlang::diagnostic::{Code, Level, render};
-use spotlang::plan::compile::compile_str;
+use spotlang::frontend::compile_str;
 use spotlang::syntax::Format;
 use std::collections::HashSet;
 use std::path::{Path, PathBuf};

@@ -4,7 +4,7 @@
 
 use proptest::prelude::*;
 use spotlang::cli::fmt::format_source;
-use spotlang::plan::compile::compile_str;
+use spotlang::frontend::compile_str;
 use spotlang::syntax::Format;
 
 const SEEDS: &[(&str, Format)] = &[

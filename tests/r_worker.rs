@@ -148,7 +148,7 @@ fn worker_logs(dir: &Path) -> Vec<String> {
 #[test]
 fn r_example_specs_agree() {
     let dir = repo().join("examples/r");
-    let load = |p: &Path| match spotlang::plan::compile::load(p) {
+    let load = |p: &Path| match spotlang::frontend::load(p) {
         Ok(l) => l.plan,
         Err(e) => panic!("{}: {}", p.display(), e.rendered),
     };

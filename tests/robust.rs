@@ -7,9 +7,9 @@
 
 use indexmap::IndexMap;
 use spotlang::diagnostic::{Code, render};
+use spotlang::frontend::compile_str;
 use spotlang::objective::command::CommandObjective;
 use spotlang::objective::{Context, Objective};
-use spotlang::plan::compile::compile_str;
 use spotlang::plan::{CommandMode, CommandSpec};
 use spotlang::syntax::Format;
 use spotlang::value::{Params, Value};

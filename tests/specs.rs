@@ -4,8 +4,8 @@
 
 use spotlang::cli::fmt::format_source;
 use spotlang::cli::plan::{to_json, to_text};
+use spotlang::frontend::compile_str;
 use spotlang::plan::Plan;
-use spotlang::plan::compile::compile_str;
 use spotlang::syntax::Format;
 use std::path::{Path, PathBuf};
 
@@ -188,7 +188,7 @@ fn relvars_are_ordered_and_evaluated() {
 
 #[test]
 fn load_is_the_contract_run_uses() {
-    use spotlang::plan::compile::load;
+    use spotlang::frontend::load;
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let ok = load(&root.join("specs/ch11-ddpg-pendulum.spot")).expect("compiles");
     assert!(ok.warnings.is_empty());

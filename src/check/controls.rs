@@ -280,8 +280,7 @@ pub(super) fn control(
         cx.push(d::replicates_without_noise(n.span, r));
     }
     if let (Some(fe), Some(des)) = (fun_evals, &design) {
-        let configs = des.size + usize::from(des.include_defaults);
-        let initial = configs.saturating_mul(des.replicates);
+        let (configs, initial) = (des.configs(), des.evaluations());
         let span = t
             .get("fun_evals")
             .map(|n| n.span)

@@ -2,7 +2,7 @@
 //!
 //! [`check`] walks the [`Doc`] once, collecting every problem it finds (it never stops at the
 //! first) and building a [`CheckedSpec`] alongside. When no error was found the spec is
-//! complete: [`crate::plan::compile::compile`] turns it into a plan without failing.
+//! complete: [`crate::frontend::compile`] turns it into a plan without failing.
 
 mod controls;
 mod executor;
@@ -304,7 +304,7 @@ fn value_of(node: &Node) -> Option<Value> {
 
 #[cfg(test)]
 mod tests {
-    use crate::plan::compile::compile_str;
+    use crate::frontend::compile_str;
     use crate::syntax::Format;
     use crate::value::Value;
 

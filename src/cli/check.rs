@@ -4,9 +4,9 @@
 //! cannot be read (usage/IO wins over errors, so scripts can tell the two apart).
 
 use crate::diagnostic::{self as d, Diag};
+use crate::frontend::{color, load, read};
 use crate::objective::command::{PreflightKey, preflight};
 use crate::plan::Plan;
-use crate::plan::compile::{color, load, read};
 use crate::syntax::{Format, Span};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
@@ -126,7 +126,7 @@ fn diagnose(path: &Path) -> (Vec<Diag>, String, bool) {
             return (vec![d], String::new(), false);
         }
     };
-    let out = crate::plan::compile::compile_str(&src, format);
+    let out = crate::frontend::compile_str(&src, format);
     let mut diags = out.diags;
     if let Some(plan) = &out.plan
         && let Some(problem) = command_problem(plan, path, &src)

@@ -3,7 +3,7 @@
 //! their parent where the target form cannot hold them in place). The spec must parse; it
 //! need not check (formatting a spec with, say, a default out of bounds is how one fixes it).
 
-use crate::plan::compile::{color, read};
+use crate::frontend::{color, read};
 use crate::syntax::Format;
 use std::path::PathBuf;
 use std::process::ExitCode;

@@ -4,8 +4,8 @@
 //! twin); `text` lays the search space out as the book's Table 11.1 does (name, type, default,
 //! transformation, bounds in both scales), then the controls and the budget.
 
+use crate::frontend::load;
 use crate::numfmt::fmt_num;
-use crate::plan::compile::load;
 use crate::plan::{Plan, Target, VarType};
 use std::fmt::Write;
 use std::path::PathBuf;

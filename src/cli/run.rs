@@ -78,7 +78,7 @@ pub fn apply_seeds(plan: &mut Plan, seed: Option<u64>, seed_fun: Option<u64>) {
         }
     }
     // The deviations quote the seeds: they follow the overrides.
-    plan.deviations = crate::plan::compile::deviations(plan);
+    plan.deviations = crate::plan::deviation::deviations(plan);
 }
 
 /// Everything `spotlang run` does after the spec compiled: prepare the folder, tune,
@@ -225,7 +225,7 @@ pub fn default_dir(plan: &Plan) -> PathBuf {
 }
 
 pub fn run(args: Args) -> ExitCode {
-    let loaded = match crate::plan::compile::load(&args.spec) {
+    let loaded = match crate::frontend::load(&args.spec) {
         Ok(l) => l,
         Err(f) => {
             eprintln!("{}", f.rendered);

@@ -26,7 +26,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> ExitCode {
-    let loaded = match crate::plan::compile::load(&args.spec) {
+    let loaded = match crate::frontend::load(&args.spec) {
         Ok(l) => l,
         Err(f) => {
             eprintln!("{}", f.rendered);

@@ -88,15 +88,7 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
             stop_after_failures: None,
             executor: Default::default(),
         },
-        budget: Budget {
-            fun_evals,
-            initial_configs: 0,
-            initial_replicates: 0,
-            initial_evaluations: 0,
-            sequential_evaluations: 0,
-            max_iterations: 0,
-            validation_evaluations: 0,
-        },
+        budget: Budget::default(),
         validation: None,
         deviations: Vec::new(),
     };
@@ -104,21 +96,7 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
     plan
 }
 
-/// Recomputes `plan.budget` from the controls, as the front end does for compiled plans.
+/// Recomputes `plan.budget` from the controls ([`Budget::of`], as the front end does).
 pub fn refresh_budget(plan: &mut Plan) {
-    let c = &plan.control;
-    let defaults = usize::from(c.design.include_defaults && plan.default_x().is_some());
-    let initial_configs = c.design.size + defaults;
-    let initial_evaluations = (initial_configs * c.design.replicates).min(c.fun_evals);
-    let sequential = c.fun_evals - initial_evaluations;
-    let per_iteration = c.evaluations_per_new_point() * c.batch.max(1);
-    plan.budget = Budget {
-        fun_evals: c.fun_evals,
-        initial_configs,
-        initial_replicates: c.design.replicates,
-        initial_evaluations,
-        sequential_evaluations: sequential,
-        max_iterations: sequential.div_ceil(per_iteration),
-        validation_evaluations: plan.validation.as_ref().map_or(0, |v| 2 * v.replicates),
-    };
+    plan.budget = Budget::of(plan);
 }

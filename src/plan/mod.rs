@@ -4,11 +4,11 @@
 //! the engine reads. It holds no source text, no spans and no path of the spec file, so the
 //! TOML and `.spot` forms of one experiment compile to byte-identical JSON.
 //!
-//! Construction is the front end's job (`crate::plan::compile`); this module defines the data
+//! Construction is the front end's job (`crate::frontend`); this module defines the data
 //! and the one piece of behaviour every later stage needs: decoding a tuning-scale point into
 //! the natural-scale parameters an objective receives.
 
-pub mod compile;
+pub mod deviation;
 
 use crate::expr::Expr;
 use crate::transform::Transform;
@@ -184,6 +184,20 @@ pub struct DesignControl {
     pub include_defaults: bool,
 }
 
+impl DesignControl {
+    /// Distinct configurations of the initial design: `size`, plus the default configuration
+    /// when `include_defaults` (the checker refuses that unless every tuned variable has a
+    /// default).
+    pub fn configs(&self) -> usize {
+        self.size + usize::from(self.include_defaults)
+    }
+
+    /// Evaluations of the initial design: configurations × replicates.
+    pub fn evaluations(&self) -> usize {
+        self.configs().saturating_mul(self.replicates)
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DesignKind {
@@ -292,7 +306,7 @@ pub enum ImputeMethod {
 }
 
 /// The budget broken down, so `plan` shows where every evaluation goes before anything runs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Budget {
     pub fun_evals: usize,
     /// Distinct configurations of the initial design (defaults included when asked for).
@@ -307,6 +321,30 @@ pub struct Budget {
     pub max_iterations: usize,
     /// Evaluations of the validation phase (tuned + default, replicates each).
     pub validation_evaluations: usize,
+}
+
+impl Budget {
+    /// The one budget formula: the breakdown of `plan.control.fun_evals` for the plan's design,
+    /// replicates, batch and validation. The front end and hand-built plans both use it.
+    pub fn of(plan: &Plan) -> Budget {
+        let c = &plan.control;
+        let initial_configs = c.design.configs();
+        let initial_evaluations = c.design.evaluations().min(c.fun_evals);
+        let sequential = c.fun_evals - initial_evaluations;
+        let per_iteration = c.evaluations_per_new_point() * c.batch.max(1);
+        Budget {
+            fun_evals: c.fun_evals,
+            initial_configs,
+            initial_replicates: c.design.replicates,
+            initial_evaluations,
+            sequential_evaluations: sequential,
+            max_iterations: sequential.div_ceil(per_iteration),
+            validation_evaluations: plan
+                .validation
+                .as_ref()
+                .map_or(0, |v| v.replicates.saturating_mul(2)),
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
