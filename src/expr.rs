@@ -7,6 +7,11 @@
 use serde::{Deserialize, Serialize};
 use std::fmt;
 
+/// Operators in one expression, and nesting depth of its parentheses and calls (the parser,
+/// `syntax::expr`, refuses more; `check::limits` lists them with the other limits).
+pub const MAX_EXPR_OPERATORS: usize = 256;
+pub const MAX_EXPR_NESTING: usize = 32;
+
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Expr {

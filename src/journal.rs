@@ -116,8 +116,8 @@ impl Writer {
     /// line, left by a kill in the middle of a write, is cut off first so the next record
     /// starts on a fresh line; a complete last record without its newline gets the newline.
     pub fn open(path: &Path) -> io::Result<Writer> {
-        let mut file = crate::engine::run_dir::open_append(path)?;
-        if !crate::engine::run_dir::try_lock(&file)? {
+        let mut file = crate::fsio::open_append(path)?;
+        if !crate::fsio::try_lock(&file)? {
             return Err(io::Error::new(
                 io::ErrorKind::WouldBlock,
                 "another spotlang process is writing this journal",

@@ -24,6 +24,7 @@ pub mod exec;
 pub mod executor;
 pub mod expr;
 pub mod frontend;
+pub mod fsio;
 pub mod journal;
 pub mod numfmt;
 pub mod objective;

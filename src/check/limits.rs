@@ -26,10 +26,9 @@ pub const MAX_POPULATION: usize = 100_000;
 pub const MAX_BOUND: f64 = 1e150;
 /// Longest command timeout, in seconds (about 31 years).
 pub const MAX_TIMEOUT: f64 = 1e9;
-/// Operators in one expression, and nesting depth of its parentheses and calls (see
-/// `syntax::expr`).
-pub const MAX_EXPR_OPERATORS: usize = 256;
-pub const MAX_EXPR_NESTING: usize = 32;
+/// Operators in one expression, and nesting depth of its parentheses and calls: defined with
+/// the expression language, which the parser checks before it builds a tree.
+pub use crate::expr::{MAX_EXPR_NESTING, MAX_EXPR_OPERATORS};
 
 /// The node at `path` below `root`.
 fn node_at<'a>(root: &'a Table, path: &[&str]) -> Option<&'a Node> {

@@ -66,7 +66,7 @@ pub fn run(args: Args) -> ExitCode {
         .map(|p| p.display().to_string())
         .unwrap_or_else(|_| "spotlang".into());
     let text = script(
-        &plan,
+        &plan.experiment.name,
         &exec,
         &ScriptArgs {
             spotlang: &spotlang,

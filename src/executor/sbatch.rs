@@ -2,7 +2,6 @@
 //! (`spotlang run --executor slurm`) starts each worker as a job step.
 
 use super::Executor;
-use crate::plan::Plan;
 
 /// Everything the script needs besides the plan.
 pub struct ScriptArgs<'a> {
@@ -31,11 +30,10 @@ pub fn shell_quote(s: &str) -> String {
     format!("'{}'", s.replace('\'', "'\\''"))
 }
 
-/// The script text. Memory is requested per CPU so that `workers` steps of `mem` each fit.
-pub fn script(plan: &Plan, exec: &Executor, a: &ScriptArgs) -> String {
-    let name: String = plan
-        .experiment
-        .name
+/// The script text for the experiment `experiment` (its name, used for the job's name). Memory
+/// is requested per CPU so that `workers` steps of `mem` each fit.
+pub fn script(experiment: &str, exec: &Executor, a: &ScriptArgs) -> String {
+    let name: String = experiment
         .chars()
         .map(|c| {
             if c.is_ascii_alphanumeric() || "-_.".contains(c) {

@@ -5,6 +5,7 @@
 
 pub mod csv;
 pub mod html;
+pub mod plan_text;
 pub mod plots;
 pub mod summary;
 pub mod tables;
@@ -133,7 +134,7 @@ pub fn write_all(run_dir: &Path) -> Result<(), ReportError> {
     let (plan, records) = load(run_dir)?;
     let summary = summary::summarize(&plan, &records);
     // Written without following links a stranger may have planted in the folder.
-    let write = crate::engine::run_dir::write_file;
+    let write = crate::fsio::write_file;
     write(
         &run_dir.join("results.csv"),
         csv::results_csv(&plan, &records).as_bytes(),
@@ -147,7 +148,7 @@ pub fn write_all(run_dir: &Path) -> Result<(), ReportError> {
     )?;
     let plots = plots(&plan, &records, &summary)?;
     let dir = run_dir.join("plots");
-    crate::engine::run_dir::ensure_dir(&dir)?;
+    crate::fsio::ensure_dir(&dir)?;
     // Plots of an earlier state (e.g. a severity plot before the validation was redone) must
     // not outlive their data.
     for name in [

@@ -178,16 +178,16 @@ pub fn summarize(plan: &Plan, records: &[Record]) -> Summary {
         initial_evaluations: plan.budget.initial_evaluations,
         deviations: plan.deviations.clone(),
         validation,
-        search_space: crate::cli::plan::search_space_rows(plan),
+        search_space: super::plan_text::search_space_rows(plan),
         search_space_notes: {
-            let full = crate::cli::plan::search_space(plan);
+            let full = super::plan_text::search_space(plan);
             let table_lines = plan.dimensions.len() + 1;
             full.lines()
                 .skip(table_lines)
                 .map(|l| format!("{l}\n"))
                 .collect()
         },
-        controls: crate::cli::plan::controls(plan),
+        controls: super::plan_text::controls(plan),
     }
 }
 

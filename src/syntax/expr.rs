@@ -37,9 +37,9 @@ pub fn parse(text: &str, offset: usize) -> Result<Expr, Diag> {
 
 /// Refuses an expression too big to handle safely, before it is parsed: parsing, evaluating,
 /// printing and dropping an expression all recurse over its tree, whose depth the operators
-/// and the nesting of parentheses and calls bound (`check::limits`).
+/// and the nesting of parentheses and calls bound (`expr::MAX_EXPR_OPERATORS`, `MAX_EXPR_NESTING`).
 fn size_limits(text: &str, offset: usize) -> Result<(), Diag> {
-    use crate::check::limits::{MAX_EXPR_NESTING, MAX_EXPR_OPERATORS};
+    use crate::expr::{MAX_EXPR_NESTING, MAX_EXPR_OPERATORS};
     let (mut operators, mut depth) = (0usize, 0usize);
     for (i, c) in text.char_indices() {
         match c {

@@ -129,7 +129,7 @@ impl Process {
         sys::own_group(&mut cmd);
         let mut child = spawner::spawn(cmd, launch.term_first)?;
         let log = launch.log_dir.as_ref().and_then(|dir| {
-            crate::engine::run_dir::open_append(&dir.join(format!("worker-{slot}.stderr")))
+            crate::fsio::open_append(&dir.join(format!("worker-{slot}.stderr")))
                 .ok()
                 .map(|f| Arc::new(Mutex::new(f)))
         });
