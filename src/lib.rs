@@ -1,6 +1,6 @@
 //! spotlang: a declarative experiment-spec language and interpreter for SPOT-style tuning.
 //!
-//! The pipeline, one module per arrow, dependencies pointing one way only:
+//! The pipeline, as data flows through it (the code's dependencies are the layers below):
 //!
 //! ```text
 //!  spec.toml ─┐
@@ -8,6 +8,13 @@
 //!  spec.spot ─┘  (AST,     (diag-    (plain   (SPOT     (JSONL)   (validation, (CSV, JSON,
 //!                 spans)    nostics)  data)    loop)               statistics)  SVG, HTML)
 //! ```
+//!
+//! Dependencies point down a stack of layers that `ARCHITECTURE.md` lists and
+//! `tests/architecture.rs` checks on every `crate::` path: leaves ([`span`], [`numfmt`],
+//! [`fsio`], [`value`], [`transform`], [`expr`]), then [`diagnostic`], [`syntax`],
+//! [`executor`], [`plan`], [`objective`], [`check`], [`frontend`] (the driver: read → parse →
+//! check → compile), [`exec`], [`design`], [`optim`], [`surrogate`], [`journal`], [`engine`],
+//! [`analysis`], [`report`] and [`cli`] on top.
 //!
 //! Nothing downstream of [`plan`] sees source text; nothing upstream of [`engine`] evaluates
 //! anything. The numerical parts the engine drives live in [`design`], [`surrogate`] and

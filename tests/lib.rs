@@ -1,6 +1,7 @@
 //! Integration tests: one module per area (see `Cargo.toml`: `autotests = false`).
 
 mod analysis;
+mod architecture;
 mod cli_front;
 mod command;
 mod diagnostics;
