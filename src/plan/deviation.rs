@@ -1,59 +1,188 @@
-//! The deliberate deviations from R's SPOT a plan relies on, one sentence each, listed in the
-//! plan and in every report.
+//! The deliberate deviations from R's SPOT, one [`Deviation`] each: a stable code (`D1`…`D11`),
+//! a title, a sentence for the documentation (`docs/engine.md` lists them; a unit test keeps
+//! that list and [`Deviation::ALL`] in step) and, where a plan's settings decide whether and how
+//! it applies, the sentence the plan and every report print. The refinements SPOT lacks
+//! (profile defaults, polish, escape, exploitation) follow them in a plan, without a code.
 
 use super::Plan;
 use crate::numfmt::fmt_num;
 
-/// One sentence for each deliberate deviation from R's SPOT this plan relies on.
+/// A deliberate deviation from R's SPOT.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Deviation {
+    TunerStream,
+    Seeds,
+    Rounding,
+    SurrogateBox,
+    Failures,
+    TimeLimit,
+    Results,
+    ValidationSeeds,
+    Duplicates,
+    RunFolder,
+    ExpectedImprovement,
+}
+
+impl Deviation {
+    /// Every deviation, in the order of their codes.
+    pub const ALL: [Deviation; 11] = [
+        Deviation::TunerStream,
+        Deviation::Seeds,
+        Deviation::Rounding,
+        Deviation::SurrogateBox,
+        Deviation::Failures,
+        Deviation::TimeLimit,
+        Deviation::Results,
+        Deviation::ValidationSeeds,
+        Deviation::Duplicates,
+        Deviation::RunFolder,
+        Deviation::ExpectedImprovement,
+    ];
+
+    /// The order a plan lists them in (kept from the first plans, so plan files stay stable).
+    const LISTED: [Deviation; 11] = [
+        Deviation::TunerStream,
+        Deviation::Seeds,
+        Deviation::Rounding,
+        Deviation::SurrogateBox,
+        Deviation::Failures,
+        Deviation::TimeLimit,
+        Deviation::Results,
+        Deviation::ValidationSeeds,
+        Deviation::ExpectedImprovement,
+        Deviation::Duplicates,
+        Deviation::RunFolder,
+    ];
+
+    /// The stable code the documentation and the code comments cite (`D2`).
+    pub fn code(self) -> &'static str {
+        match self {
+            Deviation::TunerStream => "D1",
+            Deviation::Seeds => "D2",
+            Deviation::Rounding => "D3",
+            Deviation::SurrogateBox => "D4",
+            Deviation::Failures => "D5",
+            Deviation::TimeLimit => "D6",
+            Deviation::Results => "D7",
+            Deviation::ValidationSeeds => "D8",
+            Deviation::Duplicates => "D9",
+            Deviation::RunFolder => "D10",
+            Deviation::ExpectedImprovement => "D11",
+        }
+    }
+
+    pub fn title(self) -> &'static str {
+        match self {
+            Deviation::TunerStream => "Tuner random stream",
+            Deviation::Seeds => "Seeds",
+            Deviation::Rounding => "Rounding",
+            Deviation::SurrogateBox => "Surrogate search",
+            Deviation::Failures => "Failures",
+            Deviation::TimeLimit => "Time limit",
+            Deviation::Results => "Results",
+            Deviation::ValidationSeeds => "Validation seeds",
+            Deviation::Duplicates => "Duplicates",
+            Deviation::RunFolder => "Run folder",
+            Deviation::ExpectedImprovement => "Expected improvement",
+        }
+    }
+
+    /// What spotlang does differently, independent of any plan (the documentation's sentence).
+    pub fn summary(self) -> &'static str {
+        match self {
+            Deviation::TunerStream => {
+                "SPOT draws from R's global generator and saves and restores it around each evaluation; spotlang gives the tuner one ChaCha8 stream seeded by seed_spot, which objectives never see."
+            }
+            Deviation::Seeds => {
+                "SPOT leaves seedFun unset by default and counts repetitions after transformFun; spotlang always seeds, and gives the r-th evaluation of a configuration seed seed_fun + r - 1, counted in the tuning scale (noise off: seed_fun for all)."
+            }
+            Deviation::Rounding => {
+                "SPOT tests proposals for duplicates before rounding integer and factor coordinates; spotlang rounds (half to even) first, then tests."
+            }
+            Deviation::SurrogateBox => {
+                "SPOT searches integer and factor dimensions over [lower, upper]; spotlang widens those bounds by 0.5 on each side, then rounds and clamps."
+            }
+            Deviation::Failures => {
+                "SPOT stops on a failed evaluation unless imputation is configured; spotlang journals it as failed and imputes max (or mean) of the successful values plus a penalty times their sd."
+            }
+            Deviation::TimeLimit => {
+                "max_time is measured from the start of the sequential phase and checked between iterations, as in SPOT; spotlang keeps counting it across a resume."
+            }
+            Deviation::Results => {
+                "SPOT reports the best single evaluation; spotlang reports it and the best configuration by mean over its replicates (n, mean, sd), and validates the latter."
+            }
+            Deviation::ValidationSeeds => {
+                "Validation (not in SPOT) evaluates the tuned and the default configuration with common random numbers, seeds above every tuning seed."
+            }
+            Deviation::Duplicates => {
+                "SPOT replaces a duplicate proposal by one uniform random point without testing it again; spotlang redraws (up to 100 times) until the point is new."
+            }
+            Deviation::RunFolder => {
+                "SPOT returns its result in R's memory; spotlang writes a run folder (spec copy, plan.json, journal.jsonl, reports) and resumes a run from its journal."
+            }
+            Deviation::ExpectedImprovement => {
+                "SPOT's closed form of EI loses every digit where the model expects no improvement; spotlang computes -log10(EI) in log space below z = -5, SPOT's values above."
+            }
+        }
+    }
+
+    /// The sentence `plan` lists for this deviation, or `None` where it does not apply or does
+    /// not depend on the plan (D1 and D10 concern every run alike and are only documented).
+    pub fn sentence(self, plan: &Plan) -> Option<String> {
+        let c = &plan.control;
+        let body = match self {
+            Deviation::TunerStream | Deviation::RunFolder => return None,
+            Deviation::Seeds if c.noise => format!(
+                "SPOT's seedFun defaults to NA (unseeded) and counts repetitions after transformFun, so a re-proposed transformed point restarts at seedFun; spotlang uses seed_fun = {} and gives the r-th evaluation of a configuration seed seed_fun + r - 1, counted in the tuning scale.",
+                c.seed_fun
+            ),
+            Deviation::Seeds => format!(
+                "SPOT does not seed a noise-free objective; spotlang evaluates every configuration with seed_fun = {}.",
+                c.seed_fun
+            ),
+            Deviation::Rounding | Deviation::SurrogateBox
+                if plan
+                    .dimensions
+                    .iter()
+                    .all(|d| d.var_type == super::VarType::Numeric) =>
+            {
+                return None;
+            }
+            Deviation::Rounding => self.summary().into(),
+            Deviation::SurrogateBox => "SPOT searches integer and factor dimensions over [lower, upper], giving edge levels half the mass; spotlang widens those bounds by 0.5 on each side, then rounds and clamps the candidate.".into(),
+            Deviation::Failures => format!(
+                "SPOT stops on a failed evaluation unless imputation is configured; spotlang journals it as failed and imputes {}(y_ok) + {} sd(y_ok) for the model, recomputed every iteration.",
+                match c.imputation.method {
+                    super::ImputeMethod::Max => "max",
+                    super::ImputeMethod::Mean => "mean",
+                },
+                fmt_num(c.imputation.penalty)
+            ),
+            Deviation::TimeLimit => format!(
+                "max_time = {} minutes is measured from the start of the sequential phase and checked between iterations, as in SPOT.",
+                fmt_num(c.max_time?)
+            ),
+            Deviation::Results => self.summary().into(),
+            Deviation::ValidationSeeds => format!(
+                "replicate i of the tuned and of the default configuration both use seed {} + i (common random numbers), above every tuning seed.",
+                plan.validation.as_ref()?.seed_start
+            ),
+            Deviation::ExpectedImprovement if c.model.target != super::Target::Ei => return None,
+            Deviation::ExpectedImprovement => "SPOT's closed form loses every digit where the model expects no improvement (z < -8) and is clamped to 0 further out; spotlang computes -log10(EI) in log space below z = -5, SPOT's values above.".into(),
+            Deviation::Duplicates if c.noise => return None,
+            Deviation::Duplicates => self.summary().into(),
+        };
+        Some(format!("{} ({}): {body}", self.title(), self.code()))
+    }
+}
+
+/// One sentence for each deliberate deviation from R's SPOT this plan relies on, then one for
+/// each refinement SPOT lacks that the plan uses.
 pub fn deviations(plan: &Plan) -> Vec<String> {
-    let c = &plan.control;
-    let discrete = plan
-        .dimensions
+    let mut out: Vec<String> = Deviation::LISTED
         .iter()
-        .any(|d| d.var_type != crate::plan::VarType::Numeric);
-    let mut out = Vec::new();
-    out.push(if c.noise {
-        format!(
-            "Seeds (D2): SPOT's seedFun defaults to NA (unseeded) and counts repetitions after transformFun, so a re-proposed transformed point restarts at seedFun; spotlang uses seed_fun = {} and gives the r-th evaluation of a configuration seed seed_fun + r - 1, counted in the tuning scale.",
-            c.seed_fun
-        )
-    } else {
-        format!(
-            "Seeds (D2): SPOT does not seed a noise-free objective; spotlang evaluates every configuration with seed_fun = {}.",
-            c.seed_fun
-        )
-    });
-    if discrete {
-        out.push("Rounding (D3): SPOT tests proposals for duplicates before rounding integer and factor coordinates; spotlang rounds (half to even) first, then tests.".into());
-        out.push("Surrogate search (D4): SPOT searches integer and factor dimensions over [lower, upper], giving edge levels half the mass; spotlang widens those bounds by 0.5 on each side, then rounds and clamps the candidate.".into());
-    }
-    out.push(format!(
-        "Failures (D5): SPOT stops on a failed evaluation unless imputation is configured; spotlang journals it as failed and imputes {}(y_ok) + {} sd(y_ok) for the model, recomputed every iteration.",
-        match c.imputation.method {
-            crate::plan::ImputeMethod::Max => "max",
-            crate::plan::ImputeMethod::Mean => "mean",
-        },
-        fmt_num(c.imputation.penalty)
-    ));
-    if let Some(t) = c.max_time {
-        out.push(format!(
-            "Time limit (D6): max_time = {} minutes is measured from the start of the sequential phase and checked between iterations, as in SPOT.",
-            fmt_num(t)
-        ));
-    }
-    out.push("Results (D7): SPOT reports the best single evaluation; spotlang reports it and the best configuration by mean over its replicates (n, mean, sd), and validates the latter.".into());
-    if let Some(v) = &plan.validation {
-        out.push(format!(
-            "Validation seeds (D8): replicate i of the tuned and of the default configuration both use seed {} + i (common random numbers), above every tuning seed.",
-            v.seed_start
-        ));
-    }
-    if c.model.target == crate::plan::Target::Ei {
-        out.push("Expected improvement (D11): SPOT's closed form loses every digit where the model expects no improvement (z < -8) and is clamped to 0 further out; spotlang computes -log10(EI) in log space below z = -5, SPOT's values above.".into());
-    }
-    if !c.noise {
-        out.push("Duplicates (D9): SPOT replaces a duplicate proposal by one uniform random point without testing it again; spotlang redraws (up to 100 times) until the point is new.".into());
-    }
+        .filter_map(|d| d.sentence(plan))
+        .collect();
     refinements(plan, &mut out);
     out
 }
@@ -113,5 +242,26 @@ fn refinements(plan: &Plan, out: &mut Vec<String>) {
             "Exploitation (not in SPOT): the iterations with at most {} evaluations of the budget left propose the model's predicted minimum instead of the infill criterion.",
             m.exploit_last
         ));
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn docs_engine_md_lists_every_deviation() {
+        let path = concat!(env!("CARGO_MANIFEST_DIR"), "/docs/engine.md");
+        let doc = std::fs::read_to_string(path).expect("docs/engine.md");
+        for d in Deviation::ALL {
+            let row = format!("| {} | {} | {} |", d.code(), d.title(), d.summary());
+            assert!(doc.contains(&row), "docs/engine.md lacks the row\n{row}");
+        }
+        let codes: Vec<&str> = Deviation::ALL.iter().map(|d| d.code()).collect();
+        let expected: Vec<String> = (1..=11).map(|i| format!("D{i}")).collect();
+        assert_eq!(codes, expected);
+        let mut listed = Deviation::LISTED.to_vec();
+        listed.sort_by_key(|d| Deviation::ALL.iter().position(|a| a == d));
+        assert_eq!(listed, Deviation::ALL);
     }
 }
