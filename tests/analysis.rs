@@ -269,3 +269,74 @@ fn validation_follows_a_new_best_after_resume() {
     let third = validate(&plan, dir.path(), &Toy, 1).expect("no-op");
     assert_eq!(third.ran, 0);
 }
+
+/// Every "best by mean" a user sees names one configuration: the engine's outcome (from its
+/// archive), `report.txt` (which `spotlang run` prints as its summary), `summary.json` and the
+/// validation's tuned arm, also when the configuration with the smallest mean failed on a seed.
+#[test]
+fn every_best_by_mean_agrees_when_a_configuration_failed_on_some_seeds() {
+    let plan = run_folder::plan(true);
+    let mut records = run_folder::tune_records(&plan);
+    // The optimum x1 = 2 with `act = sigmoid`: a small value on seed 1, a failure on seed 2.
+    let flattering = [2.0, -2.5, -1.2, 90.0, 3.0];
+    for seed in [1, 2] {
+        let mut r = records.last().expect("records").clone();
+        r.eval = records.len();
+        r.iteration += 1;
+        r.x = flattering.to_vec();
+        r.params = plan.params(&flattering, None).expect("five coordinates");
+        r.seed = seed;
+        let out = spotlang::objective::Objective::evaluate(&Toy, &r.params, seed);
+        r.y = out.as_ref().ok().map(|e| e.y);
+        r.status = if out.is_ok() {
+            Status::Ok
+        } else {
+            Status::Failed
+        };
+        r.error = out.err().map(|e| e.to_string());
+        records.push(r);
+    }
+    let configs = configurations(&records);
+    let failing = configs.iter().find(|c| c.x == flattering).expect("added");
+    assert_eq!((failing.ys.len(), failing.n_failed), (1, 1));
+    let best = best_by_mean(&records).expect("some success");
+    assert_ne!(best.x, flattering.to_vec());
+    assert_eq!(best.n_failed, 0);
+    // The case is a real one: by its mean alone the failing configuration would win.
+    assert!(failing.mean().expect("one success") < best.mean);
+
+    // The engine ranks its archive by the same rule.
+    let mut archive = spotlang::engine::Archive::default();
+    for r in &records {
+        archive.push(r.x.clone(), r.y);
+    }
+    let engine_best = archive.best_mean().expect("some success");
+    assert_eq!(engine_best.x, best.x);
+    assert_eq!((engine_best.n, engine_best.mean), (best.n, best.mean));
+
+    // The report and summary.json, then the validation's tuned arm.
+    let dir = tempfile::tempdir().expect("tempdir");
+    run_folder::write(dir.path(), &plan, &records);
+    spotlang::report::write_all(dir.path()).expect("report");
+    let summary: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(dir.path().join("summary.json")).expect("summary.json"),
+    )
+    .expect("JSON");
+    let x_tuning: Vec<f64> = summary["best_mean"]["x_tuning"]
+        .as_array()
+        .expect("best_mean.x_tuning")
+        .iter()
+        .map(|v| v.as_f64().expect("a number"))
+        .collect();
+    assert_eq!(x_tuning, best.x);
+    let report = std::fs::read_to_string(dir.path().join("report.txt")).expect("report.txt");
+    let line = format!(
+        "Best configuration by mean: mean = {}, sd = {}, n = {}\n",
+        stats::fmt_g(best.mean),
+        best.sd.map_or("–".to_string(), stats::fmt_g),
+        best.n
+    );
+    assert!(report.contains(&line), "{line:?} not in\n{report}");
+    let session = validate(&plan, dir.path(), &Toy, 1).expect("validation runs");
+    assert_eq!(session.arms.expect("a validation block").tuned.x, best.x);
+}

@@ -104,19 +104,20 @@ pub struct BestMean {
     pub sd: Option<f64>,
 }
 
-/// The configuration with the smallest mean over its successful evaluations. A configuration
-/// that failed on some seed is ranked after every configuration that never failed: a mean over
-/// the seeds that happened to work would flatter it. Ties go to the earlier configuration.
+/// The configuration with the smallest mean over its successful evaluations, ranked by the
+/// engine's one rule ([`crate::engine::by_mean`]: a configuration that failed on some
+/// seed after every one that never failed; ties to the earlier configuration).
 pub fn best_by_mean(records: &[Record]) -> Option<BestMean> {
+    use crate::engine::{MeanRank, by_mean};
+    let rank = |c: &Configuration, mean: f64| MeanRank {
+        failed: c.n_failed > 0,
+        mean,
+        first: c.evals[0],
+    };
     configurations(records)
         .into_iter()
         .filter_map(|c| c.mean().map(|m| (c, m)))
-        .min_by(|(a, ma), (b, mb)| {
-            (a.n_failed > 0)
-                .cmp(&(b.n_failed > 0))
-                .then(ma.total_cmp(mb))
-                .then(a.evals[0].cmp(&b.evals[0]))
-        })
+        .min_by(|(a, ma), (b, mb)| by_mean(rank(a, *ma), rank(b, *mb)))
         .map(|(c, mean)| BestMean {
             sd: c.sd(),
             n: c.ys.len(),

@@ -15,10 +15,33 @@ pub struct Archive {
 #[derive(Debug, Clone, PartialEq)]
 pub struct BestMean {
     pub x: Vec<f64>,
+    /// Successful evaluations the mean is over.
     pub n: usize,
+    /// Failed evaluations of this configuration.
+    pub n_failed: usize,
     pub mean: f64,
     /// Sample standard deviation (n − 1); 0 for a single evaluation.
     pub sd: f64,
+}
+
+/// What ranks a configuration by mean: whether it failed on some seed, its mean over the
+/// successful evaluations, and when it was first evaluated.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct MeanRank {
+    pub failed: bool,
+    pub mean: f64,
+    pub first: usize,
+}
+
+/// The one ranking rule of "the best configuration by mean" (D7), used by the engine's outcome,
+/// `report.txt`, `summary.json` and the validation alike: the smaller mean wins, but a
+/// configuration that failed on some seed ranks after every configuration that never failed
+/// (a mean over the seeds that happened to work would flatter it); ties go to the earlier one.
+pub fn by_mean(a: MeanRank, b: MeanRank) -> std::cmp::Ordering {
+    a.failed
+        .cmp(&b.failed)
+        .then(a.mean.total_cmp(&b.mean))
+        .then(a.first.cmp(&b.first))
 }
 
 /// Exact equality of tuning-scale points (SPOT's `identical`; points are repaired before they
@@ -86,27 +109,29 @@ impl Archive {
     /// The unique points with the mean and count of their successful evaluations, in order of
     /// first appearance; points with no successful evaluation are left out.
     pub fn groups(&self) -> Vec<BestMean> {
-        let mut keys: Vec<(Vec<f64>, Vec<f64>)> = Vec::new();
+        let mut keys: Vec<(Vec<f64>, Vec<f64>, usize)> = Vec::new();
         for (x, y) in self.x.iter().zip(&self.y) {
-            let pos = keys.iter().position(|(k, _)| same(k, x));
+            let pos = keys.iter().position(|(k, _, _)| same(k, x));
             let i = match pos {
                 Some(i) => i,
                 None => {
-                    keys.push((x.clone(), Vec::new()));
+                    keys.push((x.clone(), Vec::new(), 0));
                     keys.len() - 1
                 }
             };
-            if let Some(y) = y {
-                keys[i].1.push(*y);
+            match y {
+                Some(y) => keys[i].1.push(*y),
+                None => keys[i].2 += 1,
             }
         }
         keys.into_iter()
-            .filter(|(_, ys)| !ys.is_empty())
-            .map(|(x, ys)| {
+            .filter(|(_, ys, _)| !ys.is_empty())
+            .map(|(x, ys, n_failed)| {
                 let (mean, sd) = mean_sd(&ys);
                 BestMean {
                     x,
                     n: ys.len(),
+                    n_failed,
                     mean,
                     sd,
                 }
@@ -114,15 +139,20 @@ impl Archive {
             .collect()
     }
 
-    /// The configuration with the smallest mean over its successful replicates (first on ties).
+    /// The best configuration by mean over its successful replicates ([`by_mean`]).
     pub fn best_mean(&self) -> Option<BestMean> {
-        let mut best: Option<BestMean> = None;
-        for g in self.groups() {
-            if best.as_ref().is_none_or(|b| g.mean < b.mean) {
-                best = Some(g);
-            }
-        }
-        best
+        self.groups()
+            .into_iter()
+            .enumerate()
+            .min_by(|(i, a), (j, b)| {
+                let rank = |first: usize, g: &BestMean| MeanRank {
+                    failed: g.n_failed > 0,
+                    mean: g.mean,
+                    first,
+                };
+                by_mean(rank(*i, a), rank(*j, b))
+            })
+            .map(|(_, g)| g)
     }
 }
 
@@ -180,7 +210,7 @@ mod tests {
         assert_eq!(a.best_single(), Some((0, 3.0)));
         let b = a.best_mean().unwrap();
         assert_eq!(b.x, vec![2.0, 2.0]);
-        assert_eq!((b.n, b.mean, b.sd), (1, 3.5, 0.0));
+        assert_eq!((b.n, b.n_failed, b.mean, b.sd), (1, 0, 3.5, 0.0));
         assert_eq!(a.count(&[1.0, 2.0]), 2);
         let g = a.groups();
         assert_eq!(g.len(), 2);

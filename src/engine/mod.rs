@@ -28,7 +28,7 @@ mod infill;
 pub mod progress;
 pub mod run_dir;
 
-pub use archive::{Archive, BestMean};
+pub use archive::{Archive, BestMean, MeanRank, by_mean};
 pub use box_plan::{box_plan, refresh_budget};
 pub use infill::{ESCAPE_CORRELATION, Escaped, Zone};
 pub use run_dir::{Prepared, RunDirError, RunStatus, SetAside, State, Termination};
