@@ -11,7 +11,7 @@
 //!
 //! Dependencies point down a stack of layers that `ARCHITECTURE.md` lists and
 //! `tests/architecture.rs` checks on every `crate::` path: leaves ([`span`], [`numfmt`],
-//! [`fsio`], [`value`], [`transform`], [`expr`]), then [`diagnostic`], [`syntax`],
+//! [`moments`], [`fsio`], [`value`], [`transform`], [`expr`]), then [`diagnostic`], [`syntax`],
 //! [`executor`], [`plan`], [`objective`], [`check`], [`frontend`] (the driver: read → parse →
 //! check → compile), [`exec`], [`design`], [`optim`], [`surrogate`], [`journal`], [`engine`],
 //! [`analysis`], [`report`] and [`cli`] on top.
@@ -33,6 +33,7 @@ pub mod expr;
 pub mod frontend;
 pub mod fsio;
 pub mod journal;
+pub mod moments;
 pub mod numfmt;
 pub mod objective;
 pub mod optim;

@@ -8,7 +8,15 @@ use std::path::Path;
 /// The top-level modules of `src/lib.rs`, lowest layer first. A module may use only modules of
 /// lower layers; the modules of one layer are independent of each other.
 const LAYERS: &[&[&str]] = &[
-    &["span", "numfmt", "fsio", "value", "transform", "expr"],
+    &[
+        "span",
+        "numfmt",
+        "moments",
+        "fsio",
+        "value",
+        "transform",
+        "expr",
+    ],
     &["diagnostic"],
     &["syntax"],
     &["executor"],

@@ -25,7 +25,7 @@ pub struct Configuration {
 
 impl Configuration {
     pub fn mean(&self) -> Option<f64> {
-        (!self.ys.is_empty()).then(|| self.ys.iter().sum::<f64>() / self.ys.len() as f64)
+        (!self.ys.is_empty()).then(|| crate::moments::mean(&self.ys))
     }
 
     /// Sample standard deviation; `None` below two successful evaluations.

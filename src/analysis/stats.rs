@@ -12,6 +12,7 @@
 //! Distributions come from `statrs`; the noncentral t (power in the t setting), which `statrs`
 //! lacks, is summed here from the regularized incomplete beta function.
 
+use crate::moments::mean;
 use serde::{Serialize, Serializer};
 use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
 use statrs::function::beta::checked_beta_reg;
@@ -139,21 +140,16 @@ fn integral_as_int<S: Serializer>(v: &f64, s: S) -> Result<S::Ok, S::Error> {
     }
 }
 
-fn mean(v: &[f64]) -> f64 {
-    v.iter().sum::<f64>() / v.len() as f64
-}
-
 /// Sample standard deviation (denominator n − 1), as R's `sd` and numpy's `ddof=1`.
 ///
 /// A spread at rounding level (≤ 1e-12 of the largest |value|, e.g. identical values whose
 /// mean is not exactly representable) is reported as exactly 0, so a noise-free objective's
 /// replicates do not turn into an effect size of 1e15.
 pub fn sd(v: &[f64]) -> f64 {
-    if v.len() < 2 {
-        return f64::NAN;
+    let s = crate::moments::sd(v);
+    if s.is_nan() {
+        return s;
     }
-    let m = mean(v);
-    let s = (v.iter().map(|x| (x - m) * (x - m)).sum::<f64>() / (v.len() - 1) as f64).sqrt();
     let scale = v.iter().fold(0.0f64, |a, x| a.max(x.abs()));
     if s <= 1e-12 * scale { 0.0 } else { s }
 }

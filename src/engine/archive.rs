@@ -1,6 +1,7 @@
 //! Everything evaluated so far, in the tuning scale: the data the surrogate is fitted on, the
 //! source of per-evaluation seeds and of the duplicate test, and the best configurations.
 
+use crate::moments::mean_sd;
 use crate::plan::{Imputation, ImputeMethod};
 
 /// The evaluated rows in evaluation order (replicates included, as SPOT's `x`/`y`).
@@ -154,17 +155,6 @@ impl Archive {
             })
             .map(|(_, g)| g)
     }
-}
-
-/// Mean and sample standard deviation (R's `sd`, n − 1); the sd of one value is 0 (R: NA).
-pub fn mean_sd(v: &[f64]) -> (f64, f64) {
-    let n = v.len() as f64;
-    let mean = v.iter().sum::<f64>() / n;
-    if v.len() < 2 {
-        return (mean, 0.0);
-    }
-    let ss: f64 = v.iter().map(|y| (y - mean).powi(2)).sum();
-    (mean, (ss / (n - 1.0)).sqrt())
 }
 
 #[cfg(test)]

@@ -249,9 +249,7 @@ mod tests {
         let ys: Vec<f64> = (0..4000)
             .map(|s| f.evaluate(&p, s).unwrap().y - 5.0)
             .collect();
-        let mean = ys.iter().sum::<f64>() / ys.len() as f64;
-        let sd =
-            (ys.iter().map(|v| (v - mean).powi(2)).sum::<f64>() / (ys.len() - 1) as f64).sqrt();
+        let (mean, sd) = crate::moments::mean_sd(&ys);
         assert!(mean.abs() < 0.05, "{mean}");
         assert!((sd - 0.5).abs() < 0.03, "{sd}");
         p.insert("noise_sd".into(), Value::Num(0.0));

@@ -113,7 +113,7 @@ impl ArmStats {
         ArmStats {
             n: ok.len(),
             failed: Samples::failed(arm, done),
-            mean: (!ok.is_empty()).then(|| ok.iter().sum::<f64>() / ok.len() as f64),
+            mean: (!ok.is_empty()).then(|| crate::moments::mean(&ok)),
             sd: (ok.len() >= 2).then(|| stats::sd(&ok)),
         }
     }
