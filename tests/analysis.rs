@@ -1,6 +1,7 @@
 //! Validation (best vs. default) and the comparison statistics against scipy.
 
 use crate::run_folder::{self, Toy};
+use crate::support::close;
 use spotlang::analysis::best::{best_by_mean, best_single, configurations};
 use spotlang::analysis::stats::{self, Dist, Options};
 use spotlang::analysis::validate;
@@ -10,11 +11,6 @@ use spotlang::value::Value;
 fn fixture() -> serde_json::Value {
     let text = include_str!("fixtures/stats/stats.json");
     serde_json::from_str(text).expect("the fixture is valid JSON")
-}
-
-fn close(got: f64, want: f64, rel: f64, what: &str) {
-    let tol = rel * want.abs().max(1e-12);
-    assert!((got - want).abs() <= tol, "{what}: got {got}, want {want}");
 }
 
 #[test]

@@ -1,31 +1,9 @@
 //! The front-end commands through the real binary: exit codes (0 clean or warnings, 1 errors,
 //! 2 usage/IO) and what they print.
 
+use crate::support::spotlang;
 use std::path::Path;
-use std::process::{Command, Output};
-
-/// The binary, started from a folder other than the repository root: arguments naming a
-/// repository file are passed as absolute paths.
-fn spotlang(args: &[&str]) -> Output {
-    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
-    let elsewhere = std::env::temp_dir();
-    let args: Vec<std::ffi::OsString> = args
-        .iter()
-        .map(|a| {
-            let p = root.join(a);
-            if !a.starts_with('-') && p.exists() {
-                p.into_os_string()
-            } else {
-                a.into()
-            }
-        })
-        .collect();
-    Command::new(env!("CARGO_BIN_EXE_spotlang"))
-        .args(&args)
-        .current_dir(elsewhere)
-        .output()
-        .expect("the binary runs")
-}
+use std::process::Output;
 
 fn code(o: &Output) -> i32 {
     o.status.code().expect("exited normally")

@@ -2,6 +2,7 @@
 //! formulas (`tests/fixtures/kriging/make_fixtures.py` → `kriging.json`), robustness of the
 //! fit, DE on standard test functions, and the maximin LHD.
 
+use crate::support::close;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde_json::Value as Json;
@@ -40,15 +41,6 @@ fn types(v: &Json) -> Vec<VarType> {
             _ => VarType::Numeric,
         })
         .collect()
-}
-
-fn close(a: f64, b: f64, rel: f64, what: &str) {
-    let tol = rel * b.abs().max(1e-300);
-    assert!(
-        (a - b).abs() <= tol,
-        "{what}: {a} vs reference {b} (|Δ| {:e})",
-        (a - b).abs()
-    );
 }
 
 fn config(c: &Json, reinterpolate: bool) -> KrigingConfig {

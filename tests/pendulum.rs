@@ -1,6 +1,7 @@
 //! The `ddpg_pendulum` objective: environment against Gymnasium, determinism, a learning smoke
 //! test, parameter checks, and (ignored, slow) the 10-seed learning check.
 
+use crate::support::spotlang;
 use spotlang::Pendulum;
 use spotlang::objective::pendulum::agent::{Config, Ddpg, objective};
 use spotlang::objective::pendulum::{DdpgPendulum, config};
@@ -192,13 +193,6 @@ fn defaults_learn_as_the_references_do() {
     let t = (mean - m_ref) / (sd * sd / n + sd_ref * sd_ref / 10.0).sqrt();
     assert!(t.abs() < 2.9, "mean {mean:.2} sd {sd:.2}: t = {t:.2}");
     assert!(sd > 5.0 && sd < 100.0, "seed spread {sd:.2}");
-}
-
-fn spotlang(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_spotlang"))
-        .args(args)
-        .output()
-        .expect("the spotlang binary runs")
 }
 
 #[test]

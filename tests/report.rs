@@ -1,6 +1,7 @@
 //! The report of a hand-built run folder: every file, every table, every plot.
 
 use crate::run_folder::{self, Toy};
+use crate::support::spotlang;
 use spotlang::analysis::validate;
 use spotlang::report::write_all;
 use std::path::Path;
@@ -324,13 +325,6 @@ replicates = 5
 fixvars = { noise_sd = 3 }
 severity = { alpha = 0.05, beta = 0.2, delta = 5 }
 "#;
-
-fn spotlang(args: &[&str]) -> std::process::Output {
-    std::process::Command::new(env!("CARGO_BIN_EXE_spotlang"))
-        .args(args)
-        .output()
-        .expect("spotlang starts")
-}
 
 /// Every file `report::write_all` derives from a run folder's plan and journal.
 const DERIVED: [&str; 8] = [

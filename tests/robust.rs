@@ -22,16 +22,7 @@ fn workers() -> PathBuf {
 }
 
 use crate::support::python;
-
-/// The binary, run from `cwd` (never the repository root).
-fn spotlang(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_spotlang"))
-        .args(args)
-        .current_dir(cwd)
-        .stdin(Stdio::null())
-        .output()
-        .expect("the binary runs")
-}
+use crate::support::spotlang_in;
 
 fn stderr(o: &Output) -> String {
     String::from_utf8_lossy(&o.stderr).into_owned()
@@ -123,7 +114,7 @@ fn a_folder_spotlang_did_not_create_is_refused_and_left_untouched() {
     std::fs::write(project.join("spec.toml"), "my own spec\n").unwrap();
     let before: Vec<_> = std::fs::read_dir(&project).unwrap().collect();
 
-    let out = spotlang(t.path(), &["run", "spec.toml", "--out", "project", "-q"]);
+    let out = spotlang_in(t.path(), &["run", "spec.toml", "--out", "project", "-q"]);
     assert_ne!(out.status.code(), Some(0));
     assert!(
         stderr(&out).contains("not a spotlang run folder"),
@@ -132,7 +123,7 @@ fn a_folder_spotlang_did_not_create_is_refused_and_left_untouched() {
     );
     // `--out .` in a project folder is the same case.
     std::fs::copy(t.path().join("spec.toml"), project.join("exp.toml")).unwrap();
-    let out = spotlang(&project, &["run", "exp.toml", "--out", ".", "-q"]);
+    let out = spotlang_in(&project, &["run", "exp.toml", "--out", ".", "-q"]);
     assert_ne!(out.status.code(), Some(0));
     assert!(
         stderr(&out).contains("not a spotlang run folder"),
@@ -155,10 +146,10 @@ fn a_folder_spotlang_did_not_create_is_refused_and_left_untouched() {
     // An empty folder is fine, and so is rerunning into the run folder it became.
     let empty = t.path().join("empty");
     std::fs::create_dir(&empty).unwrap();
-    let out = spotlang(t.path(), &["run", "spec.toml", "--out", "empty", "-q"]);
+    let out = spotlang_in(t.path(), &["run", "spec.toml", "--out", "empty", "-q"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     assert_eq!(journal_lines(&empty).len(), 12);
-    let out = spotlang(t.path(), &["run", "spec.toml", "--out", "empty", "-q"]);
+    let out = spotlang_in(t.path(), &["run", "spec.toml", "--out", "empty", "-q"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     assert_eq!(journal_lines(&empty).len(), 12);
 }
@@ -168,7 +159,7 @@ fn a_folder_spotlang_did_not_create_is_refused_and_left_untouched() {
 fn links_planted_in_a_run_folder_are_not_written_through() {
     let t = tempfile::tempdir().unwrap();
     std::fs::write(t.path().join("spec.toml"), BRANIN).unwrap();
-    let out = spotlang(t.path(), &["run", "spec.toml", "--out", "run", "-q"]);
+    let out = spotlang_in(t.path(), &["run", "spec.toml", "--out", "run", "-q"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let run = t.path().join("run");
     let outside = t.path().join("precious.txt");
@@ -178,7 +169,7 @@ fn links_planted_in_a_run_folder_are_not_written_through() {
         let _ = std::fs::remove_file(&p);
         std::os::unix::fs::symlink(&outside, &p).unwrap();
     }
-    let out = spotlang(t.path(), &["report", "run"]);
+    let out = spotlang_in(t.path(), &["report", "run"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     assert_eq!(std::fs::read_to_string(&outside).unwrap(), "precious\n");
     for name in ["results.csv", "report.html", "summary.json"] {
@@ -188,7 +179,7 @@ fn links_planted_in_a_run_folder_are_not_written_through() {
     // A journal that is a link is refused, not appended through.
     std::fs::remove_file(run.join("journal.jsonl")).unwrap();
     std::os::unix::fs::symlink(&outside, run.join("journal.jsonl")).unwrap();
-    let out = spotlang(t.path(), &["run", "spec.toml", "--out", "run", "-q"]);
+    let out = spotlang_in(t.path(), &["run", "spec.toml", "--out", "run", "-q"]);
     assert_ne!(out.status.code(), Some(0));
     assert_eq!(std::fs::read_to_string(&outside).unwrap(), "precious\n");
 }
@@ -213,7 +204,7 @@ fn a_second_run_into_a_busy_folder_is_refused() {
         );
         std::thread::sleep(Duration::from_millis(20));
     }
-    let second = spotlang(t.path(), &["run", "./spec.toml", "--out", "run", "-q"]);
+    let second = spotlang_in(t.path(), &["run", "./spec.toml", "--out", "run", "-q"]);
     assert_ne!(second.status.code(), Some(0));
     assert!(
         stderr(&second).contains("another spotlang process"),
@@ -244,12 +235,12 @@ fn a_second_run_into_a_busy_folder_is_refused() {
 fn a_complete_last_record_without_its_newline_survives_a_resume() {
     let t = tempfile::tempdir().unwrap();
     std::fs::write(t.path().join("spec.toml"), BRANIN).unwrap();
-    let out = spotlang(t.path(), &["run", "spec.toml", "--out", "run", "-q"]);
+    let out = spotlang_in(t.path(), &["run", "spec.toml", "--out", "run", "-q"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     let path = t.path().join("run/journal.jsonl");
     let text = std::fs::read_to_string(&path).unwrap();
     std::fs::write(&path, text.trim_end_matches('\n')).unwrap();
-    let out = spotlang(t.path(), &["run", "spec.toml", "--out", "run", "-q"]);
+    let out = spotlang_in(t.path(), &["run", "spec.toml", "--out", "run", "-q"]);
     assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
     assert_eq!(std::fs::read_to_string(&path).unwrap(), text);
     let csv = std::fs::read_to_string(t.path().join("run/results.csv")).unwrap();
@@ -339,7 +330,7 @@ fn alive(pid: &str) -> bool {
 /// when spotlang is killed, whatever the signal.
 #[cfg(target_os = "linux")]
 #[test]
-fn a_deaf_worker_dies_with_spotlang() {
+fn a_deaf_worker_dies_with_spotlang_in() {
     for signal in [libc::SIGKILL, libc::SIGTERM, libc::SIGINT] {
         let t = tempfile::tempdir().unwrap();
         let pid_file = t.path().join("pid");
@@ -622,7 +613,7 @@ fn command_line_seeds_obey_the_spec_range() {
     let t = tempfile::tempdir().unwrap();
     std::fs::write(t.path().join("spec.toml"), BRANIN).unwrap();
     for flag in ["--seed", "--seed-fun"] {
-        let out = spotlang(
+        let out = spotlang_in(
             t.path(),
             &[
                 "run",
@@ -649,7 +640,7 @@ fn a_batch_beyond_the_budget_gives_the_capped_result() {
             &format!("fun_evals = 12\nbatch = {batch}"),
         );
         std::fs::write(t.path().join("spec.toml"), src).unwrap();
-        let out = spotlang(t.path(), &["run", "spec.toml", "--out", "run", "-q"]);
+        let out = spotlang_in(t.path(), &["run", "spec.toml", "--out", "run", "-q"]);
         assert_eq!(out.status.code(), Some(0), "{}", stderr(&out));
         let recs = spotlang::journal::read(&t.path().join("run/journal.jsonl")).unwrap();
         recs.into_iter().map(|r| (r.x, r.y)).collect::<Vec<_>>()

@@ -4,20 +4,11 @@
 //! `eval` refusing unknown parameters, and the Keras example.
 
 use spotlang::journal::{self, Phase, Status};
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::process::{Command, Output};
 
 fn repo() -> PathBuf {
     PathBuf::from(env!("CARGO_MANIFEST_DIR"))
-}
-
-/// The binary, started in `cwd`.
-fn spotlang_in(cwd: &Path, args: &[&str]) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_spotlang"))
-        .args(args)
-        .current_dir(cwd)
-        .output()
-        .expect("the binary runs")
 }
 
 fn code(o: &Output) -> i32 {
@@ -29,6 +20,7 @@ fn stderr(o: &Output) -> String {
 }
 
 use crate::support::python;
+use crate::support::spotlang_in;
 
 /// A folder with the Python example's objective and helper, and a small spec `quad.toml`
 /// naming `command` (with `{python}` replaced) and, optionally, a validation block.
