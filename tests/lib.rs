@@ -3,6 +3,7 @@
 mod analysis;
 mod architecture;
 mod cli_front;
+mod cli_snapshots;
 mod command;
 mod diagnostics;
 mod engine;
