@@ -6,6 +6,7 @@ use crate::support::close;
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
 use serde_json::Value as Json;
+use spotlang::objective::functions::{self, rosenbrock};
 use spotlang::optim::{self, DeConfig};
 use spotlang::plan::{Target, VarType};
 use spotlang::surrogate::{Kriging, KrigingConfig, ei};
@@ -198,10 +199,7 @@ fn likelihood_and_predictions_match_the_numpy_transcription() {
 }
 
 fn branin(x: &[f64]) -> f64 {
-    let pi = std::f64::consts::PI;
-    (x[1] - 5.1 / (4.0 * pi * pi) * x[0] * x[0] + 5.0 / pi * x[0] - 6.0).powi(2)
-        + 10.0 * (1.0 - 1.0 / (8.0 * pi)) * x[0].cos()
-        + 10.0
+    functions::branin(x[0], x[1])
 }
 
 fn branin_data(n: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
@@ -385,12 +383,6 @@ fn predict_rounds_integer_and_factor_inputs_half_to_even() {
     assert_eq!(m.predict(&[2.5, 1.0, 0.3]), m.predict(&[2.0, 1.0, 0.3]));
     assert_eq!(m.predict(&[3.5, 1.5, 0.3]), m.predict(&[4.0, 2.0, 0.3]));
     assert_ne!(m.predict(&[2.0, 1.0, 0.3]), m.predict(&[3.0, 1.0, 0.3]));
-}
-
-fn rosenbrock(x: &[f64]) -> f64 {
-    x.windows(2)
-        .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (1.0 - w[0]).powi(2))
-        .sum()
 }
 
 fn rastrigin(x: &[f64]) -> f64 {

@@ -147,15 +147,10 @@ fn three_others<R: Rng + ?Sized>(rng: &mut R, np: usize, i: usize) -> (usize, us
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::objective::functions::rosenbrock;
     use crate::optim::de;
     use rand::SeedableRng;
     use rand_chacha::ChaCha8Rng;
-
-    fn rosenbrock(x: &[f64]) -> f64 {
-        x.windows(2)
-            .map(|w| 100.0 * (w[1] - w[0] * w[0]).powi(2) + (1.0 - w[0]).powi(2))
-            .sum()
-    }
 
     fn rastrigin(x: &[f64]) -> f64 {
         10.0 * x.len() as f64
