@@ -119,19 +119,15 @@ fn command(
     };
     let mode = match t.get("mode") {
         None => Some(CommandMode::Worker),
-        Some(node) => match cx.string("mode", node)? {
-            "worker" => Some(CommandMode::Worker),
-            "per-eval" | "per_eval" => Some(CommandMode::PerEval),
-            other => {
-                cx.push(d::unknown_choice(
-                    "mode",
-                    node.span,
-                    other,
-                    &["worker", "per-eval"],
-                ));
-                None
+        Some(node) => {
+            let s = cx.string("mode", node)?;
+            let mode = CommandMode::parse(s);
+            if mode.is_none() {
+                let names = CommandMode::canonical_names();
+                cx.push(d::unknown_choice("mode", node.span, s, &names));
             }
-        },
+            mode
+        }
     };
     let timeout = match t.get("timeout") {
         None => Some(None),
@@ -318,19 +314,19 @@ pub(super) fn control(
     })
 }
 
-fn kind_of<T: Copy>(
+fn kind_of<T: Copy + PartialEq>(
     cx: &mut Cx,
     node: Option<&Node>,
     default: T,
-    known: &[(&str, T)],
+    known: &[(T, &[&str])],
     unknown: fn(&str, Span, &[&str]) -> d::Diag,
 ) -> Option<T> {
     opt(node, default, |n| {
         let s = cx.string("type", n)?;
-        match known.iter().find(|(k, _)| *k == s) {
-            Some((_, v)) => Some(*v),
+        match known.iter().find(|(_, ns)| ns.contains(&s)) {
+            Some((v, _)) => Some(*v),
             None => {
-                let names: Vec<&str> = known.iter().map(|(k, _)| *k).collect();
+                let names: Vec<&str> = known.iter().map(|(_, ns)| ns[0]).collect();
                 cx.push(unknown(s, n.span, &names));
                 None
             }
@@ -347,7 +343,7 @@ fn design(cx: &mut Cx, t: &Table, dim: usize, dims: &[Option<Dimension>]) -> Opt
         cx,
         s.get("type"),
         DesignKind::Lhd,
-        &[("lhd", DesignKind::Lhd), ("uniform", DesignKind::Uniform)],
+        DesignKind::NAMES,
         d::unknown_design,
     );
     let size = opt(s.get("size"), 10, |n| cx.count("size", n, dim));
@@ -390,25 +386,21 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
         cx,
         s.get("type"),
         ModelKind::Kriging,
-        &[("kriging", ModelKind::Kriging), ("gp", ModelKind::Gp)],
+        ModelKind::NAMES,
         d::unknown_model,
     );
     let target = opt(s.get("target"), Target::Y, |n| {
         let v = cx.string("target", n)?;
-        match v {
-            "y" => Some(Target::Y),
-            "s" => Some(Target::S),
-            "ei" => Some(Target::Ei),
-            other => {
-                cx.push(d::unknown_choice(
-                    "target",
-                    n.span,
-                    other,
-                    &["y", "s", "ei"],
-                ));
-                None
-            }
+        let target = Target::parse(v);
+        if target.is_none() {
+            cx.push(d::unknown_choice(
+                "target",
+                n.span,
+                v,
+                &Target::canonical_names(),
+            ));
         }
+        target
     });
     let use_lambda = opt(s.get("use_lambda"), true, |n| cx.boolean("use_lambda", n));
     let reinterpolate = opt(s.get("reinterpolate"), true, |n| {
@@ -495,7 +487,7 @@ fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
         cx,
         s.get("type"),
         OptimizerKind::Lhd,
-        &[("lhd", OptimizerKind::Lhd), ("de", OptimizerKind::De)],
+        OptimizerKind::NAMES,
         d::unknown_optimizer,
     )?;
     let default_evals = match kind {
@@ -571,14 +563,13 @@ fn imputation(cx: &mut Cx, t: &Table, dim: usize) -> Option<Imputation> {
     };
     cx.keys(st, keys::IMPUTATION, "the imputation");
     let method = opt(st.get("method"), ImputeMethod::Max, |n| {
-        match cx.string("method", n)? {
-            "max" => Some(ImputeMethod::Max),
-            "mean" => Some(ImputeMethod::Mean),
-            other => {
-                cx.push(d::unknown_choice("method", n.span, other, &["max", "mean"]));
-                None
-            }
+        let v = cx.string("method", n)?;
+        let method = ImputeMethod::parse(v);
+        if method.is_none() {
+            let names = ImputeMethod::canonical_names();
+            cx.push(d::unknown_choice("method", n.span, v, &names));
         }
+        method
     });
     let penalty = opt(st.get("penalty"), 3.0, |n| {
         match cx.number("penalty", n, dim)? {

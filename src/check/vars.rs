@@ -68,15 +68,14 @@ fn one_tuned(
             ));
             None
         }
-        Some(node) => match cx.string("type", node)? {
-            "integer" => Some(VarType::Integer),
-            "numeric" => Some(VarType::Numeric),
-            "factor" => Some(VarType::Factor),
-            other => {
-                cx.push(d::unknown_var_type(other, node.span));
-                None
+        Some(node) => {
+            let s = cx.string("type", node)?;
+            let t = VarType::parse(s);
+            if t.is_none() {
+                cx.push(d::unknown_var_type(s, node.span));
             }
-        },
+            t
+        }
     }?;
     let type_span = t.entry("type").map_or(name_span, |e| e.value.span);
     let param = schema.and_then(|s| objective::param(s, name));
@@ -213,11 +212,7 @@ fn one_tuned(
 }
 
 fn type_word(t: VarType) -> &'static str {
-    match t {
-        VarType::Integer => "integer",
-        VarType::Numeric => "numeric",
-        VarType::Factor => "factor",
-    }
+    t.name()
 }
 
 /// Converts a natural-scale default into the tuning scale and checks it against the bounds

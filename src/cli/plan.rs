@@ -71,10 +71,7 @@ pub fn to_text(p: &Plan) -> String {
             out,
             "  command: {}  (mode {}, timeout {})",
             c.argv.join(" "),
-            match c.mode {
-                crate::plan::CommandMode::Worker => "worker",
-                crate::plan::CommandMode::PerEval => "per-eval",
-            },
+            c.mode.name(),
             c.timeout
                 .map_or("none".to_string(), |t| format!("{} s", fmt_num(t)))
         );

@@ -152,10 +152,7 @@ impl Deviation {
             Deviation::SurrogateBox => "SPOT searches integer and factor dimensions over [lower, upper], giving edge levels half the mass; spotlang widens those bounds by 0.5 on each side, then rounds and clamps the candidate.".into(),
             Deviation::Failures => format!(
                 "SPOT stops on a failed evaluation unless imputation is configured; spotlang journals it as failed and imputes {}(y_ok) + {} sd(y_ok) for the model, recomputed every iteration.",
-                match c.imputation.method {
-                    super::ImputeMethod::Max => "max",
-                    super::ImputeMethod::Mean => "mean",
-                },
+                c.imputation.method.name(),
                 fmt_num(c.imputation.penalty)
             ),
             Deviation::TimeLimit => format!(

@@ -9,6 +9,7 @@
 //! the natural-scale parameters an objective receives.
 
 pub mod deviation;
+mod names;
 
 use crate::expr::Expr;
 use crate::transform::Transform;
@@ -161,13 +162,6 @@ pub enum Profile {
 impl Profile {
     pub fn spot() -> Self {
         Profile::Spot
-    }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Profile::Spot => "spot",
-            Profile::Default => "default",
-        }
     }
 }
 

@@ -2,16 +2,8 @@
 //! `report.txt` and `summary.json` repeat.
 
 use crate::numfmt::fmt_num;
-use crate::plan::{Plan, Target, VarType};
+use crate::plan::{Plan, VarType};
 use std::fmt::Write;
-
-fn type_name(t: VarType) -> &'static str {
-    match t {
-        VarType::Integer => "integer",
-        VarType::Numeric => "numeric",
-        VarType::Factor => "factor",
-    }
-}
 
 /// Numbers in tables: at most six significant digits.
 fn short(x: f64) -> String {
@@ -63,7 +55,7 @@ pub fn search_space_rows(p: &Plan) -> Vec<Vec<String>> {
         rows.push(vec![
             (d.index + 1).to_string(),
             d.name.clone(),
-            type_name(d.var_type).into(),
+            d.var_type.name().into(),
             dn,
             dt,
             d.transform.name().into(),
@@ -154,21 +146,17 @@ pub fn controls(p: &Plan) -> String {
     let _ = writeln!(
         out,
         "  design {}: size {}, replicates {}, retries {}, include_defaults {}",
-        format!("{:?}", c.design.kind).to_lowercase(),
+        c.design.kind.name(),
         c.design.size,
         c.design.replicates,
         c.design.retries,
         c.design.include_defaults
     );
-    let target = match c.model.target {
-        Target::Y => "y",
-        Target::S => "s",
-        Target::Ei => "ei",
-    };
+    let target = c.model.target.name();
     let _ = writeln!(
         out,
         "  model {}: target {target}, use_lambda {}, reinterpolate {}, log10 theta [{}, {}], log10 lambda [{}, {}], {} evaluations per hyperparameter{}",
-        format!("{:?}", c.model.kind).to_lowercase(),
+        c.model.kind.name(),
         c.model.use_lambda,
         c.model.reinterpolate,
         fmt_num(c.model.log10_theta.0),
@@ -195,7 +183,7 @@ pub fn controls(p: &Plan) -> String {
     let _ = writeln!(
         out,
         "  optimizer {}: fun_evals {}, population {}, F {}, CR {}, restarts {}{}",
-        format!("{:?}", c.optimizer.kind).to_lowercase(),
+        c.optimizer.kind.name(),
         c.optimizer.fun_evals,
         c.optimizer.population,
         fmt_num(c.optimizer.f),
@@ -210,7 +198,7 @@ pub fn controls(p: &Plan) -> String {
     let _ = writeln!(
         out,
         "  imputation {}, penalty {}",
-        format!("{:?}", c.imputation.method).to_lowercase(),
+        c.imputation.method.name(),
         fmt_num(c.imputation.penalty)
     );
     out

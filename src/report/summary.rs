@@ -138,12 +138,7 @@ pub fn tuned_params(plan: &Plan, x: &[f64]) -> Params {
 }
 
 fn type_name(plan: &Plan, i: usize) -> String {
-    match plan.dimensions[i].var_type {
-        crate::plan::VarType::Numeric => "numeric",
-        crate::plan::VarType::Integer => "integer",
-        crate::plan::VarType::Factor => "factor",
-    }
-    .to_string()
+    plan.dimensions[i].var_type.name().to_string()
 }
 
 /// Everything `summary.json` holds, from the plan and the journal's records.

@@ -115,13 +115,7 @@ impl Process {
             .env("PYTHONUNBUFFERED", "1")
             .env("SPOTLANG_WORKER", slot.to_string())
             .env("SPOTLANG_PID", std::process::id().to_string())
-            .env(
-                "SPOTLANG_MODE",
-                match launch.mode {
-                    CommandMode::Worker => "worker",
-                    CommandMode::PerEval => "per-eval",
-                },
-            )
+            .env("SPOTLANG_MODE", launch.mode.name())
             .envs(launch.env.iter().map(|(k, v)| (k, v)))
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
