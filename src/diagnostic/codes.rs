@@ -1,5 +1,66 @@
-// The code table: variant => code string, level, explanation (`spotlang explain CODE`).
-// Included by `diagnostic/mod.rs`; one entry per code, never reused.
+//! The code list: variant => code string, level, explanation (`spotlang explain CODE`); one
+//! entry per code, never reused.
+
+use std::fmt;
+
+/// Whether a diagnostic stops compilation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Level {
+    Error,
+    Warning,
+}
+
+macro_rules! codes {
+    ($( $variant:ident => $code:literal, $level:ident, $explain:literal; )*) => {
+        /// Every diagnostic code spotlang emits.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Code { $( $variant, )* }
+
+        impl Code {
+            pub const ALL: &'static [Code] = &[ $( Code::$variant, )* ];
+
+            /// The stable code string, e.g. `spotlang::bounds::inverted`.
+            pub fn as_str(self) -> &'static str {
+                match self { $( Code::$variant => $code, )* }
+            }
+
+            pub fn level(self) -> Level {
+                match self { $( Code::$variant => Level::$level, )* }
+            }
+
+            /// The long explanation: what is wrong, a wrong example, a fixed example.
+            pub fn explain(self) -> &'static str {
+                match self { $( Code::$variant => $explain, )* }
+            }
+        }
+    };
+}
+
+impl Code {
+    /// Looks a code up by its full string or by the part after `spotlang::`.
+    pub fn parse(s: &str) -> Option<Code> {
+        let s = s.trim();
+        let full = if s.starts_with("spotlang::") {
+            s.to_string()
+        } else {
+            format!("spotlang::{s}")
+        };
+        Code::ALL.iter().copied().find(|c| c.as_str() == full)
+    }
+
+    /// The file-name form of the code used by `tests/bad-specs/` (`bounds-inverted`).
+    pub fn file_stem(self) -> String {
+        self.as_str()
+            .trim_start_matches("spotlang::")
+            .replace("::", "-")
+    }
+}
+
+impl fmt::Display for Code {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.as_str())
+    }
+}
 
 codes! {
     SyntaxToml => "spotlang::syntax::toml", Error,
