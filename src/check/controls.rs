@@ -339,17 +339,22 @@ fn design(cx: &mut Cx, t: &Table, dim: usize, dims: &[Option<Dimension>]) -> Opt
     if let Sub::Table(st) = s {
         cx.keys(st, keys::DESIGN, "the design");
     }
+    let def = DesignControl::default();
     let kind = kind_of(
         cx,
         s.get("type"),
-        DesignKind::Lhd,
+        def.kind,
         DesignKind::NAMES,
         d::unknown_design,
     );
-    let size = opt(s.get("size"), 10, |n| cx.count("size", n, dim));
-    let replicates = opt(s.get("replicates"), 1, |n| cx.count("replicates", n, dim));
-    let retries = opt(s.get("retries"), 10, |n| cx.count("retries", n, dim));
-    let include_defaults = opt(s.get("include_defaults"), false, |n| {
+    let size = opt(s.get("size"), def.size, |n| cx.count("size", n, dim));
+    let replicates = opt(s.get("replicates"), def.replicates, |n| {
+        cx.count("replicates", n, dim)
+    });
+    let retries = opt(s.get("retries"), def.retries, |n| {
+        cx.count("retries", n, dim)
+    });
+    let include_defaults = opt(s.get("include_defaults"), def.include_defaults, |n| {
         cx.boolean("include_defaults", n)
     });
     if include_defaults == Some(true) {
@@ -382,14 +387,15 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
     if let Sub::Table(st) = s {
         cx.keys(st, keys::MODEL, "the model");
     }
+    let def = ModelControl::default();
     let kind = kind_of(
         cx,
         s.get("type"),
-        ModelKind::Kriging,
+        def.kind,
         ModelKind::NAMES,
         d::unknown_model,
     );
-    let target = opt(s.get("target"), Target::Y, |n| {
+    let target = opt(s.get("target"), def.target, |n| {
         let v = cx.string("target", n)?;
         let target = Target::parse(v);
         if target.is_none() {
@@ -402,8 +408,10 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
         }
         target
     });
-    let use_lambda = opt(s.get("use_lambda"), true, |n| cx.boolean("use_lambda", n));
-    let reinterpolate = opt(s.get("reinterpolate"), true, |n| {
+    let use_lambda = opt(s.get("use_lambda"), def.use_lambda, |n| {
+        cx.boolean("use_lambda", n)
+    });
+    let reinterpolate = opt(s.get("reinterpolate"), def.reinterpolate, |n| {
         cx.boolean("reinterpolate", n)
     });
     let positive = |cx: &mut Cx, key: &str, default: f64| {
@@ -417,19 +425,21 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
     };
     let theta_lower = positive(cx, "theta_lower", 1e-4);
     let theta_upper = positive(cx, "theta_upper", 100.0);
-    let lambda_lower = opt(s.get("lambda_lower"), -6.0, |n| {
+    let lambda_lower = opt(s.get("lambda_lower"), def.log10_lambda.0, |n| {
         cx.number("lambda_lower", n, dim)
     });
-    let lambda_upper = opt(s.get("lambda_upper"), 0.0, |n| {
+    let lambda_upper = opt(s.get("lambda_upper"), def.log10_lambda.1, |n| {
         cx.number("lambda_upper", n, dim)
     });
-    let budget = opt(s.get("budget_per_parameter"), 200, |n| {
-        cx.count("budget_per_parameter", n, dim)
-    });
-    let exploit_last = opt(s.get("exploit_last"), 0, |n| {
+    let budget = opt(
+        s.get("budget_per_parameter"),
+        def.budget_per_parameter,
+        |n| cx.count("budget_per_parameter", n, dim),
+    );
+    let exploit_last = opt(s.get("exploit_last"), def.exploit_last, |n| {
         cx.count_or_zero("exploit_last", n, dim)
     });
-    let escape = opt(s.get("escape"), 0.0, |n| {
+    let escape = opt(s.get("escape"), def.escape, |n| {
         match cx.number("escape", n, dim)? {
             x if (0.0..1.0).contains(&x) => Some(x),
             x => {
@@ -490,14 +500,11 @@ fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
         OptimizerKind::NAMES,
         d::unknown_optimizer,
     )?;
-    let default_evals = match kind {
-        OptimizerKind::Lhd => 100,
-        OptimizerKind::De => 200,
-    };
-    let fun_evals = opt(s.get("fun_evals"), default_evals, |n| {
+    let def = OptimizerControl::spot(kind, dim);
+    let fun_evals = opt(s.get("fun_evals"), def.fun_evals, |n| {
         cx.count("fun_evals", n, dim)
     });
-    let population = opt(s.get("population"), (10 * dim).max(1), |n| {
+    let population = opt(s.get("population"), def.population, |n| {
         cx.count("population", n, dim)
     });
     let unit = |cx: &mut Cx, key: &str, default: f64, lo_open: bool, hi: f64| {
@@ -514,10 +521,14 @@ fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
             }
         })
     };
-    let f = unit(cx, "f", 0.8, true, 2.0);
-    let cr = unit(cx, "cr", 0.5, false, 1.0);
-    let restarts = opt(s.get("restarts"), 1, |n| cx.count("restarts", n, dim));
-    let polish = opt(s.get("polish"), 0, |n| cx.count_or_zero("polish", n, dim));
+    let f = unit(cx, "f", def.f, true, 2.0);
+    let cr = unit(cx, "cr", def.cr, false, 1.0);
+    let restarts = opt(s.get("restarts"), def.restarts, |n| {
+        cx.count("restarts", n, dim)
+    });
+    let polish = opt(s.get("polish"), def.polish, |n| {
+        cx.count_or_zero("polish", n, dim)
+    });
     if kind == OptimizerKind::De
         && let Some(p) = population
         && p < 4
@@ -562,7 +573,8 @@ fn imputation(cx: &mut Cx, t: &Table, dim: usize) -> Option<Imputation> {
         }
     };
     cx.keys(st, keys::IMPUTATION, "the imputation");
-    let method = opt(st.get("method"), ImputeMethod::Max, |n| {
+    let def = Imputation::default();
+    let method = opt(st.get("method"), def.method, |n| {
         let v = cx.string("method", n)?;
         let method = ImputeMethod::parse(v);
         if method.is_none() {
@@ -571,7 +583,7 @@ fn imputation(cx: &mut Cx, t: &Table, dim: usize) -> Option<Imputation> {
         }
         method
     });
-    let penalty = opt(st.get("penalty"), 3.0, |n| {
+    let penalty = opt(st.get("penalty"), def.penalty, |n| {
         match cx.number("penalty", n, dim)? {
             x if x >= 0.0 => Some(x),
             x => {

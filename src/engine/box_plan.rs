@@ -5,9 +5,8 @@
 //! and then call [`refresh_budget`].
 
 use crate::plan::{
-    Budget, Control, DesignControl, DesignKind, Dimension, Experiment, Imputation, ImputeMethod,
-    ModelControl, ModelKind, OptimizerControl, OptimizerKind, PLAN_VERSION, Plan, Profile, Target,
-    VarType,
+    Budget, Control, DesignControl, Dimension, Experiment, Imputation, ModelControl,
+    OptimizerControl, OptimizerKind, PLAN_VERSION, Plan, Profile, Target, VarType,
 };
 use crate::transform::Transform;
 use indexmap::IndexMap;
@@ -54,37 +53,19 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
             plots: false,
             jobs: None,
             batch: 1,
-            design: DesignControl {
-                kind: DesignKind::Lhd,
-                size: 10,
-                replicates: 1,
-                retries: 10,
-                include_defaults: false,
-            },
+            design: DesignControl::default(),
+            // The Chapter 11 call: EI without re-interpolation, DE with 400 · dim evaluations.
             model: ModelControl {
-                kind: ModelKind::Kriging,
                 target: Target::Ei,
-                use_lambda: true,
                 reinterpolate: false,
-                log10_theta: (-4.0, 2.0),
-                log10_lambda: (-6.0, 0.0),
-                budget_per_parameter: 200,
-                exploit_last: 0,
-                escape: 0.0,
+                ..ModelControl::default()
             },
             optimizer: OptimizerControl {
-                kind: OptimizerKind::De,
                 fun_evals: 400 * k.max(1),
                 population: (10 * k).max(4),
-                f: 0.8,
-                cr: 0.5,
-                restarts: 1,
-                polish: 0,
+                ..OptimizerControl::spot(OptimizerKind::De, k)
             },
-            imputation: Imputation {
-                method: ImputeMethod::Max,
-                penalty: 3.0,
-            },
+            imputation: Imputation::default(),
             stop_after_failures: None,
             executor: Default::default(),
         },

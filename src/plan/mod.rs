@@ -192,6 +192,67 @@ impl DesignControl {
     }
 }
 
+/// SPOT's defaults (`spotControl`), which `profile = "spot"` keeps for every key a spec does not
+/// set; the checker reads its defaults from here and from the `Default`s below.
+impl Default for DesignControl {
+    fn default() -> Self {
+        DesignControl {
+            kind: DesignKind::Lhd,
+            size: 10,
+            replicates: 1,
+            retries: 10,
+            include_defaults: false,
+        }
+    }
+}
+
+/// SPOT's Kriging defaults: target y, a nugget searched in log10 λ ∈ [−6, 0], θ ∈ [1e-4, 100],
+/// re-interpolation on, 200 likelihood evaluations per hyperparameter.
+impl Default for ModelControl {
+    fn default() -> Self {
+        ModelControl {
+            kind: ModelKind::Kriging,
+            target: Target::Y,
+            use_lambda: true,
+            reinterpolate: true,
+            log10_theta: (-4.0, 2.0),
+            log10_lambda: (-6.0, 0.0),
+            budget_per_parameter: 200,
+            exploit_last: 0,
+            escape: 0.0,
+        }
+    }
+}
+
+impl OptimizerControl {
+    /// SPOT's defaults for a surrogate search of `kind` over `dim` dimensions: one LHD of 100
+    /// points, or DE with 200 evaluations, population 10 · dim, F = 0.8, CR = 0.5.
+    pub fn spot(kind: OptimizerKind, dim: usize) -> Self {
+        OptimizerControl {
+            kind,
+            fun_evals: match kind {
+                OptimizerKind::Lhd => 100,
+                OptimizerKind::De => 200,
+            },
+            population: (10 * dim).max(1),
+            f: 0.8,
+            cr: 0.5,
+            restarts: 1,
+            polish: 0,
+        }
+    }
+}
+
+/// SPOT's handleNAsMax with a penalty of 3 sd.
+impl Default for Imputation {
+    fn default() -> Self {
+        Imputation {
+            method: ImputeMethod::Max,
+            penalty: 3.0,
+        }
+    }
+}
+
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DesignKind {
