@@ -1,7 +1,9 @@
 //! Integration tests: one module per area (see `Cargo.toml`: `autotests = false`).
 
 mod analysis;
+mod architecture;
 mod cli_front;
+mod cli_snapshots;
 mod command;
 mod diagnostics;
 mod engine;

@@ -119,19 +119,15 @@ fn command(
     };
     let mode = match t.get("mode") {
         None => Some(CommandMode::Worker),
-        Some(node) => match cx.string("mode", node)? {
-            "worker" => Some(CommandMode::Worker),
-            "per-eval" | "per_eval" => Some(CommandMode::PerEval),
-            other => {
-                cx.push(d::unknown_choice(
-                    "mode",
-                    node.span,
-                    other,
-                    &["worker", "per-eval"],
-                ));
-                None
+        Some(node) => {
+            let s = cx.string("mode", node)?;
+            let mode = CommandMode::parse(s);
+            if mode.is_none() {
+                let names = CommandMode::canonical_names();
+                cx.push(d::unknown_choice("mode", node.span, s, &names));
             }
-        },
+            mode
+        }
     };
     let timeout = match t.get("timeout") {
         None => Some(None),
@@ -281,8 +277,7 @@ pub(super) fn control(
         cx.push(d::replicates_without_noise(n.span, r));
     }
     if let (Some(fe), Some(des)) = (fun_evals, &design) {
-        let configs = des.size + usize::from(des.include_defaults);
-        let initial = configs.saturating_mul(des.replicates);
+        let (configs, initial) = (des.configs(), des.evaluations());
         let span = t
             .get("fun_evals")
             .map(|n| n.span)
@@ -321,19 +316,19 @@ pub(super) fn control(
     })
 }
 
-fn kind_of<T: Copy>(
+fn kind_of<T: Copy + PartialEq>(
     cx: &mut Cx,
     node: Option<&Node>,
     default: T,
-    known: &[(&str, T)],
+    known: &[(T, &[&str])],
     unknown: fn(&str, Span, &[&str]) -> d::Diag,
 ) -> Option<T> {
     opt(node, default, |n| {
         let s = cx.string("type", n)?;
-        match known.iter().find(|(k, _)| *k == s) {
-            Some((_, v)) => Some(*v),
+        match known.iter().find(|(_, ns)| ns.contains(&s)) {
+            Some((v, _)) => Some(*v),
             None => {
-                let names: Vec<&str> = known.iter().map(|(k, _)| *k).collect();
+                let names: Vec<&str> = known.iter().map(|(_, ns)| ns[0]).collect();
                 cx.push(unknown(s, n.span, &names));
                 None
             }
@@ -346,17 +341,22 @@ fn design(cx: &mut Cx, t: &Table, dim: usize, dims: &[Option<Dimension>]) -> Opt
     if let Sub::Table(st) = s {
         cx.keys(st, keys::DESIGN, "the design");
     }
+    let def = DesignControl::default();
     let kind = kind_of(
         cx,
         s.get("type"),
-        DesignKind::Lhd,
-        &[("lhd", DesignKind::Lhd), ("uniform", DesignKind::Uniform)],
+        def.kind,
+        DesignKind::NAMES,
         d::unknown_design,
     );
-    let size = opt(s.get("size"), 10, |n| cx.count("size", n, dim));
-    let replicates = opt(s.get("replicates"), 1, |n| cx.count("replicates", n, dim));
-    let retries = opt(s.get("retries"), 10, |n| cx.count("retries", n, dim));
-    let include_defaults = opt(s.get("include_defaults"), false, |n| {
+    let size = opt(s.get("size"), def.size, |n| cx.count("size", n, dim));
+    let replicates = opt(s.get("replicates"), def.replicates, |n| {
+        cx.count("replicates", n, dim)
+    });
+    let retries = opt(s.get("retries"), def.retries, |n| {
+        cx.count("retries", n, dim)
+    });
+    let include_defaults = opt(s.get("include_defaults"), def.include_defaults, |n| {
         cx.boolean("include_defaults", n)
     });
     if include_defaults == Some(true) {
@@ -389,32 +389,31 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
     if let Sub::Table(st) = s {
         cx.keys(st, keys::MODEL, "the model");
     }
+    let def = ModelControl::default();
     let kind = kind_of(
         cx,
         s.get("type"),
-        ModelKind::Kriging,
-        &[("kriging", ModelKind::Kriging), ("gp", ModelKind::Gp)],
+        def.kind,
+        ModelKind::NAMES,
         d::unknown_model,
     );
-    let target = opt(s.get("target"), Target::Y, |n| {
+    let target = opt(s.get("target"), def.target, |n| {
         let v = cx.string("target", n)?;
-        match v {
-            "y" => Some(Target::Y),
-            "s" => Some(Target::S),
-            "ei" => Some(Target::Ei),
-            other => {
-                cx.push(d::unknown_choice(
-                    "target",
-                    n.span,
-                    other,
-                    &["y", "s", "ei"],
-                ));
-                None
-            }
+        let target = Target::parse(v);
+        if target.is_none() {
+            cx.push(d::unknown_choice(
+                "target",
+                n.span,
+                v,
+                &Target::canonical_names(),
+            ));
         }
+        target
     });
-    let use_lambda = opt(s.get("use_lambda"), true, |n| cx.boolean("use_lambda", n));
-    let reinterpolate = opt(s.get("reinterpolate"), true, |n| {
+    let use_lambda = opt(s.get("use_lambda"), def.use_lambda, |n| {
+        cx.boolean("use_lambda", n)
+    });
+    let reinterpolate = opt(s.get("reinterpolate"), def.reinterpolate, |n| {
         cx.boolean("reinterpolate", n)
     });
     let positive = |cx: &mut Cx, key: &str, default: f64| {
@@ -428,19 +427,21 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
     };
     let theta_lower = positive(cx, "theta_lower", 1e-4);
     let theta_upper = positive(cx, "theta_upper", 100.0);
-    let lambda_lower = opt(s.get("lambda_lower"), -6.0, |n| {
+    let lambda_lower = opt(s.get("lambda_lower"), def.log10_lambda.0, |n| {
         cx.number("lambda_lower", n, dim)
     });
-    let lambda_upper = opt(s.get("lambda_upper"), 0.0, |n| {
+    let lambda_upper = opt(s.get("lambda_upper"), def.log10_lambda.1, |n| {
         cx.number("lambda_upper", n, dim)
     });
-    let budget = opt(s.get("budget_per_parameter"), 200, |n| {
-        cx.count("budget_per_parameter", n, dim)
-    });
-    let exploit_last = opt(s.get("exploit_last"), 0, |n| {
+    let budget = opt(
+        s.get("budget_per_parameter"),
+        def.budget_per_parameter,
+        |n| cx.count("budget_per_parameter", n, dim),
+    );
+    let exploit_last = opt(s.get("exploit_last"), def.exploit_last, |n| {
         cx.count_or_zero("exploit_last", n, dim)
     });
-    let escape = opt(s.get("escape"), 0.0, |n| {
+    let escape = opt(s.get("escape"), def.escape, |n| {
         match cx.number("escape", n, dim)? {
             x if (0.0..1.0).contains(&x) => Some(x),
             x => {
@@ -467,10 +468,7 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
                 key,
                 span,
                 a,
-                &format!(
-                    "values below the upper bound {}",
-                    crate::plan::compile::fmt_num(b)
-                ),
+                &format!("values below the upper bound {}", crate::numfmt::fmt_num(b)),
             ));
             None
         }
@@ -501,17 +499,14 @@ fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
         cx,
         s.get("type"),
         OptimizerKind::Lhd,
-        &[("lhd", OptimizerKind::Lhd), ("de", OptimizerKind::De)],
+        OptimizerKind::NAMES,
         d::unknown_optimizer,
     )?;
-    let default_evals = match kind {
-        OptimizerKind::Lhd => 100,
-        OptimizerKind::De => 200,
-    };
-    let fun_evals = opt(s.get("fun_evals"), default_evals, |n| {
+    let def = OptimizerControl::spot(kind, dim);
+    let fun_evals = opt(s.get("fun_evals"), def.fun_evals, |n| {
         cx.count("fun_evals", n, dim)
     });
-    let population = opt(s.get("population"), (10 * dim).max(1), |n| {
+    let population = opt(s.get("population"), def.population, |n| {
         cx.count("population", n, dim)
     });
     let unit = |cx: &mut Cx, key: &str, default: f64, lo_open: bool, hi: f64| {
@@ -521,18 +516,22 @@ fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
                 let range = format!(
                     "{}0, {}]",
                     if lo_open { "(" } else { "[" },
-                    crate::plan::compile::fmt_num(hi)
+                    crate::numfmt::fmt_num(hi)
                 );
                 cx.push(d::out_of_range(key, n.span, x, &range));
                 None
             }
         })
     };
-    let f = unit(cx, "f", 0.8, true, 2.0);
-    let cr = unit(cx, "cr", 0.5, false, 1.0);
-    let restarts = opt(s.get("restarts"), 1, |n| cx.count("restarts", n, dim));
-    let polish = opt(s.get("polish"), 0, |n| cx.count_or_zero("polish", n, dim));
-    let multistart = opt(s.get("multistart"), 0, |n| {
+    let f = unit(cx, "f", def.f, true, 2.0);
+    let cr = unit(cx, "cr", def.cr, false, 1.0);
+    let restarts = opt(s.get("restarts"), def.restarts, |n| {
+        cx.count("restarts", n, dim)
+    });
+    let polish = opt(s.get("polish"), def.polish, |n| {
+        cx.count_or_zero("polish", n, dim)
+    });
+    let multistart = opt(s.get("multistart"), def.multistart, |n| {
         cx.count_or_zero("multistart", n, dim)
     });
     if kind == OptimizerKind::De
@@ -580,17 +579,17 @@ fn imputation(cx: &mut Cx, t: &Table, dim: usize) -> Option<Imputation> {
         }
     };
     cx.keys(st, keys::IMPUTATION, "the imputation");
-    let method = opt(st.get("method"), ImputeMethod::Max, |n| {
-        match cx.string("method", n)? {
-            "max" => Some(ImputeMethod::Max),
-            "mean" => Some(ImputeMethod::Mean),
-            other => {
-                cx.push(d::unknown_choice("method", n.span, other, &["max", "mean"]));
-                None
-            }
+    let def = Imputation::default();
+    let method = opt(st.get("method"), def.method, |n| {
+        let v = cx.string("method", n)?;
+        let method = ImputeMethod::parse(v);
+        if method.is_none() {
+            let names = ImputeMethod::canonical_names();
+            cx.push(d::unknown_choice("method", n.span, v, &names));
         }
+        method
     });
-    let penalty = opt(st.get("penalty"), 3.0, |n| {
+    let penalty = opt(st.get("penalty"), def.penalty, |n| {
         match cx.number("penalty", n, dim)? {
             x if x >= 0.0 => Some(x),
             x => {

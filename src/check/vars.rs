@@ -68,15 +68,14 @@ fn one_tuned(
             ));
             None
         }
-        Some(node) => match cx.string("type", node)? {
-            "integer" => Some(VarType::Integer),
-            "numeric" => Some(VarType::Numeric),
-            "factor" => Some(VarType::Factor),
-            other => {
-                cx.push(d::unknown_var_type(other, node.span));
-                None
+        Some(node) => {
+            let s = cx.string("type", node)?;
+            let t = VarType::parse(s);
+            if t.is_none() {
+                cx.push(d::unknown_var_type(s, node.span));
             }
-        },
+            t
+        }
     }?;
     let type_span = t.entry("type").map_or(name_span, |e| e.value.span);
     let param = schema.and_then(|s| objective::param(s, name));
@@ -203,7 +202,7 @@ fn one_tuned(
                     _ => cx.push(d::default_schema_outside(
                         name,
                         name_span,
-                        &crate::plan::compile::fmt_num(v),
+                        &crate::numfmt::fmt_num(v),
                     )),
                 }
             }
@@ -213,11 +212,7 @@ fn one_tuned(
 }
 
 fn type_word(t: VarType) -> &'static str {
-    match t {
-        VarType::Integer => "integer",
-        VarType::Numeric => "numeric",
-        VarType::Factor => "factor",
-    }
+    t.name()
 }
 
 /// Converts a natural-scale default into the tuning scale and checks it against the bounds
@@ -227,7 +222,7 @@ fn numeric_default(cx: &mut Cx, dim: &Dimension, v: f64, span: Span) -> Option<D
         cx.push(d::default_out_of_bounds(
             &dim.name,
             span,
-            &crate::plan::compile::fmt_num(v),
+            &crate::numfmt::fmt_num(v),
             tuning,
             (dim.lower, dim.upper),
             (dim.natural_lower, dim.natural_upper),

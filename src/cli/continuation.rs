@@ -57,7 +57,7 @@ pub fn raise_if_budget_only(
         Format::Toml
     };
     let Some(mut same) =
-        crate::plan::rebudget::with_limits(src, format, was.fun_evals, was.max_time)
+        crate::frontend::rebudget::with_limits(src, format, was.fun_evals, was.max_time)
     else {
         return Ok(None);
     };

@@ -5,7 +5,7 @@
 //! change no result, are left out as there.
 
 use crate::engine::run_dir::{Difference, plan_differences, plan_json};
-use crate::plan::compile::load;
+use crate::frontend::load;
 use std::path::PathBuf;
 use std::process::ExitCode;
 

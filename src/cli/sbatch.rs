@@ -26,7 +26,7 @@ pub struct Args {
 }
 
 pub fn run(args: Args) -> ExitCode {
-    let loaded = match crate::plan::compile::load(&args.spec) {
+    let loaded = match crate::frontend::load(&args.spec) {
         Ok(l) => l,
         Err(f) => {
             eprintln!("{}", f.rendered);
@@ -66,7 +66,7 @@ pub fn run(args: Args) -> ExitCode {
         .map(|p| p.display().to_string())
         .unwrap_or_else(|_| "spotlang".into());
     let text = script(
-        &plan,
+        &plan.experiment.name,
         &exec,
         &ScriptArgs {
             spotlang: &spotlang,

@@ -152,7 +152,7 @@ pub fn render(resolved: &Resolved, name: &str, src: &str) -> Option<String> {
         &resolved.diags,
         name,
         src,
-        crate::plan::compile::color(),
+        crate::frontend::color(),
     ))
 }
 

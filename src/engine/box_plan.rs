@@ -5,9 +5,8 @@
 //! and then call [`refresh_budget`].
 
 use crate::plan::{
-    Budget, Control, DesignControl, DesignKind, Dimension, Experiment, Imputation, ImputeMethod,
-    ModelControl, ModelKind, OptimizerControl, OptimizerKind, PLAN_VERSION, Plan, Profile, Target,
-    VarType,
+    Budget, Control, DesignControl, Dimension, Experiment, Imputation, ModelControl,
+    OptimizerControl, OptimizerKind, PLAN_VERSION, Plan, Profile, Target, VarType,
 };
 use crate::transform::Transform;
 use indexmap::IndexMap;
@@ -54,51 +53,24 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
             plots: false,
             jobs: None,
             batch: 1,
-            design: DesignControl {
-                kind: DesignKind::Lhd,
-                size: 10,
-                replicates: 1,
-                retries: 10,
-                include_defaults: false,
-            },
+            design: DesignControl::default(),
+            // The Chapter 11 call: EI without re-interpolation, DE with 400 · dim evaluations.
             model: ModelControl {
-                kind: ModelKind::Kriging,
                 target: Target::Ei,
-                use_lambda: true,
                 reinterpolate: false,
-                log10_theta: (-4.0, 2.0),
-                log10_lambda: (-6.0, 0.0),
-                budget_per_parameter: 200,
-                exploit_last: 0,
-                escape: 0.0,
+                ..ModelControl::default()
             },
             optimizer: OptimizerControl {
-                kind: OptimizerKind::De,
                 fun_evals: 400 * k.max(1),
                 population: (10 * k).max(4),
-                f: 0.8,
-                cr: 0.5,
-                restarts: 1,
-                polish: 0,
-                multistart: 0,
+                ..OptimizerControl::spot(OptimizerKind::De, k)
             },
-            imputation: Imputation {
-                method: ImputeMethod::Max,
-                penalty: 3.0,
-            },
+            imputation: Imputation::default(),
             stop_after_failures: None,
             executor: Default::default(),
             warm_start: Vec::new(),
         },
-        budget: Budget {
-            fun_evals,
-            initial_configs: 0,
-            initial_replicates: 0,
-            initial_evaluations: 0,
-            sequential_evaluations: 0,
-            max_iterations: 0,
-            validation_evaluations: 0,
-        },
+        budget: Budget::default(),
         validation: None,
         deviations: Vec::new(),
     };
@@ -106,21 +78,7 @@ pub fn box_plan(objective: &str, lower: &[f64], upper: &[f64], fun_evals: usize)
     plan
 }
 
-/// Recomputes `plan.budget` from the controls, as the front end does for compiled plans.
+/// Recomputes `plan.budget` from the controls ([`Budget::of`], as the front end does).
 pub fn refresh_budget(plan: &mut Plan) {
-    let c = &plan.control;
-    let defaults = usize::from(c.design.include_defaults && plan.default_x().is_some());
-    let initial_configs = c.design.size + defaults;
-    let initial_evaluations = (initial_configs * c.design.replicates).min(c.fun_evals);
-    let sequential = c.fun_evals - initial_evaluations;
-    let per_iteration = c.evaluations_per_new_point() * c.batch.max(1);
-    plan.budget = Budget {
-        fun_evals: c.fun_evals,
-        initial_configs,
-        initial_replicates: c.design.replicates,
-        initial_evaluations,
-        sequential_evaluations: sequential,
-        max_iterations: sequential.div_ceil(per_iteration),
-        validation_evaluations: plan.validation.as_ref().map_or(0, |v| 2 * v.replicates),
-    };
+    plan.budget = Budget::of(plan);
 }

@@ -4,12 +4,12 @@
 //! the engine reads. It holds no source text, no spans and no path of the spec file, so the
 //! TOML and `.spot` forms of one experiment compile to byte-identical JSON.
 //!
-//! Construction is the front end's job (`crate::plan::compile`); this module defines the data
+//! Construction is the front end's job (`crate::frontend`); this module defines the data
 //! and the one piece of behaviour every later stage needs: decoding a tuning-scale point into
 //! the natural-scale parameters an objective receives.
 
-pub mod compile;
-pub mod rebudget;
+pub mod deviation;
+mod names;
 
 use crate::expr::Expr;
 use crate::transform::Transform;
@@ -168,13 +168,6 @@ impl Profile {
     pub fn spot() -> Self {
         Profile::Spot
     }
-
-    pub fn name(self) -> &'static str {
-        match self {
-            Profile::Spot => "spot",
-            Profile::Default => "default",
-        }
-    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
@@ -188,6 +181,82 @@ pub struct DesignControl {
     pub retries: usize,
     /// Evaluate the spec's default configuration as a start point (SPOT's user `x`).
     pub include_defaults: bool,
+}
+
+impl DesignControl {
+    /// Distinct configurations of the initial design: `size`, plus the default configuration
+    /// when `include_defaults` (the checker refuses that unless every tuned variable has a
+    /// default).
+    pub fn configs(&self) -> usize {
+        self.size + usize::from(self.include_defaults)
+    }
+
+    /// Evaluations of the initial design: configurations × replicates.
+    pub fn evaluations(&self) -> usize {
+        self.configs().saturating_mul(self.replicates)
+    }
+}
+
+/// SPOT's defaults (`spotControl`), which `profile = "spot"` keeps for every key a spec does not
+/// set; the checker reads its defaults from here and from the `Default`s below.
+impl Default for DesignControl {
+    fn default() -> Self {
+        DesignControl {
+            kind: DesignKind::Lhd,
+            size: 10,
+            replicates: 1,
+            retries: 10,
+            include_defaults: false,
+        }
+    }
+}
+
+/// SPOT's Kriging defaults: target y, a nugget searched in log10 λ ∈ [−6, 0], θ ∈ [1e-4, 100],
+/// re-interpolation on, 200 likelihood evaluations per hyperparameter.
+impl Default for ModelControl {
+    fn default() -> Self {
+        ModelControl {
+            kind: ModelKind::Kriging,
+            target: Target::Y,
+            use_lambda: true,
+            reinterpolate: true,
+            log10_theta: (-4.0, 2.0),
+            log10_lambda: (-6.0, 0.0),
+            budget_per_parameter: 200,
+            exploit_last: 0,
+            escape: 0.0,
+        }
+    }
+}
+
+impl OptimizerControl {
+    /// SPOT's defaults for a surrogate search of `kind` over `dim` dimensions: one LHD of 100
+    /// points, or DE with 200 evaluations, population 10 · dim, F = 0.8, CR = 0.5.
+    pub fn spot(kind: OptimizerKind, dim: usize) -> Self {
+        OptimizerControl {
+            kind,
+            fun_evals: match kind {
+                OptimizerKind::Lhd => 100,
+                OptimizerKind::De => 200,
+            },
+            population: (10 * dim).max(1),
+            f: 0.8,
+            cr: 0.5,
+            restarts: 1,
+            polish: 0,
+            multistart: 0,
+        }
+    }
+}
+
+/// SPOT's handleNAsMax with a penalty of 3 sd.
+impl Default for Imputation {
+    fn default() -> Self {
+        Imputation {
+            method: ImputeMethod::Max,
+            penalty: 3.0,
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
@@ -304,7 +373,7 @@ pub enum ImputeMethod {
 }
 
 /// The budget broken down, so `plan` shows where every evaluation goes before anything runs.
-#[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
+#[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Budget {
     pub fun_evals: usize,
     /// Distinct configurations of the initial design (defaults included when asked for).
@@ -319,6 +388,30 @@ pub struct Budget {
     pub max_iterations: usize,
     /// Evaluations of the validation phase (tuned + default, replicates each).
     pub validation_evaluations: usize,
+}
+
+impl Budget {
+    /// The one budget formula: the breakdown of `plan.control.fun_evals` for the plan's design,
+    /// replicates, batch and validation. The front end and hand-built plans both use it.
+    pub fn of(plan: &Plan) -> Budget {
+        let c = &plan.control;
+        let initial_configs = c.design.configs();
+        let initial_evaluations = c.design.evaluations().min(c.fun_evals);
+        let sequential = c.fun_evals - initial_evaluations;
+        let per_iteration = c.evaluations_per_new_point() * c.batch.max(1);
+        Budget {
+            fun_evals: c.fun_evals,
+            initial_configs,
+            initial_replicates: c.design.replicates,
+            initial_evaluations,
+            sequential_evaluations: sequential,
+            max_iterations: sequential.div_ceil(per_iteration),
+            validation_evaluations: plan
+                .validation
+                .as_ref()
+                .map_or(0, |v| v.replicates.saturating_mul(2)),
+        }
+    }
 }
 
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]

@@ -149,7 +149,7 @@ impl ArmStats {
         ArmStats {
             n: ok.len(),
             failed: Samples::failed(arm, done),
-            mean: (!ok.is_empty()).then(|| ok.iter().sum::<f64>() / ok.len() as f64),
+            mean: (!ok.is_empty()).then(|| crate::moments::mean(&ok)),
             sd: (ok.len() >= 2).then(|| stats::sd(&ok)),
         }
     }
@@ -174,12 +174,7 @@ pub fn tuned_params(plan: &Plan, x: &[f64]) -> Params {
 }
 
 fn type_name(plan: &Plan, i: usize) -> String {
-    match plan.dimensions[i].var_type {
-        crate::plan::VarType::Numeric => "numeric",
-        crate::plan::VarType::Integer => "integer",
-        crate::plan::VarType::Factor => "factor",
-    }
-    .to_string()
+    plan.dimensions[i].var_type.name().to_string()
 }
 
 /// Everything `summary.json` holds, from the plan and the journal's records.
@@ -216,16 +211,16 @@ pub fn summarize(plan: &Plan, records: &[Record]) -> Summary {
         validation,
         warm_start_evaluations: records.iter().filter(|r| r.phase == Phase::Warm).count(),
         budget_raises: Vec::new(),
-        search_space: crate::cli::plan::search_space_rows(plan),
+        search_space: super::plan_text::search_space_rows(plan),
         search_space_notes: {
-            let full = crate::cli::plan::search_space(plan);
+            let full = super::plan_text::search_space(plan);
             let table_lines = plan.dimensions.len() + 1;
             full.lines()
                 .skip(table_lines)
                 .map(|l| format!("{l}\n"))
                 .collect()
         },
-        controls: crate::cli::plan::controls(plan),
+        controls: super::plan_text::controls(plan),
     }
 }
 

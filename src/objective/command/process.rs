@@ -115,13 +115,7 @@ impl Process {
             .env("PYTHONUNBUFFERED", "1")
             .env("SPOTLANG_WORKER", slot.to_string())
             .env("SPOTLANG_PID", std::process::id().to_string())
-            .env(
-                "SPOTLANG_MODE",
-                match launch.mode {
-                    CommandMode::Worker => "worker",
-                    CommandMode::PerEval => "per-eval",
-                },
-            )
+            .env("SPOTLANG_MODE", launch.mode.name())
             .envs(launch.env.iter().map(|(k, v)| (k, v)))
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
@@ -129,7 +123,7 @@ impl Process {
         sys::own_group(&mut cmd);
         let mut child = spawner::spawn(cmd, launch.term_first)?;
         let log = launch.log_dir.as_ref().and_then(|dir| {
-            crate::engine::run_dir::open_append(&dir.join(format!("worker-{slot}.stderr")))
+            crate::fsio::open_append(&dir.join(format!("worker-{slot}.stderr")))
                 .ok()
                 .map(|f| Arc::new(Mutex::new(f)))
         });

@@ -7,7 +7,7 @@
 //! budget put in its `[control]` table; if that plan equals the folder's, the budget is all
 //! that differs.
 
-use super::Plan;
+use crate::plan::Plan;
 use crate::syntax::{Doc, Entry, Format, Node, NodeKind, Span, Table};
 
 /// `src` compiled with `control.fun_evals = fun_evals` and `control.max_time = max_time`
@@ -39,7 +39,7 @@ pub fn with_limits(
     );
     set(control, "max_time", max_time.map(NodeKind::Float));
     let (checked, _) = crate::check::check(&doc, src);
-    checked.map(super::compile::compile)
+    checked.map(super::compile)
 }
 
 fn entry(key: &str, kind: NodeKind) -> Entry {
@@ -87,7 +87,7 @@ fun_evals = 60
         assert_eq!(old.control.max_time, Some(2.0));
         // Under the default profile the design size follows the budget (at most half of it).
         let Ok(direct) =
-            super::super::compile::load_str("s", &SPEC.replace("60", "30"), Format::Toml, false)
+            super::super::load_str("s", &SPEC.replace("60", "30"), Format::Toml, false)
         else {
             panic!("the spec compiles")
         };
