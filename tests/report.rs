@@ -728,3 +728,104 @@ fn report_has_search_space_controls_and_an_honest_verdict() {
         "one title in the degenerate severity plot"
     );
 }
+
+/// The numbers of an SVG attribute list that are coordinates: x, y, cx, cy, x1 … y2, and
+/// every number of `points`.
+fn coordinates(svg: &str) -> Vec<f64> {
+    let mut out = Vec::new();
+    for attr in [
+        " x=\"",
+        " y=\"",
+        " cx=\"",
+        " cy=\"",
+        " x1=\"",
+        " y1=\"",
+        " x2=\"",
+        " y2=\"",
+        " points=\"",
+    ] {
+        for part in svg.split(attr).skip(1) {
+            let value = &part[..part.find('"').expect("closing quote")];
+            out.extend(
+                value
+                    .split([' ', ','])
+                    .filter_map(|v| v.parse::<f64>().ok()),
+            );
+        }
+    }
+    out
+}
+
+/// (display width, drawing width) of an SVG: its `width` and its `viewBox` width.
+fn scales(svg: &str) -> (f64, f64) {
+    let head = &svg[..svg.find('>').expect("svg tag")];
+    let attr = |name: &str| -> String {
+        let start = head.find(&format!(" {name}=\"")).expect(name) + name.len() + 3;
+        head[start..start + head[start..].find('"').expect("quote")].to_string()
+    };
+    let width: f64 = attr("width").parse().expect("width");
+    let view: Vec<f64> = attr("viewBox")
+        .split(' ')
+        .map(|v| v.parse().expect("viewBox number"))
+        .collect();
+    (width, view[2])
+}
+
+/// plotters rounds to whole pixels; the plots are drawn larger than shown, so curves and the
+/// edges of fills fall between the display's pixels (no stair steps, no striped fills), and
+/// no line is thinner than one display pixel.
+#[test]
+fn plots_are_drawn_on_sub_pixels() {
+    let dir = folder(true);
+    for name in [
+        "progress",
+        "validation_boxplot",
+        "parallel_coordinates",
+        "severity",
+    ] {
+        let svg = read(dir.path(), &format!("plots/{name}.svg"));
+        let (shown, drawn) = scales(&svg);
+        let scale = drawn / shown;
+        assert!(scale >= 2.0, "{name}: drawn at {scale}× the display size");
+        let coords = coordinates(&svg);
+        let between = coords
+            .iter()
+            .filter(|v| (*v / scale).fract() != 0.0)
+            .count();
+        assert!(
+            coords.len() > 50 && between * 4 > coords.len(),
+            "{name}: {between} of {} coordinates between display pixels",
+            coords.len()
+        );
+        for element in svg.split('<').filter(|e| e.contains("stroke=\"#")) {
+            let Some((_, rest)) = element.split_once("stroke-width=\"") else {
+                panic!("{name}: a line of the default width (one drawing unit): <{element}");
+            };
+            let w: f64 = rest[..rest.find('"').expect("quote")]
+                .parse()
+                .expect("stroke width");
+            assert!(w >= scale, "{name}: a line {w} units wide in <{element}");
+        }
+    }
+}
+
+/// A log axis over less than a decade (10^x for x in [-0.6, 0], i.e. 0.25 … 1) gets at least
+/// three labelled ticks, not just 1.
+#[test]
+fn short_log_axes_are_labelled() {
+    let mut plan = run_folder::plan(false);
+    plan.dimensions[1].lower = -0.6;
+    plan.dimensions[1].upper = 0.0;
+    if let Some(d) = plan.dimensions[1].default.as_mut() {
+        d.tuning = -0.3;
+    }
+    let dir = tempfile::tempdir().expect("tempdir");
+    run_folder::write(dir.path(), &plan, &run_folder::tune_records(&plan));
+    write_all(dir.path()).expect("report");
+    let svg = read(dir.path(), "plots/parallel_coordinates.svg");
+    let labels: Vec<&str> = ["0.3", "0.4", "0.5", "0.6", "0.7", "0.8", "0.9", "1"]
+        .into_iter()
+        .filter(|l| has_text(&svg, l))
+        .collect();
+    assert!(labels.len() >= 3, "labelled: {labels:?}");
+}

@@ -2,6 +2,7 @@
 //! statistics of the book's severity analysis.
 
 pub mod best;
+pub mod describe;
 pub mod stats;
 pub mod validation;
 

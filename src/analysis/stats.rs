@@ -13,7 +13,7 @@
 //! lacks, is summed here from the regularized incomplete beta function.
 
 use serde::{Serialize, Serializer};
-use statrs::distribution::{ContinuousCDF, Normal, StudentsT};
+use statrs::distribution::{Continuous, ContinuousCDF, Normal, StudentsT};
 use statrs::function::beta::checked_beta_reg;
 use statrs::function::gamma::ln_gamma;
 
@@ -202,6 +202,13 @@ impl Reference {
         }
     }
 
+    fn pdf(&self, x: f64) -> f64 {
+        match self {
+            Reference::Z(n) => n.pdf(x),
+            Reference::T(t) => t.pdf(x),
+        }
+    }
+
     fn quantile(&self, p: f64) -> f64 {
         match self {
             Reference::Z(n) => n.inverse_cdf(p),
@@ -291,6 +298,17 @@ impl Test {
         } else {
             0.0
         }
+    }
+
+    /// Density of x̄ at `x` when the true mean difference is `mu`: the reference
+    /// distribution scaled by the standard error (what the severity plot draws); 0 when the
+    /// standard error is 0.
+    pub fn density_at(&self, x: f64, mu: f64) -> f64 {
+        let se = self.std_error;
+        if !(se > 0.0 && se.is_finite()) {
+            return 0.0;
+        }
+        self.reference().pdf((x - mu) / se) / se
     }
 
     pub fn statistic(&self) -> f64 {
@@ -629,6 +647,40 @@ pub fn fmt_p(p: f64) -> String {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn density_of_the_mean_integrates_to_one_and_peaks_at_mu() {
+        for dist in [Dist::Z, Dist::T] {
+            let t = Test {
+                mean_diff: 3.0,
+                std_error: 2.0,
+                df: 4.0,
+                dist,
+                alpha: 0.05,
+            };
+            // Trapezoid rule over ±60 se.
+            let (a, b, n) = (-120.0, 130.0, 20_000);
+            let h = (b - a) / n as f64;
+            let area: f64 = (0..=n)
+                .map(|i| {
+                    let w = if i == 0 || i == n { 0.5 } else { 1.0 };
+                    w * t.density_at(a + h * i as f64, 5.0)
+                })
+                .sum::<f64>()
+                * h;
+            assert!((area - 1.0).abs() < 2e-3, "{dist:?}: {area}");
+            assert!(t.density_at(5.0, 5.0) > t.density_at(5.5, 5.0));
+            assert!(t.density_at(5.0, 5.0) > t.density_at(4.5, 5.0));
+        }
+        let flat = Test {
+            mean_diff: 1.0,
+            std_error: 0.0,
+            df: 4.0,
+            dist: Dist::T,
+            alpha: 0.05,
+        };
+        assert_eq!(flat.density_at(1.0, 0.0), 0.0);
+    }
 
     /// Mayo (2018), p. 345, as in SPOT's own test of `spotSeverity`: x̄ = 90, n = 200,
     /// σ = 450, unpaired (se = σ·√2/√n = 45), α = 0.025, z.
