@@ -281,6 +281,15 @@ fn a_syntax_error_comes_first_and_alone() {
         line <= 9,
         "points at line {line}, not near the unclosed array on line 7"
     );
+    // The opening bracket is labelled too.
+    let bracket = src.find("levels = [").expect("array") + "levels = ".len();
+    assert!(
+        d.labels
+            .iter()
+            .any(|l| l.span.start == bracket && l.text.contains("never closed")),
+        "{:#?}",
+        d.labels
+    );
     // .spot: a syntax error is reported alone as well.
     let spot = "experiment e {\n  objective sphere\n  tune x1 : numeric [0, 1\n  tune x2 : numeric [0, 1]\n}\n";
     let out = compile_str(spot, Format::Spot);

@@ -414,9 +414,6 @@ fn fmt_check_in_place_and_comments_everywhere() {
             .lines()
             .filter_map(|l| l.split_once("# ").map(|(_, c)| c))
         {
-            if name == "c.spot" && c.starts_with("end") {
-                continue; // closing braces are printed by the formatter
-            }
             assert_eq!(
                 out.matches(&format!("# {c}\n")).count(),
                 1,
@@ -426,6 +423,12 @@ fn fmt_check_in_place_and_comments_everywhere() {
         // The trailing comments of the first variable stay on its line.
         let first = out.lines().find(|l| l.contains("first var")).expect("kept");
         assert!(first.contains("x1"), "{name}: {first}");
+        // A comment after a closing brace stays on that brace's line.
+        if name == "c.spot" {
+            let lines: Vec<&str> = out.lines().collect();
+            assert!(lines.contains(&"  }  # end c"), "{out}");
+            assert_eq!(lines.last(), Some(&"}  # end"), "{out}");
+        }
         // Formatting is idempotent, and --check / --in-place agree with it.
         std::fs::write(&path, &out).expect("write");
         let again = spotlang_in(dir.path(), &["fmt", p]);
@@ -454,6 +457,28 @@ fn fmt_check_in_place_and_comments_everywhere() {
         .expect("kept");
     let run = out.lines().position(|l| l.contains("run =")).expect("run");
     assert_eq!(program + 1, run, "{out}");
+    // … and so does a comment on the block's closing line, also when converted to TOML.
+    let closed = cmd.replace("  }\n  tune", "  }  # end of the command\n  tune");
+    std::fs::write(&path, &closed).expect("write");
+    let r = spotlang_in(dir.path(), &["fmt", path.to_str().expect("utf-8")]);
+    assert_eq!(code(&r), 0, "{}", stderr(&r));
+    let out = String::from_utf8_lossy(&r.stdout);
+    assert!(
+        out.lines().any(|l| l == "  }  # end of the command"),
+        "{out}"
+    );
+    assert_eq!(out.matches("# end of the command").count(), 1, "{out}");
+    let r = spotlang_in(
+        dir.path(),
+        &["fmt", path.to_str().expect("utf-8"), "--to", "toml"],
+    );
+    assert_eq!(code(&r), 0, "{}", stderr(&r));
+    let toml_out = String::from_utf8_lossy(&r.stdout);
+    assert_eq!(
+        toml_out.matches("# end of the command").count(),
+        1,
+        "{toml_out}"
+    );
     // A semantic error (a default out of bounds) does not stop the formatter.
     let path = dir.path().join("sem.toml");
     std::fs::write(
@@ -593,4 +618,42 @@ fn keras_example_is_runnable() {
         let e = reply["error"].as_str().expect("an error reply");
         assert!(e.contains("TensorFlow"), "{e}");
     }
+}
+
+/// `run --quiet` prints nothing on success (no progress, no summary), also when it resumes a
+/// finished run; the report is written all the same.
+#[test]
+fn quiet_run_prints_nothing() {
+    let dir = tempfile::tempdir().expect("tempdir");
+    let spec = dir.path().join("q.toml");
+    std::fs::write(
+        &spec,
+        "[experiment]\nname = \"q\"\nobjective = \"sphere\"\n\n[tunevars.x1]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\n\
+         [tunevars.x2]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\n[control]\nfun_evals = 8\ndesign = { type = \"lhd\", size = 5 }\n",
+    )
+    .expect("write");
+    let elsewhere = tempfile::tempdir().expect("tempdir");
+    let out = dir.path().join("run");
+    let args = [
+        "run",
+        spec.to_str().expect("utf-8"),
+        "--out",
+        out.to_str().expect("utf-8"),
+        "--quiet",
+    ];
+    for attempt in ["first", "resumed"] {
+        let r = spotlang_in(elsewhere.path(), &args);
+        assert_eq!(code(&r), 0, "{attempt}: {}", stderr(&r));
+        assert!(
+            r.stdout.is_empty(),
+            "{attempt}: {}",
+            String::from_utf8_lossy(&r.stdout)
+        );
+        assert!(r.stderr.is_empty(), "{attempt}: {}", stderr(&r));
+        assert!(out.join("report.txt").is_file(), "{attempt}");
+    }
+    // Without --quiet the same command prints its summary.
+    let r = spotlang_in(elsewhere.path(), &args[..4]);
+    assert_eq!(code(&r), 0, "{}", stderr(&r));
+    assert!(String::from_utf8_lossy(&r.stdout).contains("run folder:"));
 }

@@ -38,7 +38,8 @@ pub struct Args {
     /// 2^63 - 1, as in a spec).
     #[arg(long, value_parser = clap::value_parser!(u64).range(..=i64::MAX as u64))]
     pub seed_fun: Option<u64>,
-    /// No progress output.
+    /// Nothing but errors and warnings: no progress, no summary (the report is in the run
+    /// folder; the exit status says how the run ended).
     #[arg(long, short)]
     pub quiet: bool,
     /// Where evaluations run: `local` or `slurm` (overrides `control.executor.type`; see
@@ -98,7 +99,7 @@ pub fn execute(
         engine::RunDirError::Io { .. } => RunError::Usage(e.to_string()),
         _ => RunError::Failed(e.to_string()),
     })?;
-    if prepared == engine::Prepared::Resumed {
+    if prepared == engine::Prepared::Resumed && !quiet {
         eprintln!("spotlang: resuming {}", dir.display());
     }
     if plan.experiment.command.is_some() {
@@ -298,6 +299,7 @@ pub fn run(args: Args) -> ExitCode {
             );
             ExitCode::from(EXIT_INTERRUPTED)
         }
+        Ok(_) if args.quiet => ExitCode::from(EXIT_OK),
         Ok(out) => {
             let reason = out
                 .termination

@@ -1,7 +1,8 @@
 //! Comments, kept so `spotlang fmt` can carry them across: both syntaxes use `#` to the end of
 //! the line. The parsers drop comments; this module finds them in the source and attaches each
 //! to the entry it most likely describes (whole-line comments to the next entry, end-of-line
-//! comments to the entry on that line).
+//! comments to the entry on that line, the comment after a block's closing `}` to the entry
+//! that opened the block).
 
 use super::tree::{Doc, Table};
 
@@ -13,11 +14,20 @@ struct Comment {
     whole_line: bool,
 }
 
+/// A `}` that is the first code on its line, and the line of its `{`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct Close {
+    line: usize,
+    open_line: usize,
+}
+
 /// Finds `#` comments outside string literals (TOML's four string forms; `.spot` strings are a
-/// subset of TOML's basic strings).
-fn scan(src: &str) -> Vec<Comment> {
+/// subset of TOML's basic strings), and the closing braces that start their lines.
+fn scan_all(src: &str) -> (Vec<Comment>, Vec<Close>) {
     let bytes = src.as_bytes();
     let mut out = Vec::new();
+    let mut closes = Vec::new();
+    let mut open: Vec<usize> = Vec::new();
     let mut i = 0;
     let mut line = 0;
     let mut line_has_code = false;
@@ -79,18 +89,26 @@ fn scan(src: &str) -> Vec<Comment> {
             }
             b' ' | b'\t' | b'\r' => i += 1,
             _ => {
+                if c == b'{' {
+                    open.push(line);
+                } else if c == b'}'
+                    && let Some(open_line) = open.pop()
+                    && !line_has_code
+                {
+                    closes.push(Close { line, open_line });
+                }
                 line_has_code = true;
                 i += 1;
             }
         }
     }
-    out
+    (out, closes)
 }
 
 /// Attaches the comments of `src` to the entries of `doc` (outer entries first, in source
 /// order); comments no entry claims go to `doc.header`.
 pub fn attach(doc: &mut Doc, src: &str) {
-    let comments = scan(src);
+    let (comments, closes) = scan_all(src);
     if comments.is_empty() {
         return;
     }
@@ -104,12 +122,51 @@ pub fn attach(doc: &mut Doc, src: &str) {
     };
     let mut claimed = vec![false; comments.len()];
     walk(&mut doc.root, &comments, &mut claimed, &line_of);
+    // `}  # …`: the comment of the block opened on the `{` line, i.e. of the first table
+    // entry (in source order, outer first) whose key is on that line.
+    for (i, c) in comments.iter().enumerate() {
+        if claimed[i] || c.whole_line {
+            continue;
+        }
+        let Some(close) = closes
+            .iter()
+            .find(|b| b.line == c.line && b.open_line != c.line)
+        else {
+            continue;
+        };
+        if let Some(e) = opener(&mut doc.root, close.open_line, &line_of) {
+            e.closing = Some(c.text.clone());
+            claimed[i] = true;
+        }
+    }
     doc.header = comments
         .iter()
         .zip(&claimed)
         .filter(|(_, c)| !**c)
         .map(|(c, _)| c.text.clone())
         .collect();
+}
+
+/// The first table-valued entry, outer entries first, whose key is on `line`.
+fn opener<'a>(
+    table: &'a mut Table,
+    line: usize,
+    line_of: &dyn Fn(usize) -> usize,
+) -> Option<&'a mut super::tree::Entry> {
+    let at = table.entries.iter().position(|e| {
+        line_of(e.key_span.start) == line && matches!(e.value.kind, super::tree::NodeKind::Table(_))
+    });
+    if let Some(i) = at {
+        return table.entries.get_mut(i);
+    }
+    for e in &mut table.entries {
+        if let super::tree::NodeKind::Table(t) = &mut e.value.kind
+            && let Some(found) = opener(t, line, line_of)
+        {
+            return Some(found);
+        }
+    }
+    None
 }
 
 fn walk(
@@ -158,7 +215,7 @@ mod tests {
     #[test]
     fn comments_outside_strings_only() {
         let src = "# head\na = \"x # not\" # tail\nb = 'y#' \n  # next\nc = \"\"\"\n#no\n\"\"\"\n";
-        let c = scan(src);
+        let (c, _) = scan_all(src);
         let texts: Vec<_> = c
             .iter()
             .map(|c| (c.line, c.text.as_str(), c.whole_line))

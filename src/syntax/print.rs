@@ -48,6 +48,13 @@ pub fn to_toml(doc: &Doc) -> Result<String, PrintError> {
             trailing(&mut out, &e.trailing);
             toml_body(&mut out, t)?;
         }
+        // A `.spot` block's closing comment has no brace to sit on: after the table.
+        if e.key != "experiment" {
+            comments(&mut out, e.closing.as_slice(), "");
+        }
+    }
+    if let Some(e) = doc.root.entry("experiment") {
+        comments(&mut out, e.closing.as_slice(), "");
     }
     Ok(out)
 }
@@ -218,7 +225,8 @@ pub fn to_spot(doc: &Doc) -> Result<String, PrintError> {
                                 let quote_all = c.key == "command" || c.key == "env";
                                 spot_entry(&mut out, key, c, "    ", quote_all)?;
                             }
-                            let _ = writeln!(out, "{ind}}}");
+                            let _ = write!(out, "{ind}}}");
+                            trailing(&mut out, &table.and_then(|t| t.closing.clone()));
                         } else {
                             let _ = write!(out, "{ind}objective {}", spot_word_or_quote(obj));
                             trailing(&mut out, &x.trailing);
@@ -270,12 +278,14 @@ pub fn to_spot(doc: &Doc) -> Result<String, PrintError> {
                     "    ",
                     &e.key,
                 )?;
-                let _ = writeln!(out, "{ind}}}");
+                let _ = write!(out, "{ind}}}");
+                trailing(&mut out, &e.closing);
             }
             other => return Err(format!("top-level key `{other}` has no .spot form")),
         }
     }
-    out.push_str("}\n");
+    out.push('}');
+    trailing(&mut out, &exp.and_then(|e| e.closing.clone()));
     Ok(out)
 }
 

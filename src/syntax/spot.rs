@@ -186,6 +186,7 @@ fn entry(key: &str, key_span: Span, value: Node) -> Entry {
         value,
         comments: Vec::new(),
         trailing: None,
+        closing: None,
     }
 }
 

@@ -17,7 +17,15 @@ pub fn parse(src: &str) -> (Option<Doc>, Vec<Diag>) {
                 .span()
                 .map(|r| Span::new(r.start, r.end))
                 .unwrap_or_default();
-            d::toml_syntax(span, e.message().trim().to_string())
+            let diag = d::toml_syntax(span, e.message().trim().to_string());
+            // An unclosed `[` or `{` is reported where the parser gave up (often the next
+            // line): point at the bracket too.
+            match unclosed_bracket(src, span.start) {
+                Some((at, c)) => {
+                    diag.label(Span::new(at, at + 1), format!("this `{c}` is never closed"))
+                }
+                None => diag,
+            }
         })
         .collect();
     if !diags.is_empty() {
@@ -31,6 +39,53 @@ pub fn parse(src: &str) -> (Option<Doc>, Vec<Diag>) {
     (Some(doc), diags)
 }
 
+/// The outermost `[` or `{` still open at byte `upto` (outside strings and comments; table
+/// headers close on their own line), with its offset: where the unclosed value begins.
+fn unclosed_bracket(src: &str, upto: usize) -> Option<(usize, char)> {
+    let bytes = src.as_bytes();
+    let upto = upto.min(bytes.len());
+    let mut open: Vec<(usize, char)> = Vec::new();
+    let mut i = 0;
+    while i < upto {
+        match bytes[i] {
+            b'#' => {
+                while i < upto && bytes[i] != b'\n' {
+                    i += 1;
+                }
+            }
+            q @ (b'"' | b'\'') => {
+                let triple = bytes.get(i + 1) == Some(&q) && bytes.get(i + 2) == Some(&q);
+                i += if triple { 3 } else { 1 };
+                while i < upto {
+                    if q == b'"' && bytes[i] == b'\\' {
+                        i += 2;
+                        continue;
+                    }
+                    if !triple && bytes[i] == b'\n' {
+                        break;
+                    }
+                    if bytes[i] == q
+                        && (!triple
+                            || (bytes.get(i + 1) == Some(&q) && bytes.get(i + 2) == Some(&q)))
+                    {
+                        i += if triple { 2 } else { 0 };
+                        break;
+                    }
+                    i += 1;
+                }
+            }
+            b'[' => open.push((i, '[')),
+            b'{' => open.push((i, '{')),
+            b']' | b'}' => {
+                open.pop();
+            }
+            _ => {}
+        }
+        i += 1;
+    }
+    open.first().copied()
+}
+
 fn lower_table(t: &DeTable<'_>) -> Table {
     let mut entries: Vec<Entry> = t
         .iter()
@@ -40,6 +95,7 @@ fn lower_table(t: &DeTable<'_>) -> Table {
             value: lower_value(v.get_ref(), Span::new(v.span().start, v.span().end)),
             comments: Vec::new(),
             trailing: None,
+            closing: None,
         })
         .collect();
     entries.sort_by_key(|e| e.key_span.start);
@@ -88,6 +144,24 @@ mod tests {
         assert_eq!(&src[alpha.key_span.start..alpha.key_span.end], "alpha");
         let lower = alpha.value.as_table().unwrap().get("lower").unwrap();
         assert_eq!(&src[lower.span.start..lower.span.end], "1");
+    }
+
+    #[test]
+    fn an_unclosed_array_is_labelled_at_its_bracket() {
+        let src = "[experiment]\nname = \"q\"  # [ in a comment\nlevels = [\"a]\", 'b'\n\n[control]\nfun_evals = 4\n";
+        let (_, diags) = parse(src);
+        assert_eq!(diags.len(), 1, "{diags:#?}");
+        let bracket = src.find("= [").expect("array") + 2;
+        assert!(
+            diags[0]
+                .labels
+                .iter()
+                .any(|l| l.span.start == bracket && l.span.end == bracket + 1),
+            "{:#?}",
+            diags[0].labels
+        );
+        // A closed array and a header: no extra label.
+        assert_eq!(unclosed_bracket("[a]\nx = [1, 2]\ny = ", 18), None);
     }
 
     #[test]

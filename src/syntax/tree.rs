@@ -85,6 +85,9 @@ pub struct Entry {
     pub comments: Vec<String>,
     /// A comment at the end of the entry's line.
     pub trailing: Option<String>,
+    /// A comment at the end of the line that closes the entry's `{ … }` block (`.spot`),
+    /// printed there again.
+    pub closing: Option<String>,
 }
 
 impl PartialEq for Entry {
