@@ -194,8 +194,13 @@ fn every_file_table_and_plot_of_a_validated_run() {
     assert!(progress.contains("evaluation (every replicate counted)"));
     assert!(progress.contains("best so far"));
     assert!(progress.contains("failed evaluation (2"));
-    // Boxplot: two filled boxes (plus outlines), both labels.
-    assert!(count(&boxplot, "<rect") >= 4);
+    // Boxplot: two filled boxes (the background is a rect too; outlines are closed paths),
+    // both labels.
+    let boxes = boxplot
+        .lines()
+        .filter(|l| l.starts_with("<rect") && l.contains("opacity=\"0.25\""))
+        .count();
+    assert_eq!(boxes, 2, "filled boxes");
     assert!(boxplot.contains("default (n = 6)") && boxplot.contains("tuned (n = 6)"));
     // Parallel coordinates: one polyline per configuration (6), plus best and default,
     // axes labelled with natural values and factor levels.

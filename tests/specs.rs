@@ -163,9 +163,13 @@ fn quick_spec_fits_its_budget() {
     let p = plan_of(&specs_dir().join("ch11-quick.toml"));
     assert_eq!(p.budget.fun_evals, 100);
     assert_eq!(p.budget.initial_evaluations, 36);
-    assert_eq!(p.budget.max_iterations, 32);
+    assert_eq!(p.budget.max_iterations, 22);
     assert_eq!(p.fixed["max_episodes"], spotlang::value::Value::Int(50));
-    assert_eq!(p.validation.as_ref().unwrap().replicates, 5);
+    assert_eq!(p.fixed["num_hidden"], spotlang::value::Value::Int(64));
+    let v = p.validation.as_ref().unwrap();
+    assert_eq!(v.replicates, 8);
+    // Validated at the horizon it was tuned for.
+    assert!(v.fixed.is_empty(), "{:?}", v.fixed);
     assert!(
         p.default_x().is_some(),
         "every variable has a default inside its bounds"
