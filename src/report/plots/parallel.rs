@@ -408,3 +408,17 @@ pub fn parallel_coordinates(input: &ParallelInput) -> Result<String, ReportError
         Ok(())
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn colours_run_from_poor_to_good() {
+        assert_eq!(viridis(0.0), RGBColor(0x44, 0x01, 0x54));
+        assert_eq!(viridis(1.0), RGBColor(0xfd, 0xe7, 0x25));
+        // Good is dark, poor is light.
+        let lum = |c: RGBColor| c.0 as u32 + c.1 as u32 + c.2 as u32;
+        assert!(lum(quality_colour(1.0)) < lum(quality_colour(0.0)));
+    }
+}
