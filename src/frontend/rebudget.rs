@@ -49,6 +49,7 @@ fn entry(key: &str, kind: NodeKind) -> Entry {
         value: Node::new(kind, Span::default()),
         comments: Vec::new(),
         trailing: None,
+        closing: None,
     }
 }
 
