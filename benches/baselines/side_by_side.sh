@@ -10,7 +10,10 @@
 #                  docstring of spotpython_kriging.py); default ../venv-spotpy/bin/python,
 #                  relative to the repository root
 #   OUT_DIR        where the outputs go; default target/side_by_side/<date-time>
-# Writes rust.txt (cargo bench's stdout), python.txt (the Python script's table and the
+#   KERNELS        the kernel paths to time, e.g. "default avx2" (SPOTLANG_KERNEL values;
+#                  default: "default", the CPU's best path)
+#   SPOTPY_ARGS    extra arguments for spotpython_kriging.py, e.g. "--sizes 150 --reps 1"
+# Writes rust-<path>.txt (cargo bench's stdout), python.txt (the Python script's table and the
 # comparison) and env.txt (versions, CPU, load) into OUT_DIR and prints the comparison.
 # --quick runs one repetition on both sides.
 set -euo pipefail
@@ -32,14 +35,25 @@ mkdir -p "$OUT"
 
 # Build first, so compilation is not part of the measured run's load.
 cargo bench --bench kriging --no-run
-echo "== spotlang: cargo bench --bench kriging ${QUICK[*]}" >&2
-cargo bench --bench kriging -- "${QUICK[@]}" | tee "$OUT/rust.txt"
-echo "load after Rust: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$OUT/env.txt"
+# One Rust run per kernel path in KERNELS (SPOTLANG_KERNEL values; "default" = the CPU's best).
+RUST=()
+for k in ${KERNELS:-default}; do
+    echo "== spotlang ($k): cargo bench --bench kriging ${QUICK[*]}" >&2
+    if [[ "$k" == default ]]; then
+        env -u SPOTLANG_KERNEL cargo bench --bench kriging -- "${QUICK[@]}" | tee "$OUT/rust-$k.txt"
+    else
+        SPOTLANG_KERNEL="$k" cargo bench --bench kriging -- "${QUICK[@]}" | tee "$OUT/rust-$k.txt"
+    fi
+    echo "load after Rust ($k): $(cut -d' ' -f1-3 /proc/loadavg)" >> "$OUT/env.txt"
+    RUST+=(--rust-output "$OUT/rust-$k.txt")
+done
 
 # One BLAS thread for numpy/scipy, as the reference figures were taken.
-echo "== spotpython: $PY benches/baselines/spotpython_kriging.py ${QUICK[*]}" >&2
+# SPOTPY_ARGS: extra arguments for the Python script (e.g. "--sizes 150 --reps 1").
+echo "== spotpython: $PY benches/baselines/spotpython_kriging.py ${QUICK[*]} ${SPOTPY_ARGS:-}" >&2
+# shellcheck disable=SC2086 # SPOTPY_ARGS is a list of words
 OMP_NUM_THREADS=1 OPENBLAS_NUM_THREADS=1 MKL_NUM_THREADS=1 \
-    "$PY" benches/baselines/spotpython_kriging.py "${QUICK[@]}" --rust-output "$OUT/rust.txt" \
+    "$PY" benches/baselines/spotpython_kriging.py "${QUICK[@]}" ${SPOTPY_ARGS:-} "${RUST[@]}" \
     | tee "$OUT/python.txt"
 echo "load after Python: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$OUT/env.txt"
 cat "$OUT/env.txt"

@@ -162,7 +162,12 @@ def main():
     ap.add_argument("--reps", type=int, default=3, help="repetitions for n < 300")
     ap.add_argument("--reps-large", type=int, default=1, help="repetitions for n >= 300")
     ap.add_argument("--sizes", default="30,60,150,300")
-    ap.add_argument("--rust-output", help="stdout of cargo bench --bench kriging")
+    ap.add_argument(
+        "--rust-output",
+        action="append",
+        default=[],
+        help="stdout of cargo bench --bench kriging (repeatable: one comparison per file)",
+    )
     args = ap.parse_args()
     if args.quick:
         args.reps = args.reps_large = 1
@@ -244,10 +249,10 @@ def main():
             flush=True,
         )
 
-    if args.rust_output:
-        rust = parse_rust(args.rust_output)
+    for rust_path in args.rust_output:
+        rust = parse_rust(rust_path)
         print()
-        print("spotlang vs spotpython, same run; CPU seconds (thread CPU for spotlang, process")
+        print(f"spotlang ({rust_path}) vs spotpython, same run; CPU seconds (thread CPU for spotlang, process")
         print("CPU for spotpython), wall seconds in brackets; ratio = spotpython / spotlang.")
         print("spotlang's thread clock is coarse (a few ms, 0 for short sections): where its CPU")
         print("figure is under ~10 ms, read the wall ratios on the second line instead.")
