@@ -152,12 +152,97 @@ fn bench_cholesky(mach: &Machine) {
     }
 }
 
+/// One likelihood evaluation by sections at n = 150 and 300 (k = 6, θ = 2 on every axis,
+/// λ = 1e-4): building Ψ, its Cholesky factorization, and the whole evaluation (the solves,
+/// log-determinant and the rest are the difference), thread CPU µs, best of 5 rounds. On the
+/// AVX2 path Ψ's former build (the portable kernel compiled for AVX2) is timed beside.
+fn bench_sections(mach: &Machine) {
+    use spotlang::surrogate::likelihood::{self, Distances, Workspace};
+    println!("one likelihood evaluation by sections (θ = 2, λ = 1e-4), best of 5 rounds");
+    let types = vec![VarType::Numeric; K];
+    for n in [150usize, 300] {
+        let mut rng = ChaCha8Rng::seed_from_u64(11);
+        let x = design::lhd(&mut rng, &[0.0; K], &[1.0; K], &types, n, 10, &[]);
+        let flat: Vec<f64> = x.iter().flatten().copied().collect();
+        let y: Vec<f64> = x.iter().map(|p| objective(p)).collect();
+        let dist = Distances::new(&flat, n, K, &types);
+        let mut ws = Workspace::new(n);
+        let theta = [2.0; K];
+        let mut params = vec![2f64.log10(); K];
+        params.push(-4.0);
+        let penval = likelihood::penalty_base(&y);
+        let reps = (2e7 / (n * n) as f64).ceil() as usize;
+        let mut colsum = vec![0.0; n];
+        let best = |f: &mut dyn FnMut()| {
+            let mut b = f64::INFINITY;
+            for _ in 0..5 {
+                let (_, _, c) = timed(|| {
+                    for _ in 0..reps {
+                        f();
+                    }
+                });
+                b = b.min(c / reps as f64);
+            }
+            b * 1e6
+        };
+        let mut psi = vec![0.0; n * n];
+        let t_psi = best(&mut || {
+            black_box(likelihood::build_psi(
+                &dist,
+                &theta,
+                1e-4,
+                &mut psi,
+                &mut colsum,
+                false,
+            ));
+        });
+        let t_former = (mach.path == spotlang::simd::Path::Avx2Fma).then(|| {
+            best(&mut || {
+                black_box(likelihood::build_psi_former_avx2(
+                    &dist,
+                    &theta,
+                    1e-4,
+                    &mut psi,
+                    &mut colsum,
+                    false,
+                ));
+            })
+        });
+        likelihood::build_psi(&dist, &theta, 1e-4, &mut psi, &mut colsum, false);
+        let mut a = psi.clone();
+        let t_chol = best(&mut || {
+            a.copy_from_slice(&psi);
+            assert!(linalg::cholesky(&mut a, n), "positive definite");
+        });
+        let t_copy = best(&mut || {
+            a.copy_from_slice(&psi);
+            black_box(&a);
+        });
+        let t_eval = best(&mut || {
+            let l = likelihood::evaluate(&dist, &y, &params, true, penval, &mut ws);
+            assert!(l.penalty.is_none(), "no penalty");
+        });
+        let chol = t_chol - t_copy;
+        print!(
+            "  n = {n:>3}: evaluation {t_eval:7.1} µs = Ψ {t_psi:6.1} ({:2.0} %) + Cholesky {chol:6.1} ({:2.0} %) + rest {:5.1}",
+            100.0 * t_psi / t_eval,
+            100.0 * chol / t_eval,
+            t_eval - t_psi - chol
+        );
+        match t_former {
+            Some(f) => println!("; Ψ's former AVX2 build {f:6.1} µs"),
+            None => println!(),
+        }
+    }
+}
+
 fn main() {
     let quick = std::env::args().any(|a| a == "--quick");
     let reps = if quick { 1 } else { 3 };
     let mach = Machine::measure();
     mach.print();
     bench_cholesky(&mach);
+    bench_sections(&mach);
     let types = vec![VarType::Numeric; K];
     let lower = vec![0.0; K];
     let upper = vec![1.0; K];

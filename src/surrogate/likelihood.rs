@@ -201,10 +201,199 @@ pub fn build_psi(
     build_psi_kernel::<false>(dist, theta, lambda, psi, colsum, full)
 }
 
-/// [`build_psi`] compiled for AVX2 + FMA (the distance sums fused, as in the AVX-512 build).
+/// [`build_psi`] with AVX2 + FMA intrinsics: per column, sixteen rows at a time (four vectors
+/// of four, so four exp chains overlap), the distance sum, exp, the store and the column sums
+/// in registers, the tail of a column masked. Every entry, and ‖Ψ‖₁, has the bits of
+/// [`build_psi_kernel`] compiled for FMA (the former AVX2 build, tested): the same fused
+/// distance sums, exp with the same roundings as `exp_neg_kernel` (2^m built from the
+/// exponent bits and multiplied, as there), and column j's sum kept in the portable kernel's
+/// eight partial sums (two vectors, rows alternating by four) reduced in its order.
 #[cfg(target_arch = "x86_64")]
 #[target_feature(enable = "avx2,fma")]
 fn build_psi_avx2(
+    dist: &Distances,
+    theta: &[f64],
+    lambda: f64,
+    psi: &mut [f64],
+    colsum: &mut [f64],
+    full: bool,
+) -> f64 {
+    use std::arch::x86_64::*;
+    let (n, k) = (dist.n, dist.k);
+    assert!(
+        psi.len() >= n * n
+            && colsum.len() >= n
+            && dist.cols.len() >= n * k
+            && dist.factor.len() >= k
+            && theta.len() >= k,
+        "buffers too small"
+    );
+    colsum.fill(0.0);
+    for j in 0..n {
+        // The portable kernel's partial sums s[0..4] and s[4..8].
+        let mut s = [_mm256_setzero_pd(); 2];
+        let mut r0 = j + 1;
+        while r0 + 16 <= n {
+            // SAFETY: AVX2 and FMA are enabled here; rows r0..r0+16 ≤ n.
+            unsafe { psi_vectors_avx2::<4>(dist, theta, j, r0, 16, psi, colsum, &mut s) };
+            r0 += 16;
+        }
+        let rows = n - r0;
+        // SAFETY: as above, rows r0..r0+rows = n.
+        unsafe {
+            match rows.div_ceil(4) {
+                0 => {}
+                1 => psi_vectors_avx2::<1>(dist, theta, j, r0, rows, psi, colsum, &mut s),
+                2 => psi_vectors_avx2::<2>(dist, theta, j, r0, rows, psi, colsum, &mut s),
+                3 => psi_vectors_avx2::<3>(dist, theta, j, r0, rows, psi, colsum, &mut s),
+                _ => psi_vectors_avx2::<4>(dist, theta, j, r0, rows, psi, colsum, &mut s),
+            }
+        }
+        let mut h = [0.0f64; 4];
+        // SAFETY: `h` holds four doubles.
+        unsafe { _mm256_storeu_pd(h.as_mut_ptr(), _mm256_add_pd(s[0], s[1])) };
+        colsum[j] += (h[0] + h[1]) + (h[2] + h[3]);
+        psi[j * n + j] = 1.0 + lambda;
+    }
+    finish_psi(psi, n, colsum, lambda, full)
+}
+
+/// `Q` vectors of four rows of column j of Ψ, rows `r0..r0+rows` (`rows ≤ 4Q`, lanes beyond
+/// masked), `r0 − j − 1` a multiple of 16: the distance sums, exp, the store, the column
+/// sums by row and column j's partial sums `s` (vector q of the group into `s[q % 2]`).
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA; `r0 + rows ≤ n`, and the buffers must hold n × n
+/// (`psi`), n (`colsum`) and n·k (`dist.cols`) values, with `theta` and `dist.factor`
+/// holding k.
+#[cfg(target_arch = "x86_64")]
+#[allow(clippy::too_many_arguments, clippy::needless_range_loop)]
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn psi_vectors_avx2<const Q: usize>(
+    dist: &Distances,
+    theta: &[f64],
+    j: usize,
+    r0: usize,
+    rows: usize,
+    psi: &mut [f64],
+    colsum: &mut [f64],
+    s: &mut [std::arch::x86_64::__m256d; 2],
+) {
+    use linalg::exp_consts::*;
+    use std::arch::x86_64::*;
+    let n = dist.n;
+    let lane = _mm256_setr_epi64x(0, 1, 2, 3);
+    let mut m = [_mm256_setzero_si256(); Q];
+    for (q, mq) in m.iter_mut().enumerate() {
+        let r = rows.saturating_sub(4 * q).min(4) as i64;
+        *mq = _mm256_cmpgt_epi64(_mm256_set1_epi64x(r), lane);
+    }
+    let full = rows == 4 * Q;
+    let one = _mm256_set1_pd(1.0);
+    let mut arg = [_mm256_setzero_pd(); Q];
+    for (l, &th) in theta.iter().enumerate().take(dist.k) {
+        let base = dist.cols.as_ptr().wrapping_add(l * n + r0);
+        let xj = _mm256_set1_pd(dist.cols[l * n + j]);
+        let t = _mm256_set1_pd(th);
+        let factor = dist.factor[l];
+        for q in 0..Q {
+            // SAFETY: rows r0 + 4q + lane < r0 + rows ≤ n of dimension l < k (all of them
+            // when `full`); masked-off lanes are not read.
+            let c = unsafe {
+                if full {
+                    _mm256_loadu_pd(base.wrapping_add(4 * q))
+                } else {
+                    _mm256_maskload_pd(base.wrapping_add(4 * q), m[q])
+                }
+            };
+            let term = if factor {
+                // `!=` is true where either is NaN: the unordered-or-unequal compare.
+                _mm256_and_pd(_mm256_cmp_pd::<_CMP_NEQ_UQ>(c, xj), one)
+            } else {
+                let d = _mm256_sub_pd(c, xj);
+                _mm256_mul_pd(d, d)
+            };
+            arg[q] = _mm256_fmadd_pd(t, term, arg[q]);
+        }
+    }
+    // exp(−arg), each step for all Q vectors before the next (θ and the coordinates are
+    // finite, so no argument is NaN). With c = min(arg, 708) and x = −c:
+    // fma(x, log2 e, M) = −(c·log2 e) + M and fma(−m, ln2_hi, x) = −(m·ln2_hi) − c exactly.
+    let magic = _mm256_set1_pd(MAGIC);
+    let mut tv = [_mm256_setzero_pd(); Q];
+    let mut mv = [_mm256_setzero_pd(); Q];
+    let mut r = [_mm256_setzero_pd(); Q];
+    for q in 0..Q {
+        let c = _mm256_min_pd(arg[q], _mm256_set1_pd(708.0));
+        tv[q] = _mm256_fnmadd_pd(c, _mm256_set1_pd(LOG2E), magic);
+        mv[q] = _mm256_sub_pd(tv[q], magic);
+        r[q] = _mm256_fnmadd_pd(
+            mv[q],
+            _mm256_set1_pd(LN2_LO),
+            _mm256_fnmsub_pd(mv[q], _mm256_set1_pd(LN2_HI), c),
+        );
+    }
+    let mut p = [_mm256_set1_pd(C[0]); Q];
+    for cf in &C[1..] {
+        for q in 0..Q {
+            p[q] = _mm256_fmadd_pd(p[q], r[q], _mm256_set1_pd(*cf));
+        }
+    }
+    let magic_bits = _mm256_set1_epi64x(MAGIC.to_bits() as i64);
+    let bias = _mm256_set1_epi64x(1023);
+    for q in 0..Q {
+        // 2^m from the bits of t (m in its low bits), as `exp_neg_kernel` builds it.
+        let e = _mm256_add_epi64(
+            _mm256_sub_epi64(_mm256_castpd_si256(tv[q]), magic_bits),
+            bias,
+        );
+        let pow = _mm256_castsi256_pd(_mm256_slli_epi64::<52>(e));
+        let v = _mm256_and_pd(_mm256_mul_pd(p[q], pow), _mm256_castsi256_pd(m[q]));
+        let row = r0 + 4 * q;
+        // SAFETY: column j, rows row..row+4 masked to < r0 + rows ≤ n, of the n × n buffer,
+        // and the same entries of `colsum`; masked-off lanes are not touched.
+        unsafe {
+            let pp = psi.as_mut_ptr().wrapping_add(j * n + row);
+            let cs = colsum.as_mut_ptr().wrapping_add(row);
+            if full {
+                _mm256_storeu_pd(pp, v);
+                _mm256_storeu_pd(cs, _mm256_add_pd(_mm256_loadu_pd(cs), v));
+            } else {
+                _mm256_maskstore_pd(pp, m[q], v);
+                let old = _mm256_maskload_pd(cs, m[q]);
+                _mm256_maskstore_pd(cs, m[q], _mm256_add_pd(old, v));
+            }
+        }
+        s[q % 2] = _mm256_add_pd(s[q % 2], v);
+    }
+}
+
+/// The former AVX2 build of [`build_psi`]: the portable kernel compiled for AVX2 + FMA, the
+/// reference [`build_psi_avx2`] matches bit for bit (tested), and the benchmark's baseline.
+/// `None` where the CPU lacks AVX2 or FMA.
+#[doc(hidden)]
+pub fn build_psi_former_avx2(
+    dist: &Distances,
+    theta: &[f64],
+    lambda: f64,
+    psi: &mut [f64],
+    colsum: &mut [f64],
+    full: bool,
+) -> Option<f64> {
+    #[cfg(target_arch = "x86_64")]
+    if linalg::Level::Avx2Fma.supported() {
+        // SAFETY: AVX2 and FMA were detected just above.
+        return Some(unsafe { build_psi_portable_avx2(dist, theta, lambda, psi, colsum, full) });
+    }
+    let _ = (dist, theta, lambda, psi, colsum, full);
+    None
+}
+
+/// The portable [`build_psi_kernel`] compiled for AVX2 + FMA.
+#[cfg(target_arch = "x86_64")]
+#[target_feature(enable = "avx2,fma")]
+fn build_psi_portable_avx2(
     dist: &Distances,
     theta: &[f64],
     lambda: f64,
@@ -675,6 +864,22 @@ mod tests {
         let nc = build_psi(&recomputed, &theta, 1e-3, &mut c, &mut cc, true);
         assert_eq!(a, c);
         assert_eq!(na.to_bits(), nc.to_bits());
+        // The hand-written AVX2 build: the bits of the former one (the portable kernel
+        // compiled for AVX2 + FMA), the norm included, at every column length mod 16.
+        #[cfg(target_arch = "x86_64")]
+        if linalg::Level::Avx2Fma.supported() {
+            let (mut d, mut cd) = (vec![0.0; n * n], vec![0.0; n]);
+            let (mut e, mut ce) = (vec![0.0; n * n], vec![0.0; n]);
+            // SAFETY: AVX2 and FMA were detected just above.
+            let nd = unsafe { build_psi_avx2(&dist, &theta, 1e-3, &mut d, &mut cd, true) };
+            let ne = build_psi_former_avx2(&dist, &theta, 1e-3, &mut e, &mut ce, true);
+            assert_eq!(d, e);
+            assert_eq!(cd, ce);
+            assert_eq!(Some(nd.to_bits()), ne.map(f64::to_bits));
+            if linalg::fast_kernels() {
+                assert_eq!(d, a, "the AVX2 and AVX-512 builds agree");
+            }
+        }
         for i in 0..n {
             for j in 0..n {
                 let mut d = 0.0;

@@ -40,8 +40,8 @@ pub(crate) fn madd<const FMA: bool>(a: f64, b: f64, c: f64) -> f64 {
 }
 
 mod portable;
-pub(crate) use portable::exp_neg_kernel;
 use portable::*;
+pub(crate) use portable::{exp_consts, exp_neg_kernel};
 #[cfg(target_arch = "x86_64")]
 mod avx2;
 #[cfg(target_arch = "x86_64")]

@@ -316,7 +316,7 @@ pub(super) fn backward_kernel<const FMA: bool>(l: &[f64], n: usize, b: &mut [f64
 /// The constants of the vectorized exp, shared by the scalar kernel and the AVX-512 one so
 /// that both keep the same bits: `exp(x) = 2^m · e^r`, `m = round(x·log2 e)` by the magic-number
 /// trick, `r = x − m·ln 2` in two parts (Cody–Waite), `e^r` by its Taylor polynomial.
-pub(super) mod exp_consts {
+pub(crate) mod exp_consts {
     pub const LOG2E: f64 = std::f64::consts::LOG2_E;
     pub const LN2_HI: f64 = 6.931_471_803_691_238e-1;
     pub const LN2_LO: f64 = 1.908_214_929_270_587_7e-10;
