@@ -15,7 +15,8 @@
 //! fit 0.003 / 0.008 / 0.052 / 0.31 s for n = 30 / 60 / 150 / 300 (4,500 likelihood
 //! evaluations per CPU-second at n = 300); with the AVX2 kernels instead (forced, same
 //! machine, earlier kernels) 0.81 s at n = 300, with the hand-written AVX2 factorization tile
-//! 0.63 s (machine heavily loaded; `benches/README.md`). Against perf-baselines.md's figures that is
+//! 0.63 s (machine heavily loaded; `benches/README.md`), and with the hand-written AVX2 Ψ
+//! kernel as well 0.51 s (load average 9–10). Against perf-baselines.md's figures that is
 //! about 88× at n = 150 and 130× at n = 300; against spotpython measured beside it
 //! (`side_by_side.sh`, three runs, `baselines/side_by_side.out.txt`: fit 10.6–11.1 / 48–51 s
 //! CPU at n = 150 / 300, its scipy DE running 3,200–3,900 likelihood evaluations per fit)

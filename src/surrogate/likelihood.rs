@@ -42,7 +42,8 @@ use crate::plan::VarType;
 /// from beyond L2 each time, while the coordinates stay in L1 and the recomputation
 /// vectorizes. Measured (thread CPU time, loaded 2-core AVX-512 Xeon) at n = 300: Ψ in about
 /// 0.05 ms recomputed, 0.07 ms stored (AVX-512); 0.14 ms instead of 0.16 ms with the AVX2
-/// kernel of the time.
+/// kernel of the time (the portable kernel compiled for AVX2; the hand-written AVX2 kernel
+/// since then builds it in about 0.07 ms, recomputing).
 ///
 /// For small n, and the AVX-512 Ψ only: where the squared distances of every pair fit in
 /// [`STORED_MAX_BYTES`] (n ≲ 200 at k = 6, so they stay in L2), they are also stored
