@@ -7,7 +7,7 @@
 //! Run: `cargo bench --bench kriging` (add `-- --quick` for one repetition). It first prints
 //! the CPU, the kernel path and the path's FMA peak (`machine.rs`), then the Cholesky alone
 //! in GFLOP/s and % of the f64 peak (on the AVX2 path beside its former build).
-//! Baselines (perf-baselines.md, one core): spotpython fit 0.11 / 0.22 / 4.6 / 40.4 s.
+//! Earlier baseline measurements (spotpython, one core, another session's machine): fit 0.11 / 0.22 / 4.6 / 40.4 s.
 //! To measure spotpython beside it in one run (same load; not part of CI), see
 //! `benches/baselines/side_by_side.sh` and `benches/baselines/spotpython_kriging.py`.
 //! Measured here (thread CPU seconds, median of 3, a 2-core AVX-512 Xeon shared with other
@@ -16,7 +16,7 @@
 //! evaluations per CPU-second at n = 300); with the AVX2 kernels instead (forced, same
 //! machine, earlier kernels) 0.81 s at n = 300, with the hand-written AVX2 factorization tile
 //! 0.63 s (machine heavily loaded; `benches/README.md`), and with the hand-written AVX2 Ψ
-//! kernel as well 0.51 s (load average 9–10). Against perf-baselines.md's figures that is
+//! kernel as well 0.51 s (load average 9–10). Against those earlier baseline figures that is
 //! about 88× at n = 150 and 130× at n = 300; against spotpython measured beside it
 //! (`side_by_side.sh`, three runs, `baselines/side_by_side.out.txt`: fit 10.6–11.1 / 48–51 s
 //! CPU at n = 150 / 300, its scipy DE running 3,200–3,900 likelihood evaluations per fit)

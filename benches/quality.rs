@@ -1,5 +1,5 @@
-//! Quality benchmark of the whole SPOT loop, against the figures of
-//! `perf-baselines.md` (c) and (b):
+//! Quality benchmark of the whole SPOT loop, against Optuna GP's figures re-measured by
+//! `benches/baselines/optuna_reference.py`:
 //!
 //! - Branin, 50 evaluations, initial design 10, seeds 1–10;
 //! - Hartmann-6, 100 evaluations, initial design 20, seeds 1–10;

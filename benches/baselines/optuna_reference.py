@@ -1,6 +1,6 @@
 """Optuna GPSampler reference runs for spotlang's quality benchmark (benches/quality.rs).
 
-Re-measures the Optuna GP figures of perf-baselines.md (c) Hartmann-6 and (b) noisy
+Re-measures the earlier Optuna GP baseline figures for Hartmann-6 and the noisy
 Rosenbrock on the settings spotlang's bench uses (10 Hartmann-6 seeds, the [-2, 2]^6 box),
 and adds a Rosenbrock budget matched to the replicated SPOT loop. Not part of CI and not run
 by `cargo bench`: it needs Python, Optuna and torch, and takes tens of minutes.

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # spotlang's Kriging bench and spotpython's Kriging on the same problem, back to back in one
-# run, so that the speed ratio is measured under one machine load (perf-baselines.md: "always
-# side by side in one run"). Not part of CI.
+# run, so that the speed ratio is measured under one machine load (a ratio is only meaningful
+# when both sides ran in one run). Not part of CI.
 #
 # Usage, from anywhere inside the repository:
 #   benches/baselines/side_by_side.sh [--quick]

@@ -4,7 +4,7 @@ Not part of CI and not needed to build or test spotlang: it is a measuring aid o
 through `benches/baselines/side_by_side.sh`, which runs `cargo bench --bench kriging` and
 then this script back to back, so both are measured in one run under the same load.
 
-Install (a virtual environment outside the repository; the versions of perf-baselines.md):
+Install (a virtual environment outside the repository; the versions measured earlier):
 
     python3 -m venv "$SPOTPY_VENV"            # e.g. a folder next to the checkout
     "$SPOTPY_VENV/bin/pip" install spotpython==0.36.2 numpy==2.3.5
