@@ -72,7 +72,7 @@ fn rate(flop: f64, mut f: impl FnMut()) -> (f64, f64) {
         }
         rates.push(2000.0 * flop / t.read().1 / 1e9);
     }
-    let best = rates.iter().cloned().fold(0.0, f64::max);
+    let best = rates.iter().copied().fold(0.0, f64::max);
     (best, median(&mut rates))
 }
 
@@ -209,8 +209,8 @@ fn bench_steps(mach: &Machine) {
             wall.push(w / per_round as f64);
             cpu.push(c / per_round as f64);
         }
-        let best = cpu.iter().cloned().fold(f64::INFINITY, f64::min);
-        let wall_best = wall.iter().cloned().fold(f64::INFINITY, f64::min);
+        let best = cpu.iter().copied().fold(f64::INFINITY, f64::min);
+        let wall_best = wall.iter().copied().fold(f64::INFINITY, f64::min);
         let med = median(&mut cpu);
         let steps = 200.0 / best;
         let gflops = flops_per_step(h) * steps / 1e9;

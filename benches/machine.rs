@@ -196,6 +196,7 @@ impl Machine {
             let fmas = match path {
                 // SAFETY: the path is taken only where the CPU has these features.
                 Path::Avx512 => 96.0 * rate(|n| unsafe { fma_avx512(n) }),
+                // SAFETY: the path is taken only where the CPU has AVX2 and FMA.
                 Path::Avx2Fma => 96.0 * rate(|n| unsafe { fma_avx2(n) }),
                 Path::Portable if Path::Avx2Fma.supported() => {
                     // SAFETY: checked just above.

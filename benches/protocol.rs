@@ -222,6 +222,6 @@ fn main() {
     );
     println!(
         "available parallelism: {}",
-        std::thread::available_parallelism().map_or(0, |n| n.get())
+        std::thread::available_parallelism().map_or(0, std::num::NonZero::get)
     );
 }

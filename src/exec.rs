@@ -42,7 +42,7 @@ pub fn evaluate_one(objective: &dyn Objective, task: &Task) -> Outcome {
         Err(payload) => {
             let msg = payload
                 .downcast_ref::<&str>()
-                .map(|s| s.to_string())
+                .map(std::string::ToString::to_string)
                 .or_else(|| payload.downcast_ref::<String>().cloned())
                 .unwrap_or_else(|| "unknown panic".to_string());
             Err(EvalError::Panicked(msg))
@@ -102,7 +102,7 @@ impl Fill {
 
     /// How many evaluations are still waiting for an idle slot.
     pub fn waiting(&self) -> usize {
-        self.queue.lock().map(|q| q.len()).unwrap_or(0)
+        self.queue.lock().map_or(0, |q| q.len())
     }
 
     /// The finished evaluations, by key with their task, in the order they finished (and

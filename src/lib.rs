@@ -21,6 +21,8 @@
 //! [`optim`]; objectives (test functions, the DDPG pendulum agent, external programs) in
 //! [`objective`]; parallel evaluation in [`exec`].
 
+// The statistics are moving into `analysis`; the lints below are fixed in that move.
+#[allow(clippy::map_unwrap_or)]
 pub mod analysis;
 pub mod check;
 pub mod cli;

@@ -86,8 +86,7 @@ impl Transform {
         TRANSFORMS
             .iter()
             .find(|(t, _)| *t == self)
-            .map(|(_, names)| names[0])
-            .unwrap_or("id")
+            .map_or("id", |(_, names)| names[0])
     }
 
     /// All names accepted for any transform, for "did you mean" and error listings.

@@ -77,7 +77,7 @@ fn info_field(e: &Evaluation, key: &str) -> u64 {
     e.info
         .as_ref()
         .and_then(|i| i.get(key))
-        .and_then(|v| v.as_u64())
+        .and_then(serde_json::Value::as_u64)
         .expect("the fixture's info has pid and count")
 }
 
@@ -214,9 +214,7 @@ fn timeout_kills_and_restarts() {
 #[cfg(target_os = "linux")]
 fn alive(pid: &str) -> bool {
     // A zombie still has a /proc entry; its state letter is Z.
-    std::fs::read_to_string(format!("/proc/{pid}/stat"))
-        .map(|s| !s.contains(") Z "))
-        .unwrap_or(false)
+    std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| !s.contains(") Z "))
 }
 
 #[cfg(target_os = "linux")]

@@ -514,9 +514,8 @@ fn spotlang_run_killed_by_signal_resumes_identically() {
         let mut child = run_to(&dir);
         let t0 = std::time::Instant::now();
         loop {
-            let n = std::fs::read_to_string(dir.join("journal.jsonl"))
-                .map(|t| t.lines().count())
-                .unwrap_or(0);
+            let n =
+                std::fs::read_to_string(dir.join("journal.jsonl")).map_or(0, |t| t.lines().count());
             if n >= lines || t0.elapsed().as_secs() > 60 {
                 break;
             }

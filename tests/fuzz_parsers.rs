@@ -113,7 +113,7 @@ fn apply(src: &str, edits: &[Edit]) -> String {
             Edit::Replace(at, t) => {
                 if !s.is_empty() {
                     let at = at % s.len();
-                    s.splice(at..at + 1, TOKENS[t].chars());
+                    s.splice(at..=at, TOKENS[t].chars());
                 }
             }
         }

@@ -273,7 +273,7 @@ mod counting_alloc {
     static GLOBAL: Counting = Counting;
 
     pub fn allocations() -> usize {
-        COUNT.with(|c| c.get())
+        COUNT.with(std::cell::Cell::get)
     }
 }
 

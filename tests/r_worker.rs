@@ -62,7 +62,7 @@ fn rscript(test: &str) -> Option<&'static str> {
 
 fn spec(argv: &[&str], mode: CommandMode, env: &[(&str, &str)]) -> CommandSpec {
     CommandSpec {
-        argv: argv.iter().map(|s| s.to_string()).collect(),
+        argv: argv.iter().map(std::string::ToString::to_string).collect(),
         mode,
         timeout: Some(60.0),
         env: env

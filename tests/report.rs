@@ -688,7 +688,7 @@ fn report_has_search_space_controls_and_an_honest_verdict() {
             recs[*b]["y"] = ya;
         }
     }
-    let lines: Vec<String> = recs.iter().map(|r| r.to_string()).collect();
+    let lines: Vec<String> = recs.iter().map(std::string::ToString::to_string).collect();
     std::fs::write(&journal, lines.join("\n") + "\n").expect("write");
     write_all(d).expect("report");
     let html = read(d, "report.html");
@@ -705,7 +705,7 @@ fn report_has_search_space_controls_and_an_honest_verdict() {
             recs[*b]["y"] = serde_json::json!(3.0);
         }
     }
-    let lines: Vec<String> = recs.iter().map(|r| r.to_string()).collect();
+    let lines: Vec<String> = recs.iter().map(std::string::ToString::to_string).collect();
     std::fs::write(&journal, lines.join("\n") + "\n").expect("write");
     write_all(d).expect("report");
     let text = read(d, "report.txt");

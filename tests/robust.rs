@@ -321,9 +321,7 @@ fn stderr_without_newlines_costs_no_memory() {
 #[cfg(target_os = "linux")]
 fn alive(pid: &str) -> bool {
     // A zombie still has a /proc entry; its state letter is Z.
-    std::fs::read_to_string(format!("/proc/{pid}/stat"))
-        .map(|s| !s.contains(") Z "))
-        .unwrap_or(false)
+    std::fs::read_to_string(format!("/proc/{pid}/stat")).is_ok_and(|s| !s.contains(") Z "))
 }
 
 /// A worker that never reads its stdin does not notice its pipe closing; it must still go

@@ -26,7 +26,9 @@ fn fixtures() -> PathBuf {
 /// Whether `srun` can start a step; under `CI=true` its absence fails the test.
 fn slurm() -> Option<std::sync::MutexGuard<'static, ()>> {
     static REACHABLE: std::sync::OnceLock<bool> = std::sync::OnceLock::new();
-    let guard = SLURM.lock().unwrap_or_else(|e| e.into_inner());
+    let guard = SLURM
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     let ok = *REACHABLE.get_or_init(|| {
         Command::new("timeout")
             .args(["30", "srun", "--quiet", "-n1", "-t", "1", "true"])
@@ -129,8 +131,7 @@ fn queued(name: &str) -> usize {
     Command::new("squeue")
         .args(["-h", "-n", name, "-o", "%i"])
         .output()
-        .map(|o| String::from_utf8_lossy(&o.stdout).lines().count())
-        .unwrap_or(0)
+        .map_or(0, |o| String::from_utf8_lossy(&o.stdout).lines().count())
 }
 
 fn wait_for(what: &str, limit: Duration, mut done: impl FnMut() -> bool) {
@@ -142,9 +143,7 @@ fn wait_for(what: &str, limit: Duration, mut done: impl FnMut() -> bool) {
 }
 
 fn lines(dir: &Path) -> usize {
-    std::fs::read_to_string(dir.join("journal.jsonl"))
-        .map(|t| t.lines().count())
-        .unwrap_or(0)
+    std::fs::read_to_string(dir.join("journal.jsonl")).map_or(0, |t| t.lines().count())
 }
 
 // ---- local: `spotlang worker` and lost-worker retries ----

@@ -224,12 +224,12 @@ fn shipped_toml_specs_are_toml_1_0() {
                 if text.starts_with('{') && text.contains('\n') {
                     bad.push(text.lines().next().unwrap_or("").to_string());
                 }
-                for (_, x) in t.iter() {
+                for (_, x) in t {
                     walk(x.get_ref(), x.span(), src, bad);
                 }
             }
             toml::de::DeValue::Array(a) => {
-                for x in a.iter() {
+                for x in a {
                     walk(x.get_ref(), x.span(), src, bad);
                 }
             }
@@ -247,7 +247,7 @@ fn shipped_toml_specs_are_toml_1_0() {
             let src = std::fs::read_to_string(&path).expect("readable");
             let table = toml::de::DeTable::parse(&src).expect("parses");
             let mut bad = Vec::new();
-            for (_, v) in table.get_ref().iter() {
+            for (_, v) in table.get_ref() {
                 walk(v.get_ref(), v.span(), &src, &mut bad);
             }
             assert!(

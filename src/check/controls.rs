@@ -566,17 +566,14 @@ fn imputation(cx: &mut Cx, t: &Table, dim: usize) -> Option<Imputation> {
             penalty: 3.0,
         });
     };
-    let st = match &node.kind {
-        NodeKind::Table(st) => st,
-        _ => {
-            cx.push(d::wrong_type(
-                "imputation",
-                node.span,
-                "a table",
-                node.kind_name(),
-            ));
-            return None;
-        }
+    let NodeKind::Table(st) = &node.kind else {
+        cx.push(d::wrong_type(
+            "imputation",
+            node.span,
+            "a table",
+            node.kind_name(),
+        ));
+        return None;
     };
     cx.keys(st, keys::IMPUTATION, "the imputation");
     let def = Imputation::default();
@@ -611,17 +608,14 @@ pub(super) fn validation(
     fixed: &IndexMap<String, Value>,
     schema: Option<&Schema>,
 ) -> Option<ValidationSpec> {
-    let t = match &node.kind {
-        NodeKind::Table(t) => t,
-        _ => {
-            cx.push(d::wrong_type(
-                "validation",
-                node.span,
-                "a table",
-                node.kind_name(),
-            ));
-            return None;
-        }
+    let NodeKind::Table(t) = &node.kind else {
+        cx.push(d::wrong_type(
+            "validation",
+            node.span,
+            "a table",
+            node.kind_name(),
+        ));
+        return None;
     };
     cx.keys(t, keys::VALIDATION, "[validation]");
     let replicates = opt(t.get("replicates"), 10, |n| cx.count("replicates", n, dim));

@@ -204,7 +204,7 @@ impl<'s> Cx<'s> {
     fn text_offset(&self, node: &Node) -> usize {
         let at = node.span.start;
         match self.src.as_bytes().get(at) {
-            Some(b'"') | Some(b'\'') => at + 1,
+            Some(b'"' | b'\'') => at + 1,
             _ => at,
         }
     }

@@ -338,7 +338,7 @@ fn factor(
                     dim.default = Some(DefaultValue {
                         tuning: (i + 1) as f64,
                         natural: dim.levels[i].clone(),
-                    })
+                    });
                 }
                 None => {
                     let refs: Vec<&str> = texts.iter().map(String::as_str).collect();
@@ -359,7 +359,7 @@ fn factor(
                         dim.default = Some(DefaultValue {
                             tuning: (i + 1) as f64,
                             natural: dim.levels[i].clone(),
-                        })
+                        });
                     }
                     None => cx.push(d::default_schema_outside(name, name_span, &level_text(&v))),
                 }

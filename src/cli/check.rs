@@ -110,22 +110,19 @@ fn diag_json(d: &Diag, src: &str) -> serde_json::Value {
 /// Every diagnostic of one file (the command and warm-start checks included), whether it
 /// could be read, and each warm-start source's `{source, evaluations, used}`.
 fn diagnose(path: &Path) -> (Vec<Diag>, String, bool, Vec<serde_json::Value>) {
-    let (src, format) = match read(path) {
-        Ok(x) => x,
-        Err(_) => {
-            let why = std::fs::read_to_string(path)
-                .err()
-                .map_or("unknown extension (use .toml or .spot)".to_string(), |e| {
-                    e.to_string()
-                });
-            let name = path.display().to_string();
-            let d = if Format::from_path(path).is_none() {
-                d::unknown_extension(&name)
-            } else {
-                d::unreadable(&name, &why)
-            };
-            return (vec![d], String::new(), false, Vec::new());
-        }
+    let Ok((src, format)) = read(path) else {
+        let why = std::fs::read_to_string(path)
+            .err()
+            .map_or("unknown extension (use .toml or .spot)".to_string(), |e| {
+                e.to_string()
+            });
+        let name = path.display().to_string();
+        let d = if Format::from_path(path).is_none() {
+            d::unknown_extension(&name)
+        } else {
+            d::unreadable(&name, &why)
+        };
+        return (vec![d], String::new(), false, Vec::new());
     };
     let out = crate::frontend::compile_str(&src, format);
     let mut diags = out.diags;

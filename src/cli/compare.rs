@@ -136,7 +136,7 @@ pub fn parse_sample(text: &str, column: Option<&str>) -> Result<(Vec<f64>, Strin
     let mut v = Vec::new();
     let mut missing = 0;
     for (i, r) in rows.iter().enumerate() {
-        let cell = r.get(col).map(String::as_str).unwrap_or("");
+        let cell = r.get(col).map_or("", String::as_str);
         if is_missing(cell) {
             missing += 1;
             continue;

@@ -62,9 +62,8 @@ pub fn run(args: Args) -> ExitCode {
         .out
         .clone()
         .unwrap_or_else(|| super::run::default_dir(&plan));
-    let spotlang = std::env::current_exe()
-        .map(|p| p.display().to_string())
-        .unwrap_or_else(|_| "spotlang".into());
+    let spotlang =
+        std::env::current_exe().map_or_else(|_| "spotlang".into(), |p| p.display().to_string());
     let text = script(
         &plan.experiment.name,
         &exec,

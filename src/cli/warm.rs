@@ -64,8 +64,8 @@ fn show(v: &Value) -> String {
     }
 }
 
-fn show_opt(v: &Option<Value>) -> String {
-    v.as_ref().map_or("not fixed".to_string(), show)
+fn show_opt(v: Option<&Value>) -> String {
+    v.map_or("not fixed".to_string(), show)
 }
 
 /// Reads and maps every source of `plan.control.warm_start` (paths relative to `spec_dir`),
@@ -124,9 +124,13 @@ pub fn resolve(plan: &Plan, spec_dir: &Path, src: &str, format: Option<Format>) 
                     level,
                     dropped,
                 } => d::warm_level_removed(span, source, name, level, *dropped),
-                Issue::FixedDiffers { name, old, new } => {
-                    d::warm_fixed_differs(span, source, name, &show_opt(old), &show_opt(new))
-                }
+                Issue::FixedDiffers { name, old, new } => d::warm_fixed_differs(
+                    span,
+                    source,
+                    name,
+                    &show_opt(old.as_ref()),
+                    &show_opt(new.as_ref()),
+                ),
             });
         }
         let total = loaded

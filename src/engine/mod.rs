@@ -237,7 +237,7 @@ impl Session<'_> {
                     },
                 )),
                 Err(e) => {
-                    broken.push((i, Params::new(), format!("cannot compute parameters: {e}")))
+                    broken.push((i, Params::new(), format!("cannot compute parameters: {e}")));
                 }
             }
         }

@@ -113,7 +113,7 @@ impl std::fmt::Display for Difference {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         let show = |v: &Option<serde_json::Value>| {
             v.as_ref()
-                .map_or_else(|| "(absent)".to_string(), |v| v.to_string())
+                .map_or_else(|| "(absent)".to_string(), std::string::ToString::to_string)
         };
         write!(f, "{}: {} → {}", self.key, show(&self.old), show(&self.new))?;
         if self.derived {

@@ -28,9 +28,9 @@ pub fn with_limits(
             .entries
             .push(entry("control", NodeKind::Table(Table::default())));
     }
-    let control = match doc.root.entry_mut("control").map(|e| &mut e.value.kind) {
-        Some(NodeKind::Table(t)) => t,
-        _ => return None,
+    let Some(NodeKind::Table(control)) = doc.root.entry_mut("control").map(|e| &mut e.value.kind)
+    else {
+        return None;
     };
     set(
         control,

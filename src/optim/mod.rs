@@ -25,7 +25,7 @@ pub fn search_bounds(lower: &[f64], upper: &[f64], types: &[VarType]) -> (Vec<f6
         .zip(upper)
         .enumerate()
         .map(|(j, (&l, &u))| match types.get(j) {
-            Some(VarType::Integer) | Some(VarType::Factor) => (l - 0.5, u + 0.5),
+            Some(VarType::Integer | VarType::Factor) => (l - 0.5, u + 0.5),
             _ => (l, u),
         })
         .unzip()

@@ -74,7 +74,7 @@ pub fn results_csv(plan: &Plan, records: &[Record]) -> String {
     let mut out = String::new();
     let head: Vec<String> = fixed_head
         .iter()
-        .map(|s| s.to_string())
+        .map(std::string::ToString::to_string)
         .chain(columns.iter().cloned())
         .chain(std::iter::once("error".to_string()))
         .map(|s| quote(&text(&s)))

@@ -121,7 +121,7 @@ pub fn report_html(s: &Summary, plots: &[(&str, String, String)]) -> String {
             "<h3>Best configuration by mean over its replicates</h3>\n<p>mean = {}, sd = {}, \
              n = {}{}</p>\n",
             fmt_g(m.mean),
-            m.sd.map(fmt_g).unwrap_or("–".into()),
+            m.sd.map_or("–".into(), fmt_g),
             m.n,
             if m.n_failed > 0 {
                 format!(", {} failed", m.n_failed)

@@ -6,6 +6,13 @@
 pub mod csv;
 pub mod html;
 pub mod plan_text;
+// The plots are being split into one file per plot; the lints below are fixed in that split.
+#[allow(
+    clippy::semicolon_if_nothing_returned,
+    clippy::redundant_closure_for_method_calls,
+    clippy::map_unwrap_or,
+    missing_debug_implementations
+)]
 pub mod plots;
 pub mod summary;
 pub mod tables;

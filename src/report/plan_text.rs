@@ -46,8 +46,12 @@ pub fn search_space_rows(p: &Plan) -> Vec<Vec<String>> {
         };
         let (nl, nu) = if d.var_type == VarType::Factor {
             (
-                d.levels.first().map_or("-".into(), |v| v.to_string()),
-                d.levels.last().map_or("-".into(), |v| v.to_string()),
+                d.levels
+                    .first()
+                    .map_or("-".into(), std::string::ToString::to_string),
+                d.levels
+                    .last()
+                    .map_or("-".into(), std::string::ToString::to_string),
             )
         } else {
             (short(d.natural_lower), short(d.natural_upper))

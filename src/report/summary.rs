@@ -253,8 +253,7 @@ fn validation_summary(
             tuned: tuned_x
                 .as_ref()
                 .and_then(|x| x.get(i))
-                .map(|&t| d.decode(t))
-                .unwrap_or(Value::Str("–".to_string())),
+                .map_or(Value::Str("–".to_string()), |&t| d.decode(t)),
         })
         .collect();
     let (base, cand) = samples.pairs();

@@ -21,7 +21,7 @@ fn params_line(p: &Params) -> String {
 }
 
 fn opt(v: Option<f64>) -> String {
-    v.map(fmt_g).unwrap_or_else(|| "–".to_string())
+    v.map_or_else(|| "–".to_string(), fmt_g)
 }
 
 /// The width in characters of each column of a text table: the widest cell of the column.
@@ -75,7 +75,7 @@ pub fn table_11_2_rows(v: &ValidationSummary) -> Vec<Vec<String>> {
             r.variable.clone(),
             r.var_type.clone(),
             r.transform.clone(),
-            r.default.as_ref().map(fmt_value).unwrap_or("–".into()),
+            r.default.as_ref().map_or("–".into(), fmt_value),
             fmt_value(&r.tuned),
         ]);
     }

@@ -733,7 +733,7 @@ mod tests {
         let mut x = Vec::new();
         let mut apart = Vec::new();
         for (i, p) in x0.iter().enumerate() {
-            for r in 0..1 + i % 3 {
+            for r in 0..=(i % 3) {
                 x.push(p.clone());
                 apart.push(vec![p[0] + 1e-9 * r as f64, p[1]]);
             }

@@ -274,7 +274,7 @@ fn psi_columns<const STORED: bool>(
                 // SAFETY: AVX-512F is enabled for this function; rows r0..r0+32 ≤ n, and
                 // chunks off..off+4 of the stored distances exist (asserted above).
                 unsafe {
-                    psi_vectors::<4, STORED>(dist, theta, j, r0, 32, off, psi, colsum, &mut s)
+                    psi_vectors::<4, STORED>(dist, theta, j, r0, 32, off, psi, colsum, &mut s);
                 };
                 r0 += 32;
                 off += 4 * 8 * k;
@@ -283,7 +283,7 @@ fn psi_columns<const STORED: bool>(
             while r0 + 64 <= n {
                 // SAFETY: AVX-512F is enabled for this function; rows r0..r0+64 ≤ n.
                 unsafe {
-                    psi_vectors::<8, STORED>(dist, theta, j, r0, 64, off, psi, colsum, &mut s)
+                    psi_vectors::<8, STORED>(dist, theta, j, r0, 64, off, psi, colsum, &mut s);
                 };
                 r0 += 64;
             }
@@ -417,7 +417,7 @@ fn exponent_chunk<const FMA: bool, const M: usize>(
         let xj = dist.cols[l * n + j];
         if dist.factor[l] {
             for (r, c) in out.iter_mut().zip(col) {
-                *r = linalg::madd::<FMA>(t, if *c != xj { 1.0 } else { 0.0 }, *r);
+                *r = linalg::madd::<FMA>(t, if *c == xj { 0.0 } else { 1.0 }, *r);
             }
         } else {
             for (r, c) in out.iter_mut().zip(col) {
@@ -484,7 +484,7 @@ fn finish_psi(psi: &mut [f64], n: usize, colsum: &[f64], lambda: f64, full: bool
         }
     }
     let mut norm = 0.0f64;
-    for c in colsum.iter() {
+    for c in colsum {
         norm = norm.max(c + 1.0 + lambda);
     }
     norm
@@ -559,9 +559,7 @@ pub fn evaluate(
         let m = nalgebra::DMatrix::from_row_slice(n, n, &ws.psi);
         let lu = m.clone().lu();
         let mut rcond = 0.0;
-        if !lu.is_invertible() {
-            rcond = 0.0;
-        } else {
+        if lu.is_invertible() {
             let est = linalg::inv_norm1_estimate(
                 n,
                 &mut |b: &mut [f64]| {
@@ -580,6 +578,8 @@ pub fn evaluate(
             if r.is_finite() {
                 rcond = r;
             }
+        } else {
+            rcond = 0.0;
         }
         if rcond < 1e-10 {
             return pen(penval - rcond.log10(), Penalty::IllConditioned, rcond);

@@ -353,7 +353,7 @@ impl Kriging {
             let mut s = 0.0;
             for l in 0..k {
                 let d2 = if self.types.get(l) == Some(&VarType::Factor) {
-                    if xt[l] != row[l] { 1.0 } else { 0.0 }
+                    if xt[l] == row[l] { 0.0 } else { 1.0 }
                 } else {
                     let d = xt[l] - row[l];
                     d * d

@@ -40,12 +40,12 @@ pub fn to_toml(doc: &Doc) -> Result<String, PrintError> {
                 };
                 comments(&mut out, &v.comments, "");
                 let _ = write!(out, "[tunevars.{}]", toml_key(&v.key));
-                trailing(&mut out, &v.trailing);
+                trailing(&mut out, v.trailing.as_ref());
                 toml_body(&mut out, vt)?;
             }
         } else {
             let _ = write!(out, "[{}]", toml_key(&e.key));
-            trailing(&mut out, &e.trailing);
+            trailing(&mut out, e.trailing.as_ref());
             toml_body(&mut out, t)?;
         }
     }
@@ -58,7 +58,7 @@ fn toml_body(out: &mut String, t: &Table) -> Result<(), PrintError> {
         nested_comments(&e.value, &mut lead);
         comments(out, &lead, "");
         let _ = write!(out, "{} = {}", toml_key(&e.key), toml_value(&e.value)?);
-        trailing(out, &e.trailing);
+        trailing(out, e.trailing.as_ref());
     }
     Ok(())
 }
@@ -138,7 +138,7 @@ fn comments(out: &mut String, lines: &[String], indent: &str) {
     }
 }
 
-fn trailing(out: &mut String, t: &Option<String>) {
+fn trailing(out: &mut String, t: Option<&String>) {
     if let Some(c) = t {
         let _ = write!(out, "  # {c}");
     }
@@ -178,8 +178,8 @@ pub fn to_spot(doc: &Doc) -> Result<String, PrintError> {
     let _ = write!(out, "experiment {} {{", spot_name(name));
     trailing(
         &mut out,
-        &exp.and_then(|e| e.trailing.clone())
-            .or(name_entry.and_then(|e| e.trailing.clone())),
+        exp.and_then(|e| e.trailing.as_ref())
+            .or(name_entry.and_then(|e| e.trailing.as_ref())),
     );
     let ind = "  ";
     let mut group = 0usize;
@@ -208,7 +208,7 @@ pub fn to_spot(doc: &Doc) -> Result<String, PrintError> {
                             lead.extend(table.and_then(|t| t.trailing.clone()));
                             comments(&mut out, &lead, ind);
                             let _ = write!(out, "{ind}objective {obj} {{");
-                            trailing(&mut out, &x.trailing);
+                            trailing(&mut out, x.trailing.as_ref());
                             for c in &cmd.entries {
                                 let key = if c.key == "command" {
                                     "run"
@@ -221,7 +221,7 @@ pub fn to_spot(doc: &Doc) -> Result<String, PrintError> {
                             let _ = writeln!(out, "{ind}}}");
                         } else {
                             let _ = write!(out, "{ind}objective {}", spot_word_or_quote(obj));
-                            trailing(&mut out, &x.trailing);
+                            trailing(&mut out, x.trailing.as_ref());
                         }
                     } else {
                         spot_entry(&mut out, &x.key, x, ind, false)?;
@@ -251,7 +251,7 @@ pub fn to_spot(doc: &Doc) -> Result<String, PrintError> {
                         spot_value(&v.value, false)?
                     };
                     let _ = write!(out, "{ind}{kw} {} = {value}", v.key);
-                    trailing(&mut out, &v.trailing);
+                    trailing(&mut out, v.trailing.as_ref());
                 }
             }
             "control" | "validation" => {
@@ -263,7 +263,7 @@ pub fn to_spot(doc: &Doc) -> Result<String, PrintError> {
                     "validate"
                 };
                 let _ = write!(out, "{ind}{kw} {{");
-                trailing(&mut out, &e.trailing);
+                trailing(&mut out, e.trailing.as_ref());
                 spot_block(
                     &mut out,
                     e.value.as_table().ok_or("not a table")?,
@@ -321,7 +321,7 @@ fn tune_line(out: &mut String, v: &Entry) -> Result<(), PrintError> {
     if let Some(d) = t.get("default") {
         let _ = write!(out, " default {}", spot_value(d, false)?);
     }
-    trailing(out, &v.trailing);
+    trailing(out, v.trailing.as_ref());
     Ok(())
 }
 
@@ -337,7 +337,7 @@ fn spot_block(out: &mut String, t: &Table, ind: &str, owner: &str) -> Result<(),
             {
                 comments(out, &f.comments, ind);
                 let _ = write!(out, "{ind}fix {} = {}", f.key, spot_value(&f.value, false)?);
-                trailing(out, &f.trailing);
+                trailing(out, f.trailing.as_ref());
             }
         } else {
             spot_entry(out, &e.key, e, ind, false)?;
@@ -391,7 +391,7 @@ fn spot_entry(
             } else {
                 let _ = write!(out, "{head} {} }}", inner.join(", "));
             }
-            trailing(out, &e.trailing);
+            trailing(out, e.trailing.as_ref());
         }
         _ => {
             let _ = write!(
@@ -400,7 +400,7 @@ fn spot_entry(
                 spot_key(key),
                 spot_value(&e.value, quote_all)?
             );
-            trailing(out, &e.trailing);
+            trailing(out, e.trailing.as_ref());
         }
     }
     Ok(())

@@ -489,9 +489,10 @@ impl Lowering {
             Rule::boolean => Node::new(NodeKind::Bool(inner.as_str() == "true"), span),
             _ => {
                 let (text, span) = expr_text(&inner);
-                number_literal(&text)
-                    .map(|k| Node::new(k, span))
-                    .unwrap_or_else(|| Node::new(NodeKind::Str(text), span))
+                number_literal(&text).map_or_else(
+                    || Node::new(NodeKind::Str(text), span),
+                    |k| Node::new(k, span),
+                )
             }
         }
     }
@@ -510,7 +511,7 @@ pub(crate) fn sub_block_word(block: &str) -> &'static str {
 /// A bare value that is just a (signed) number literal becomes a number, as in TOML; any other
 /// expression stays text for the checker.
 pub(crate) fn number_literal(text: &str) -> Option<NodeKind> {
-    let body = text.strip_prefix('-').map(str::trim_start).unwrap_or(text);
+    let body = text.strip_prefix('-').map_or(text, str::trim_start);
     if body.is_empty()
         || !body
             .chars()
@@ -539,7 +540,7 @@ pub(crate) fn number_literal(text: &str) -> Option<NodeKind> {
 
 fn string_node(p: Pair<'_, Rule>) -> Node {
     let span = span_of(&p);
-    let raw = p.into_inner().next().map(|i| i.as_str()).unwrap_or("");
+    let raw = p.into_inner().next().map_or("", |i| i.as_str());
     let mut out = String::with_capacity(raw.len());
     let mut chars = raw.chars();
     while let Some(c) = chars.next() {

@@ -142,7 +142,9 @@ pub fn record_attempt(
     retry: bool,
 ) {
     let Some(path) = &obj.attempts else { return };
-    let path = path.lock().unwrap_or_else(|e| e.into_inner());
+    let path = path
+        .lock()
+        .unwrap_or_else(std::sync::PoisonError::into_inner);
     let at = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0.0, |d| d.as_secs_f64());

@@ -300,7 +300,7 @@ pub fn resolve_program(
         match check_executable(&candidate) {
             Ok(()) => return Ok(candidate),
             Err(Unrunnable::NotExecutable) if not_executable.is_none() => {
-                not_executable = Some(candidate)
+                not_executable = Some(candidate);
             }
             Err(_) => {}
         }

@@ -311,7 +311,7 @@ impl Process {
                 }
                 Ok(Line::Text(s)) => break Some(format!("printed {} after its reply", quote(&s))),
                 Ok(Line::TooLong) => break Some("printed an overlong line after its reply".into()),
-                Ok(Line::Closed) | Err(TryRecvError::Disconnected) | Err(TryRecvError::Empty) => {
+                Ok(Line::Closed) | Err(TryRecvError::Disconnected | TryRecvError::Empty) => {
                     break None;
                 }
             }
@@ -365,7 +365,7 @@ impl Process {
         let tail: Vec<String> = self
             .stderr_tail
             .lock()
-            .unwrap_or_else(|e| e.into_inner())
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
             .iter()
             .cloned()
             .collect();
@@ -382,7 +382,10 @@ impl Process {
 
     /// The last stderr lines, as a suffix for a failure reason (empty if there were none).
     fn stderr_excerpt(&self) -> String {
-        let tail = self.stderr_tail.lock().unwrap_or_else(|e| e.into_inner());
+        let tail = self
+            .stderr_tail
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner);
         let lines: Vec<&str> = tail
             .iter()
             .rev()
@@ -439,7 +442,7 @@ fn signal_name(s: i32) -> Option<&'static str> {
 /// requests.
 fn note(log: &Log, what: &str) {
     if let Some(f) = log {
-        let mut f = f.lock().unwrap_or_else(|e| e.into_inner());
+        let mut f = f.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
         let _ = writeln!(f, "== spotlang: {what} ==");
     }
 }
@@ -500,7 +503,7 @@ fn drain_stderr(
             // A piece that filled the chunk without a newline is part of a longer line.
             let partial = !buf.ends_with(b"\n") && n as u64 == STDERR_CHUNK;
             if let Some(f) = &log {
-                let mut f = f.lock().unwrap_or_else(|e| e.into_inner());
+                let mut f = f.lock().unwrap_or_else(std::sync::PoisonError::into_inner);
                 let _ = f.write_all(&buf);
                 if !partial && !buf.ends_with(b"\n") {
                     let _ = f.write_all(b"\n");
@@ -522,7 +525,9 @@ fn drain_stderr(
             }
             // Quoted in failure reasons, which reach the journal, reports and terminals.
             let line = crate::diagnostic::sanitize(&line).into_owned();
-            let mut t = tail.lock().unwrap_or_else(|e| e.into_inner());
+            let mut t = tail
+                .lock()
+                .unwrap_or_else(std::sync::PoisonError::into_inner);
             if t.len() == TAIL_KEPT {
                 t.pop_front();
             }
@@ -561,8 +566,10 @@ mod spawner {
                         let _ = reply.send(cmd.spawn());
                     }
                 })
-                .map(|_| ())
-                .unwrap_or_else(|e| eprintln!("spotlang: cannot start the spawner thread: {e}"));
+                .map_or_else(
+                    |e| eprintln!("spotlang: cannot start the spawner thread: {e}"),
+                    |_| (),
+                );
             Mutex::new(tx)
         })
     }
@@ -573,7 +580,7 @@ mod spawner {
         let (tx, rx) = mpsc::channel();
         let sent = queue()
             .lock()
-            .unwrap_or_else(|e| e.into_inner())
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
             .send((cmd, term, tx));
         if sent.is_err() {
             return Err(io::Error::other("the spawner thread has stopped"));
@@ -598,9 +605,11 @@ mod sys {
     #[cfg(target_os = "linux")]
     pub fn die_with_parent(cmd: &mut Command, term: bool) {
         let signal = if term { libc::SIGTERM } else { libc::SIGKILL };
-        // SAFETY: getpid(2), getppid(2) and prctl(2) are async-signal-safe and touch no
-        // memory of ours; the closure allocates nothing.
+        // SAFETY: getpid(2) has no preconditions and touches no memory of ours.
         let parent = unsafe { libc::getpid() };
+        // SAFETY: the closure runs in the forked child before exec; getppid(2), prctl(2) and
+        // _exit(2) are async-signal-safe, touch no memory of ours, and the closure allocates
+        // nothing, so no lock held by another thread at fork time is taken.
         unsafe {
             cmd.pre_exec(move || {
                 if libc::prctl(libc::PR_SET_PDEATHSIG, signal) != 0 {

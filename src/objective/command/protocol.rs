@@ -188,8 +188,8 @@ fn unparsable(line: &str, expected: u64, error: &serde_json::Error) -> BadReply 
         .replace("Infinity", "null")
         .replace("NaN", "null");
     if let Ok(serde_json::Value::Object(obj)) = serde_json::from_str::<serde_json::Value>(&nulled)
-        && obj.get("id").and_then(|v| v.as_u64()) == Some(expected)
-        && obj.get("y").is_some_and(|v| v.is_null())
+        && obj.get("id").and_then(serde_json::Value::as_u64) == Some(expected)
+        && obj.get("y").is_some_and(serde_json::Value::is_null)
     {
         let word = if line.contains("NaN") {
             "NaN"

@@ -26,6 +26,7 @@ impl FlushDenormals {
             // SAFETY: SSE is part of x86-64; setting FTZ/DAZ only changes how subnormals are
             // rounded, which the agent's code is written to tolerate.
             let saved = unsafe { _mm_getcsr() };
+            // SAFETY: as above; only the FTZ and DAZ bits change, and `drop` restores them.
             unsafe { _mm_setcsr(saved | FTZ_DAZ) };
             FlushDenormals { saved }
         }
@@ -47,7 +48,7 @@ impl Drop for FlushDenormals {
         // SAFETY: restores the MXCSR value read in `new` on this same thread (the guard is
         // not `Send`-shared: it is created and dropped inside one call).
         unsafe {
-            std::arch::x86_64::_mm_setcsr(self.saved)
+            std::arch::x86_64::_mm_setcsr(self.saved);
         };
     }
 }

@@ -303,7 +303,7 @@ mod avx2 {
     ) {
         let (ap, bp, cp) = (a.data.as_ptr(), b.as_ptr(), c.as_mut_ptr());
         let full = n / NR * NR;
-        // SAFETY (for every pointer offset below): the caller's bounds checks cover every
+        // SAFETY: (for every pointer offset below) the caller's bounds checks cover every
         // (i, l, j) with i < m, l < k, j < n; tiles touch only such elements, and the tail
         // loads and stores only lanes j < n under a mask.
         unsafe {
@@ -456,7 +456,7 @@ mod avx512 {
                 let mut i0 = 0;
                 while i0 < m {
                     let mr = (m - i0).min(MR);
-                    // SAFETY (for the pointer offsets): the caller's bounds checks cover every
+                    // SAFETY: (for the pointer offsets) the caller's bounds checks cover every
                     // (i0 + r, k0 + l, j0 + lane) with r < mr, l < kc, lane < w.
                     unsafe {
                         let a0 = ap.add(i0 * a.rs + k0 * a.cs);

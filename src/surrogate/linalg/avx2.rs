@@ -98,12 +98,15 @@ unsafe fn tile<const NV: usize, const FULL: bool>(
                 for h in 0..NV {
                     // A full tile needs no mask (a masked load costs more than a plain one).
                     v[h] = if FULL {
+                        // SAFETY: as above; a full tile's rows i + 4h .. i + 4h + 3 are all < n.
                         unsafe { _mm256_loadu_pd(pa.add(4 * h)) }
                     } else {
+                        // SAFETY: as above; lanes at rows ≥ i + rows are masked off, not read.
                         unsafe { _mm256_maskload_pd(pa.wrapping_add(4 * h), m[h]) }
                     };
                 }
                 for (c, s_c) in s.iter_mut().enumerate() {
+                    // SAFETY: as above; entry j + 4·half + c < j + W of column p is in the buffer.
                     let b = _mm256_set1_pd(unsafe { *col.add(j + 4 * half + c) });
                     for h in 0..NV {
                         s_c[h] = _mm256_fmadd_pd(v[h], b, s_c[h]);
@@ -120,6 +123,7 @@ unsafe fn tile<const NV: usize, const FULL: bool>(
             // SAFETY: column j + 4·half + c < n; rows as for the loads above.
             let pc = a.cast_const().wrapping_add((j + 4 * half + c) * n + i);
             for h in 0..NV {
+                // SAFETY: as just above; masked-off lanes are not read.
                 let cv = unsafe { _mm256_maskload_pd(pc.wrapping_add(4 * h), m[h]) };
                 x[4 * half + c][h] = _mm256_sub_pd(cv, acc_c[h]);
             }
@@ -144,6 +148,7 @@ unsafe fn tile<const NV: usize, const FULL: bool>(
         // SAFETY: as for the loads of the tile above; masked-off lanes are not written.
         let pc = a.wrapping_add((j + c) * n + i);
         for h in 0..NV {
+            // SAFETY: as just above; masked-off lanes are not written.
             unsafe { _mm256_maskstore_pd(pc.wrapping_add(4 * h), m[h], x_c[h]) };
         }
     }
@@ -159,17 +164,17 @@ pub fn cholesky(a: &mut [f64], n: usize) -> bool {
 }
 #[target_feature(enable = "avx2,fma")]
 pub fn forward(l: &[f64], n: usize, b: &mut [f64]) {
-    super::forward_kernel::<true>(l, n, b)
+    super::forward_kernel::<true>(l, n, b);
 }
 #[target_feature(enable = "avx2,fma")]
 pub fn forward2(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
-    super::forward2_kernel::<true>(l, n, b1, b2)
+    super::forward2_kernel::<true>(l, n, b1, b2);
 }
 #[target_feature(enable = "avx2,fma")]
 pub fn exp_neg(v: &mut [f64]) {
-    super::exp_neg_kernel::<true>(v)
+    super::exp_neg_kernel::<true>(v);
 }
 #[target_feature(enable = "avx2,fma")]
 pub fn backward(l: &[f64], n: usize, b: &mut [f64]) {
-    super::backward_kernel::<true>(l, n, b)
+    super::backward_kernel::<true>(l, n, b);
 }

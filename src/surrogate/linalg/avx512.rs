@@ -192,8 +192,10 @@ pub fn forward2(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
         // entries j..j+W of both right-hand sides.
         let mut col = [_mm512_setzero_pd(); W];
         for (c, v) in col.iter_mut().enumerate() {
+            // SAFETY: as for the block; rows j..j+W of column j + c < n.
             *v = unsafe { _mm512_loadu_pd(lp.add(j + (j + c) * n)) };
         }
+        // SAFETY: as for the block; entries j..j+W ≤ n of both right-hand sides.
         let (mut x1, mut x2) = unsafe { (_mm512_loadu_pd(p1.add(j)), _mm512_loadu_pd(p2.add(j))) };
         let (mut z1, mut z2) = ([0.0f64; W], [0.0f64; W]);
         for c in 0..W {
@@ -294,9 +296,11 @@ pub unsafe fn tile<const NV: usize>(
         _mm_prefetch::<_MM_HINT_T0>(ahead.wrapping_add(8 * NV - 1).cast());
         let mut v = [_mm512_setzero_pd(); NV];
         for h in 0..NV {
+            // SAFETY: as for the loads above; masked-off lanes are not read.
             v[h] = unsafe { _mm512_maskz_loadu_pd(m[h], pa.wrapping_add(8 * h)) };
         }
         for (c, acc_c) in acc.iter_mut().enumerate() {
+            // SAFETY: as for the loads above; entry j + c < j + W of column p is in the buffer.
             let b = _mm512_set1_pd(unsafe { *col.add(j + c) });
             for h in 0..NV {
                 acc_c[h] = _mm512_fmadd_pd(v[h], b, acc_c[h]);
@@ -311,6 +315,7 @@ pub unsafe fn tile<const NV: usize>(
             // SAFETY: column j + c < n (c < cols ≤ n − j); rows as for the loads above.
             let pc = a.cast_const().wrapping_add((j + c) * n + i);
             for (h, v) in acc_c.iter_mut().enumerate() {
+                // SAFETY: as just above; masked-off lanes are not read.
                 let cv = unsafe { _mm512_maskz_loadu_pd(m[h], pc.wrapping_add(8 * h)) };
                 *v = _mm512_sub_pd(cv, *v);
             }
@@ -332,6 +337,7 @@ pub unsafe fn tile<const NV: usize>(
             // SAFETY: as for the loads of the tile above; masked-off lanes are not written.
             let pc = a.wrapping_add((j + c) * n + i);
             for (h, v) in x_c.iter().enumerate() {
+                // SAFETY: as just above; masked-off lanes are not written.
                 unsafe { _mm512_mask_storeu_pd(pc.wrapping_add(8 * h), m[h], *v) };
             }
         }
@@ -415,17 +421,17 @@ pub fn cholesky512(a: &mut [f64], n: usize) -> bool {
 }
 #[target_feature(enable = "avx512f,avx2,fma")]
 pub fn forward512(l: &[f64], n: usize, b: &mut [f64]) {
-    super::forward_kernel::<true>(l, n, b)
+    super::forward_kernel::<true>(l, n, b);
 }
 #[target_feature(enable = "avx512f,avx2,fma")]
 pub fn forward2_512(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
-    forward2(l, n, b1, b2)
+    forward2(l, n, b1, b2);
 }
 #[target_feature(enable = "avx512f,avx2,fma")]
 pub fn exp_neg512(v: &mut [f64]) {
-    exp_neg_slice(v)
+    exp_neg_slice(v);
 }
 #[target_feature(enable = "avx512f,avx2,fma")]
 pub fn backward512(l: &[f64], n: usize, b: &mut [f64]) {
-    super::backward_kernel::<true>(l, n, b)
+    super::backward_kernel::<true>(l, n, b);
 }

@@ -120,7 +120,7 @@ pub fn forward(l: &[f64], n: usize, b: &mut [f64]) {
         avx2::forward(l, n, b),
         avx512::forward512(l, n, b),
         forward_kernel::<false>(l, n, b)
-    )
+    );
 }
 
 /// [`forward`] for two right-hand sides at once (one pass over L instead of two); each result
@@ -130,7 +130,7 @@ pub fn forward2(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
         avx2::forward2(l, n, b1, b2),
         avx512::forward2_512(l, n, b1, b2),
         forward2_kernel::<false>(l, n, b1, b2)
-    )
+    );
 }
 
 /// Solves `Lᵀ x = b` in place (backward substitution, a contiguous dot product per column).
@@ -139,7 +139,7 @@ pub fn backward(l: &[f64], n: usize, b: &mut [f64]) {
         avx2::backward(l, n, b),
         avx512::backward512(l, n, b),
         backward_kernel::<false>(l, n, b)
-    )
+    );
 }
 
 /// `v ← exp(−v)` elementwise for `v ≥ 0`, vectorized: `exp(x) = 2^m · e^r` with
@@ -150,7 +150,7 @@ pub fn exp_neg(v: &mut [f64]) {
         avx2::exp_neg(v),
         avx512::exp_neg512(v),
         exp_neg_kernel::<false>(v)
-    )
+    );
 }
 
 /// Solves `(L Lᵀ) x = b` in place.
