@@ -5,6 +5,8 @@
 //! [`load`] is what the CLI calls; [`load_str`] does the same for text in memory (tests, `fmt`).
 //! [`compile`] is infallible: everything that could go wrong was reported by the checker.
 
+#![warn(missing_docs)]
+
 use crate::check::CheckedSpec;
 use crate::diagnostic::{self as d, Diag};
 use crate::plan::deviation::deviations;
@@ -19,6 +21,7 @@ pub mod rebudget;
 /// A spec that compiled.
 #[derive(Debug, Clone)]
 pub struct Loaded {
+    /// The compiled plan, what the engine runs.
     pub plan: Plan,
     /// The source text, for copying into a run folder.
     pub source: String,
@@ -39,12 +42,16 @@ pub struct LoadFailure {
 /// plan (if it compiled) and every diagnostic, unrendered.
 #[derive(Debug, Clone)]
 pub struct Outcome {
+    /// The syntax tree, when the source parsed (`fmt` and the warm-start checks label into it).
     pub doc: Option<Doc>,
+    /// The plan, when the source parsed and checked without errors.
     pub plan: Option<Plan>,
+    /// Every diagnostic, errors and warnings, in the order the stages found them.
     pub diags: Vec<Diag>,
 }
 
 impl Outcome {
+    /// Whether any diagnostic is an error (warnings alone still give a plan).
     pub fn has_errors(&self) -> bool {
         self.diags.iter().any(Diag::is_error)
     }

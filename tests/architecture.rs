@@ -197,7 +197,13 @@ fn the_layers_name_every_module_of_the_library() {
     let lib = std::fs::read_to_string(src().join("lib.rs")).expect("src/lib.rs");
     let mut declared: Vec<&str> = lib
         .lines()
-        .filter_map(|l| l.strip_prefix("pub mod ")?.strip_suffix(';'))
+        .filter_map(|l| {
+            let l = l
+                .strip_prefix("pub mod ")
+                .or_else(|| l.strip_prefix("pub(crate) mod "))
+                .or_else(|| l.strip_prefix("mod "))?;
+            l.strip_suffix(';')
+        })
         .collect();
     declared.sort_unstable();
     let mut listed: Vec<&str> = LAYERS.iter().flat_map(|l| l.iter().copied()).collect();

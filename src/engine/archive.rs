@@ -7,6 +7,7 @@ use crate::plan::{Imputation, ImputeMethod};
 /// The evaluated rows in evaluation order (replicates included, as SPOT's `x`/`y`).
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Archive {
+    /// The evaluated points, tuning scale, one row per evaluation.
     pub x: Vec<Vec<f64>>,
     /// `None` for a failed evaluation.
     pub y: Vec<Option<f64>>,
@@ -15,11 +16,13 @@ pub struct Archive {
 /// The best configuration by its mean over replicates (D7).
 #[derive(Debug, Clone, PartialEq)]
 pub struct BestMean {
+    /// The configuration, tuning scale.
     pub x: Vec<f64>,
     /// Successful evaluations the mean is over.
     pub n: usize,
     /// Failed evaluations of this configuration.
     pub n_failed: usize,
+    /// Mean of the successful evaluations.
     pub mean: f64,
     /// Sample standard deviation (n − 1); 0 for a single evaluation.
     pub sd: f64,
@@ -29,8 +32,11 @@ pub struct BestMean {
 /// successful evaluations, and when it was first evaluated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MeanRank {
+    /// Whether any evaluation of the configuration failed.
     pub failed: bool,
+    /// Mean over the successful evaluations.
     pub mean: f64,
+    /// Index of the configuration's first evaluation (the tie-break).
     pub first: usize,
 }
 
@@ -55,14 +61,17 @@ pub fn same(a: &[f64], b: &[f64]) -> bool {
 }
 
 impl Archive {
+    /// Evaluations archived, failures included.
     pub fn len(&self) -> usize {
         self.x.len()
     }
 
+    /// Whether nothing was evaluated yet.
     pub fn is_empty(&self) -> bool {
         self.x.is_empty()
     }
 
+    /// Appends one evaluation (`None`: it failed).
     pub fn push(&mut self, x: Vec<f64>, y: Option<f64>) {
         self.x.push(x);
         self.y.push(y);
@@ -73,6 +82,7 @@ impl Archive {
         self.x.iter().filter(|r| same(r, x)).count()
     }
 
+    /// Whether `x` was evaluated before (the duplicate test).
     pub fn contains(&self, x: &[f64]) -> bool {
         self.x.iter().any(|r| same(r, x))
     }

@@ -23,12 +23,14 @@ pub const BUDGET_FILE: &str = "budget.jsonl";
 /// A budget: the two limits a continuation may raise.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
 pub struct Limits {
+    /// Total evaluations (`control.fun_evals`).
     pub fun_evals: usize,
     /// Minutes of the sequential phase; `None`: no limit.
     pub max_time: Option<f64>,
 }
 
 impl Limits {
+    /// The limits `plan` runs under.
     pub fn of(plan: &Plan) -> Limits {
         Limits {
             fun_evals: plan.control.fun_evals,
@@ -46,6 +48,7 @@ impl Limits {
         self.fun_evals >= old.fun_evals && time
     }
 
+    /// The limits in words, for messages (`fun_evals 60, max_time 5 min`).
     pub fn describe(&self) -> String {
         let time = self
             .max_time
@@ -62,7 +65,9 @@ pub struct Raise {
     /// Tuning evaluations in the journal at the raise: decisions taken with fewer in the
     /// archive follow [`Raise::plan`].
     pub at_evaluations: usize,
+    /// The limits before the raise.
     pub from: Limits,
+    /// The limits after the raise.
     pub to: Limits,
     /// Fingerprint of the plan after the raise (what `plan.json` then holds).
     pub fingerprint: String,

@@ -115,9 +115,10 @@ impl Zone {
     }
 }
 
-/// A basin [`search_escaping`] set aside, for the record of a run.
+/// A basin `search_escaping` set aside, for the record of a run.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Escaped {
+    /// The region of the box that later searches avoid.
     pub zone: Zone,
     /// Evaluations done when it was set aside.
     pub evaluations: usize,

@@ -27,6 +27,8 @@
 //! (journal phase `warm`, [`warm_start`]) head the archive outside the budget and take the
 //! place of as many design points.
 
+#![warn(missing_docs)]
+
 mod archive;
 mod box_plan;
 pub mod continuation;
@@ -60,6 +62,7 @@ pub struct Options {
     /// Stop (as if killed) once this many *new* evaluations finished in this session; with
     /// several jobs, the ones already running still finish. For testing resume.
     pub stop_after: Option<usize>,
+    /// Where progress updates go (a terminal bar, or nothing).
     pub progress: Box<dyn Progress>,
     /// Evaluations fixed in advance (the defaults' validation) to run on the worker slots a
     /// batch leaves idle; their outcomes stay in the [`exec::Fill`] for its owner.
@@ -82,6 +85,7 @@ impl Default for Options {
 pub struct Outcome {
     /// `None` when the session was stopped by [`Options::stop_after`].
     pub termination: Option<Termination>,
+    /// Evaluations finished, replayed ones included.
     pub evaluations: usize,
     /// Sequential iterations (the initial design not counted).
     pub iterations: usize,
@@ -92,31 +96,49 @@ pub struct Outcome {
     pub best: Option<(Vec<f64>, f64)>,
     /// The best configuration by mean over its replicates (D7).
     pub best_mean: Option<BestMean>,
+    /// Every evaluation of the run in order, warm-start ones first.
     pub archive: Archive,
     /// The basins `model.escape` set aside, in order.
     pub escapes: Vec<infill::Escaped>,
 }
 
+/// Why a tuning session could not go on; each message tells the user what to do.
 #[derive(Debug, thiserror::Error)]
 pub enum EngineError {
+    /// The run folder could not be read or written.
     #[error(transparent)]
     RunDir(#[from] RunDirError),
+    /// The journal could not be read or appended to.
     #[error("{path}: {source}")]
     Journal {
+        /// The journal file.
         path: std::path::PathBuf,
+        /// What the file system said.
         source: std::io::Error,
     },
     #[error(
         "the journal does not match this plan at evaluation {eval}: {what}. The folder was \
          written by a different spotlang version or edited by hand; use a new --out folder"
     )]
-    Mismatch { eval: usize, what: String },
+    /// The journal's evaluation `eval` is not what this plan would run (`what` says how).
+    Mismatch {
+        /// Index of the first evaluation that differs.
+        eval: usize,
+        /// What differs, in words.
+        what: String,
+    },
     /// The first `control.stop_after_failures` evaluations of this session all failed.
     #[error(
         "stopped: the first {count} evaluations all failed (control.stop_after_failures), the \
          last one with: {reason}. Fix the objective, then start again in a new --out folder"
     )]
-    Failing { count: usize, reason: String },
+    /// The objective's last error message, `reason`, after `count` failures in a row.
+    Failing {
+        /// Failures in a row, `control.stop_after_failures`.
+        count: usize,
+        /// The last failure's message.
+        reason: String,
+    },
 }
 
 /// `control.stop_after_failures` when a spec does not set it.

@@ -27,6 +27,7 @@ pub fn interrupted() -> bool {
 pub struct Update {
     /// Evaluations finished, replayed ones included.
     pub done: usize,
+    /// The run's total evaluations (`control.fun_evals`).
     pub budget: usize,
     /// 0 during the initial design.
     pub iteration: usize,
@@ -44,6 +45,7 @@ pub trait Progress {
     fn failure(&mut self, _u: &Update, _eval: usize, _reason: &str) {}
     /// After the initial design and after every iteration.
     fn iteration(&mut self, u: &Update);
+    /// Once tuning ended, with why (`budget exhausted`).
     fn finish(&mut self, u: &Update, reason: &str);
     /// True for [`Quiet`]: what follows tuning (validation) stays silent too.
     fn is_quiet(&self) -> bool {
@@ -171,6 +173,7 @@ pub struct Bar {
 }
 
 impl Bar {
+    /// A bar for a run of `budget` evaluations, drawn on stderr.
     pub fn new(budget: usize) -> Bar {
         let bar = ProgressBar::new(budget as u64);
         let style = ProgressStyle::with_template(

@@ -26,18 +26,28 @@ use std::fs;
 use std::io;
 use std::path::{Path, PathBuf};
 
+/// The compiled plan of the run; its fingerprint decides whether a rerun resumes.
 pub const PLAN_FILE: &str = "plan.json";
+/// One JSON line per evaluation, appended as each finishes: what a resume replays.
 pub const JOURNAL_FILE: &str = "journal.jsonl";
 /// Not one of D10's files: the engine's own record of how tuning ended (see [`State`]).
 pub const STATE_FILE: &str = "state.json";
+/// The folder of the command objective's per-worker stderr logs.
 pub const LOGS_DIR: &str = "logs";
 /// The lock file a run holds while it writes the folder ([`lock`]).
 pub const LOCK_FILE: &str = ".lock";
 
+/// Why a run folder could not be used; each message says what to do instead.
 #[derive(Debug, thiserror::Error)]
 pub enum RunDirError {
+    /// A file of the folder could not be read or written.
     #[error("{path}: {source}")]
-    Io { path: PathBuf, source: io::Error },
+    Io {
+        /// The file.
+        path: PathBuf,
+        /// What the file system said.
+        source: io::Error,
+    },
     #[error(
         "{dir} holds a run of a different plan; refusing to mix them in one journal.\n\
          What changed (run folder → this spec):\n{}\n\
@@ -45,24 +55,45 @@ pub enum RunDirError {
          control.max_time continues a run).",
         .differences.iter().map(|d| format!("  - {d}")).collect::<Vec<_>>().join("\n")
     )]
+    /// The folder holds a run of another plan (not only a raised budget).
     Changed {
+        /// The run folder.
         dir: PathBuf,
+        /// One line per differing leaf (see [`Difference`]).
         differences: Vec<String>,
     },
+    /// A file of the folder does not parse.
     #[error("{path}: {reason}")]
-    Corrupt { path: PathBuf, reason: String },
+    Corrupt {
+        /// The file.
+        path: PathBuf,
+        /// The parser's message.
+        reason: String,
+    },
+    /// The folder exists and holds files that are not a run's; spotlang never writes there.
     #[error(
         "{dir} exists and is not a spotlang run folder (it holds {}); spotlang writes only \
          into a new folder, an empty one, or a run folder of its own. Use another --out folder.",
         .entries.join(", ")
     )]
-    NotARunFolder { dir: PathBuf, entries: Vec<String> },
+    NotARunFolder {
+        /// The folder.
+        dir: PathBuf,
+        /// The entries that are not spotlang's.
+        entries: Vec<String>,
+    },
+    /// Another process holds the folder's lock.
     #[error(
         "{dir} is being written by another spotlang process{}; two runs must not share one \
          journal. Wait for it to finish, or use another --out folder.",
         .pid.as_ref().map(|p| format!(" (pid {p})")).unwrap_or_default()
     )]
-    Busy { dir: PathBuf, pid: Option<String> },
+    Busy {
+        /// The run folder.
+        dir: PathBuf,
+        /// The process holding the lock, when the lock file names it.
+        pid: Option<String>,
+    },
 }
 
 fn io_err(path: &Path) -> impl FnOnce(io::Error) -> RunDirError + '_ {
@@ -103,9 +134,13 @@ pub fn fingerprint(plan: &Plan) -> String {
 /// it follows from other differences rather than being set in the spec.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Difference {
+    /// The dotted key path of the leaf (`control.fun_evals`).
     pub key: String,
+    /// The run folder's value.
     pub old: Option<serde_json::Value>,
+    /// This spec's value.
     pub new: Option<serde_json::Value>,
+    /// Whether the difference follows from others (e.g. the budget breakdown).
     pub derived: bool,
 }
 
@@ -356,11 +391,15 @@ pub fn lock(dir: &Path) -> Result<Lock, RunDirError> {
 /// extended by rerunning it.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct State {
+    /// The plan's fingerprint, checked against `plan.json` on resume.
     pub fingerprint: String,
+    /// Whether tuning is running, was interrupted or finished.
     pub status: RunStatus,
     /// Why tuning ended; `None` while running or after an interruption.
     pub termination: Option<Termination>,
+    /// Evaluations in the journal at the last write.
     pub evaluations: usize,
+    /// Sequential iterations done at the last write.
     pub iterations: usize,
     /// Wall-clock seconds of the sequential phase, summed over sessions (approximate: an
     /// iteration cut short by a kill is not counted).
@@ -382,12 +421,15 @@ pub struct SetAside {
     pub x: Vec<f64>,
 }
 
+/// Where a run's tuning phase stands.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum RunStatus {
+    /// Tuning is under way (or was killed without a word).
     Running,
     /// Stopped before the end on request (the engine's `stop_after`).
     Interrupted,
+    /// Tuning ended by its budget or time limit.
     Finished,
 }
 
@@ -402,6 +444,7 @@ pub enum Termination {
 }
 
 impl Termination {
+    /// Why tuning ended, in words for the CLI and the report.
     pub fn describe(self) -> &'static str {
         match self {
             Termination::Budget => "budget exhausted",
@@ -426,6 +469,7 @@ impl State {
         }
     }
 
+    /// Writes `state.json` into `dir` atomically (a kill leaves the old or the new file).
     pub fn write(&self, dir: &Path) -> Result<(), RunDirError> {
         let json = serde_json::to_string_pretty(self).expect("a State always serializes");
         write_atomic(&dir.join(STATE_FILE), &(json + "\n"))

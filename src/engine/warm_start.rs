@@ -30,6 +30,7 @@ pub const WARM_FILE: &str = "warm.json";
 pub struct Source {
     /// Its plan, when the folder (or the journal's folder) has a `plan.json`.
     pub plan: Option<Plan>,
+    /// The journal's records, in order.
     pub records: Vec<Record>,
     /// Hex SHA-256 of the journal's bytes.
     pub fingerprint: String,
@@ -74,41 +75,64 @@ pub fn load(path: &Path) -> Result<Source, String> {
 #[derive(Debug, Clone, PartialEq)]
 pub enum Issue {
     /// The old run tuned or measured another objective: its values mean something else.
-    ObjectiveDiffers { old: String, new: String },
+    ObjectiveDiffers {
+        /// The old run's objective.
+        old: String,
+        /// The new spec's objective.
+        new: String,
+    },
     /// No `plan.json` beside the journal: objective and fixed variables cannot be compared.
     NoPlan,
     /// An old tuned variable is neither tuned nor fixed in the new spec (renamed or removed):
     /// its values are ignored.
-    OldVariableGone { name: String },
+    OldVariableGone {
+        /// The old variable.
+        name: String,
+    },
     /// An old tuned variable is fixed now: only evaluations at the fixed value are used.
     OldVariableFixed {
+        /// The variable.
         name: String,
+        /// Its fixed value in the new spec.
         value: Value,
+        /// Evaluations left out (at another value).
         dropped: usize,
     },
     /// A new tuned variable the old run did not have: taken at its default, or (no default)
     /// nothing can be used.
     NewVariableMissing {
+        /// The new variable.
         name: String,
+        /// Its default, the value the old evaluations are taken at.
         default: Option<Value>,
     },
     /// Evaluations with a value outside the new bounds (natural scale), left out.
     OutsideBounds {
+        /// The variable.
         name: String,
+        /// The new lower bound, natural scale.
         lower: Value,
+        /// The new upper bound, natural scale.
         upper: Value,
+        /// Evaluations left out.
         dropped: usize,
     },
     /// Evaluations at a factor level the new spec does not have, left out.
     LevelRemoved {
+        /// The factor.
         name: String,
+        /// The level the new spec lacks.
         level: String,
+        /// Evaluations left out.
         dropped: usize,
     },
     /// A fixed variable with another value (or only on one side).
     FixedDiffers {
+        /// The fixed variable.
         name: String,
+        /// Its value in the old run (`None`: not fixed there).
         old: Option<Value>,
+        /// Its value in the new spec (`None`: not fixed here).
         new: Option<Value>,
     },
 }
@@ -128,6 +152,7 @@ impl Issue {
 pub struct Mapped {
     /// Tuning-scale point of the new plan.
     pub x: Vec<f64>,
+    /// The old journal record, as read.
     pub record: Record,
 }
 
@@ -331,9 +356,13 @@ fn tuning_value(d: &crate::plan::Dimension, v: &Value) -> Result<f64, Option<Str
 /// read, and how many of its tuning evaluations were used.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Used {
+    /// The source as the spec writes it.
     pub source: String,
+    /// Hex SHA-256 of the journal read, so a changed source is noticed.
     pub sha256: String,
+    /// Tuning evaluations in the source.
     pub evaluations: usize,
+    /// Of those, the ones mapped into the new space.
     pub used: usize,
 }
 

@@ -13,6 +13,7 @@ use rand_chacha::ChaCha8Rng;
 use rand_distr::{Distribution, StandardNormal};
 use std::f64::consts::PI;
 
+/// The built-in test functions' names, as a spec's `objective` writes them.
 pub const NAMES: &[&str] = &[
     "sphere",
     "sphere_noisy",

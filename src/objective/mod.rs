@@ -6,8 +6,12 @@
 //! come from the `seed` argument, which is what makes a run reproducible and independent of the
 //! number of parallel jobs.
 
+#![warn(missing_docs)]
+
 pub mod command;
 pub mod functions;
+// The pendulum agent's kernels are being reworked; its docs are checked after that.
+#[allow(missing_docs)]
 pub mod pendulum;
 pub mod schemas;
 
@@ -19,12 +23,14 @@ use std::path::PathBuf;
 /// The result of one successful evaluation.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Evaluation {
+    /// The objective's value, to be minimized.
     pub y: f64,
     /// Extra information kept in the journal (e.g. per-episode returns).
     pub info: Option<serde_json::Value>,
 }
 
 impl Evaluation {
+    /// An evaluation with a value and nothing else to journal.
     pub fn value(y: f64) -> Evaluation {
         Evaluation { y, info: None }
     }
@@ -51,44 +57,66 @@ pub enum EvalError {
     /// objective re-runs such an evaluation up to its retry limit (docs/cluster.md); `why` says
     /// what happened, `reason` is the message it would be journalled with.
     #[error("{reason}")]
-    Lost { reason: String, why: String },
+    Lost {
+        /// The message the evaluation is journalled with.
+        reason: String,
+        /// What ended the worker, for the retry's log line.
+        why: String,
+    },
 }
 
 /// An objective function. Implementations must be deterministic given `(params, seed)`.
 pub trait Objective: Send + Sync {
+    /// Evaluates the natural-scale `params`; `seed` makes a noisy objective repeatable.
     fn evaluate(&self, params: &Params, seed: u64) -> Result<Evaluation, EvalError>;
 }
 
 /// The kind and natural domain of one parameter an objective accepts.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ParamSchema {
+    /// The name a spec's variable must have to feed this parameter.
     pub name: String,
+    /// Its type and domain, which the checker holds the spec's bounds against.
     pub kind: ParamKind,
+    /// The value the objective uses when the spec leaves the parameter out.
     pub default: Option<Value>,
     /// Whether a spec must provide it (tuned, fixed or relative). Parameters with a default
     /// are never required: the objective falls back to it.
     pub required: bool,
+    /// One line for `spotlang schema` and `explain`.
     pub description: String,
 }
 
+/// The type of a parameter, with the values it accepts.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ParamKind {
+    /// An integer within the domain.
     Integer(Domain),
+    /// A real number within the domain.
     Numeric(Domain),
-    Factor { levels: Vec<String> },
+    /// One of the named levels.
+    Factor {
+        /// The levels, in the objective's order.
+        levels: Vec<String>,
+    },
 }
 
 /// A real interval with open or closed ends; infinite ends mean unbounded.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct Domain {
+    /// Lower end (`−∞`: unbounded below).
     pub lower: f64,
+    /// Whether the lower end belongs to the domain.
     pub lower_closed: bool,
+    /// Upper end (`∞`: unbounded above).
     pub upper: f64,
+    /// Whether the upper end belongs to the domain.
     pub upper_closed: bool,
 }
 
 impl Domain {
+    /// Every real number.
     pub const REAL: Domain = Domain {
         lower: f64::NEG_INFINITY,
         lower_closed: false,
@@ -96,6 +124,7 @@ impl Domain {
         upper_closed: false,
     };
 
+    /// `[lower, upper]`.
     pub fn closed(lower: f64, upper: f64) -> Domain {
         Domain {
             lower,
@@ -115,6 +144,7 @@ impl Domain {
         }
     }
 
+    /// `[lower, ∞)`.
     pub fn at_least(lower: f64) -> Domain {
         Domain {
             lower,
@@ -123,6 +153,7 @@ impl Domain {
         }
     }
 
+    /// `(0, ∞)`.
     pub fn positive() -> Domain {
         Domain {
             lower: 0.0,
@@ -131,6 +162,7 @@ impl Domain {
         }
     }
 
+    /// Whether `v` lies in the domain, ends as declared.
     pub fn contains(&self, v: f64) -> bool {
         let lo = if self.lower_closed {
             v >= self.lower
@@ -166,7 +198,9 @@ impl std::fmt::Display for Domain {
 /// What an objective accepts.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct Schema {
+    /// The objective's registered name.
     pub name: String,
+    /// One line on what it computes.
     pub description: String,
     /// Named parameters.
     pub params: Vec<ParamSchema>,
@@ -176,11 +210,16 @@ pub struct Schema {
     pub open: bool,
 }
 
+/// The numbered parameters of a test function: `prefix` 1 … `prefix` k.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct VectorParams {
+    /// The common name stem (`x`).
     pub prefix: String,
+    /// The fewest dimensions the function is defined for.
     pub min: usize,
+    /// The most dimensions (`None`: any number).
     pub max: Option<usize>,
+    /// The domain every coordinate shares.
     pub domain: Domain,
 }
 
@@ -198,10 +237,17 @@ pub struct Context {
 /// Why an objective could not be built for a plan (before any evaluation).
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum BuildError {
+    /// No objective has this name.
     #[error("unknown objective `{0}`")]
     Unknown(String),
+    /// The objective exists but cannot run here (`reason` says why).
     #[error("objective `{name}` cannot start: {reason}")]
-    Unavailable { name: String, reason: String },
+    Unavailable {
+        /// The objective.
+        name: String,
+        /// Why it cannot start (e.g. a missing program).
+        reason: String,
+    },
 }
 
 /// Names of every built-in objective, in the order `spotlang` lists them.

@@ -10,16 +10,27 @@ use crate::numfmt::fmt_num;
 /// A deliberate deviation from R's SPOT.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Deviation {
+    /// D1: spotlang's own random stream, not R's, drives the design and the searches.
     TunerStream,
+    /// D2: how evaluations are seeded.
     Seeds,
+    /// D3: how integer and factor coordinates are rounded.
     Rounding,
+    /// D4: the box the surrogate search covers for integer and factor dimensions.
     SurrogateBox,
+    /// D5: what a failed evaluation does to the run.
     Failures,
+    /// D6: where `max_time` is measured from and checked.
     TimeLimit,
+    /// D7: which configuration a run reports as best.
     Results,
+    /// D8: the seeds of the validation runs.
     ValidationSeeds,
+    /// D9: what happens to a re-proposed point.
     Duplicates,
+    /// D10: the run folder and resume, where SPOT returns to R's memory.
     RunFolder,
+    /// D11: how expected improvement is computed where it underflows.
     ExpectedImprovement,
 }
 
@@ -71,6 +82,7 @@ impl Deviation {
         }
     }
 
+    /// The short heading the plan's sentence and the docs' table start with.
     pub fn title(self) -> &'static str {
         match self {
             Deviation::TunerStream => "Tuner random stream",

@@ -8,6 +8,8 @@
 //! and the one piece of behaviour every later stage needs: decoding a tuning-scale point into
 //! the natural-scale parameters an objective receives.
 
+#![warn(missing_docs)]
+
 pub mod deviation;
 mod names;
 
@@ -20,9 +22,12 @@ use serde::{Deserialize, Serialize};
 /// Version of the plan format; bump it when a field changes meaning.
 pub const PLAN_VERSION: u32 = 1;
 
+/// A compiled experiment: everything a run needs, and nothing of the spec's text.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Plan {
+    /// The plan format's version, [`PLAN_VERSION`] when written, so a reader can tell formats apart.
     pub version: u32,
+    /// What is tuned: the experiment's name and its objective.
     pub experiment: Experiment,
     /// Tuned variables in declaration order; `dimensions[i].index == i`.
     pub dimensions: Vec<Dimension>,
@@ -30,17 +35,23 @@ pub struct Plan {
     pub fixed: IndexMap<String, Value>,
     /// Relative variables, evaluated in this (dependency-sorted) order after tuned and fixed.
     pub relative: Vec<RelVar>,
+    /// How the SPOT loop runs, every default filled in.
     pub control: Control,
+    /// Where the evaluations of `control.fun_evals` go, derived by [`Budget::of`].
     pub budget: Budget,
+    /// The confirmation runs after tuning, when the spec asks for them.
     pub validation: Option<Validation>,
     /// Deliberate deviations from the reference SPOT behaviour that this plan relies on, one
     /// sentence each, so a reader of a run folder knows what differs from R's SPOT.
     pub deviations: Vec<String>,
 }
 
+/// The experiment's identity: the name its run folder shows and the objective it evaluates.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Experiment {
+    /// The spec's experiment name, shown in reports and the run folder.
     pub name: String,
+    /// The objective's registered name (a test function, `pendulum`) or `command`.
     pub objective: String,
     /// Present when `objective = "command"`.
     pub command: Option<CommandSpec>,
@@ -52,13 +63,17 @@ pub struct CommandSpec {
     /// Program and arguments. Relative paths are resolved against the spec file's folder at
     /// run time (the plan itself stays path-free).
     pub argv: Vec<String>,
+    /// Whether one process serves many evaluations or each evaluation starts its own.
     pub mode: CommandMode,
     /// Seconds per evaluation before the program is killed; `None` waits forever.
     pub timeout: Option<f64>,
+    /// Environment variables set for the program on top of spotlang's own.
     pub env: IndexMap<String, String>,
+    /// Working folder of the program, relative to the spec's folder; `None`: the spec's folder.
     pub cwd: Option<String>,
 }
 
+/// How an external objective program is started (`command.mode`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum CommandMode {
@@ -68,48 +83,66 @@ pub enum CommandMode {
     PerEval,
 }
 
+/// The type of a tuned variable, which decides how its coordinate is rounded and decoded.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum VarType {
+    /// A real number.
     Numeric,
+    /// An integer: rounded in the tuning scale before it is transformed.
     Integer,
+    /// One of a list of levels, coded 1..=n in the tuning scale.
     Factor,
 }
 
+/// One tuned variable: its place in a point, its type and scales, and its default.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Dimension {
+    /// Position of this variable in a tuning-scale point.
     pub index: usize,
+    /// The name the objective receives the value under.
     pub name: String,
+    /// Numeric, integer or factor.
     #[serde(rename = "type")]
     pub var_type: VarType,
+    /// Maps the tuning scale (where the search runs) to the natural scale (what the objective gets).
     pub transform: Transform,
     /// Tuning-scale bounds. For factors: 1 and the number of levels (SPOT's 1-based codes).
     pub lower: f64,
+    /// Tuning-scale upper bound (see `lower`).
     pub upper: f64,
     /// Natural-scale image of the bounds, low to high (for factors: the first and last level
     /// are not numbers, so these repeat the codes).
     pub natural_lower: f64,
+    /// Natural-scale upper image (see `natural_lower`).
     pub natural_upper: f64,
     /// Factor levels in code order (code 1 is `levels[0]`); empty for other types.
     pub levels: Vec<Value>,
+    /// The spec's default value, if it gives one (needed for `include_defaults` and validation).
     pub default: Option<DefaultValue>,
 }
 
 /// A default, in both scales: `tuning` is what the design and the surrogate see.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DefaultValue {
+    /// The default's tuning-scale coordinate.
     pub tuning: f64,
+    /// The default as the spec writes it, the value the objective receives.
     pub natural: Value,
 }
 
+/// A relative variable: a value computed from the other variables for every evaluation.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct RelVar {
+    /// The name the objective receives the value under.
     pub name: String,
+    /// The expression over tuned and fixed variables (natural scale).
     pub expr: Expr,
     /// Whether to round the result to an integer value.
     pub integer: bool,
 }
 
+/// The controls of the SPOT loop (`[control]`), with every default filled in.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Control {
     /// Which tuner supplied the defaults of the controls the spec does not set: `spot` (R
@@ -119,23 +152,30 @@ pub struct Control {
     pub profile: Profile,
     /// Total number of objective evaluations, every replicate counted (SPOT `funEvals`).
     pub fun_evals: usize,
+    /// Whether the objective is noisy: then new points get `replicates` evaluations with distinct seeds.
     pub noise: bool,
     /// Evaluations of every *new* infill point when `noise` is on.
     pub replicates: usize,
+    /// Seed of spotlang's own random choices (design, searches), SPOT's `seedSPOT`.
     pub seed_spot: u64,
     /// Base seed of objective evaluations: the r-th evaluation of a configuration gets
     /// `seed_fun + r - 1`.
     pub seed_fun: u64,
     /// Wall-clock limit of the sequential phase, minutes (SPOT `time$maxTime`).
     pub max_time: Option<f64>,
+    /// Whether the report draws its SVG plots.
     pub plots: bool,
     /// Parallel evaluations; `None` means the command line decides (default 1).
     pub jobs: Option<usize>,
     /// Infill points proposed per iteration (1 is SPOT's behaviour).
     pub batch: usize,
+    /// The initial design (`control.design`).
     pub design: DesignControl,
+    /// The surrogate model (`control.model`).
     pub model: ModelControl,
+    /// The search on the surrogate (`control.optimizer`).
     pub optimizer: OptimizerControl,
+    /// What the model sees for failed evaluations (`control.imputation`).
     pub imputation: Imputation,
     /// A session whose first this-many evaluations all fail stops (0: never); `None`: the engine's
     /// default, `engine::DEFAULT_STOP_AFTER_FAILURES`. Left out of the JSON when not set.
@@ -165,17 +205,21 @@ pub enum Profile {
 }
 
 impl Profile {
+    /// SPOT's profile, as a function for serde's `default` (plans written before profiles).
     pub fn spot() -> Self {
         Profile::Spot
     }
 }
 
+/// The initial design: how many configurations, drawn how, evaluated how often.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct DesignControl {
+    /// How the design's points are drawn.
     #[serde(rename = "type")]
     pub kind: DesignKind,
     /// Number of distinct configurations drawn (the defaults, if included, come on top).
     pub size: usize,
+    /// Evaluations of each design configuration.
     pub replicates: usize,
     /// Random LHDs tried for the maximin choice.
     pub retries: usize,
@@ -259,19 +303,27 @@ impl Default for Imputation {
     }
 }
 
+/// How the initial design's points are drawn (`control.design.type`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum DesignKind {
+    /// A maximin Latin hypercube (SPOT's `designLHD`), the best of `retries` random ones.
     Lhd,
+    /// Independent uniform points (SPOT's `designUniformRandom`).
     Uniform,
 }
 
+/// The surrogate model and what its infill search minimizes.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct ModelControl {
+    /// Which surrogate is fitted.
     #[serde(rename = "type")]
     pub kind: ModelKind,
+    /// What the infill search minimizes on the surrogate.
     pub target: Target,
+    /// Whether the Kriging model fits a nugget λ (SPOT `useLambda`); off, it interpolates.
     pub use_lambda: bool,
+    /// Whether predictions with a nugget are re-interpolated (SPOT `reinterpolate`), so the predicted error at evaluated points is zero again.
     pub reinterpolate: bool,
     /// Search bounds of log10 θ (SPOT: thetaLower 1e-4, thetaUpper 1e2).
     pub log10_theta: (f64, f64),
@@ -293,14 +345,17 @@ pub struct ModelControl {
     pub escape: f64,
 }
 
+/// The surrogate fitted to the evaluations (`control.model.type`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ModelKind {
+    /// SPOT's Kriging: Gaussian correlation, θ per dimension and an optional nugget, fitted by MLE.
     Kriging,
     /// Matérn-5/2 ARD Gaussian process with MAP hyperparameters (`surrogate::gp`).
     Gp,
 }
 
+/// What the infill search minimizes on the surrogate (`control.model.target`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum Target {
@@ -312,8 +367,10 @@ pub enum Target {
     Ei,
 }
 
+/// The search on the surrogate that proposes infill points.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct OptimizerControl {
+    /// Which search runs.
     #[serde(rename = "type")]
     pub kind: OptimizerKind,
     /// Surrogate evaluations per search.
@@ -347,6 +404,7 @@ fn is_zero_f64(x: &f64) -> bool {
     *x == 0.0
 }
 
+/// The search on the surrogate (`control.optimizer.type`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum OptimizerKind {
@@ -356,13 +414,16 @@ pub enum OptimizerKind {
     Lhd,
 }
 
+/// What the surrogate sees in place of a failed evaluation, so a failure steers the search away.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Imputation {
+    /// The statistic of the successful values the penalty is added to.
     pub method: ImputeMethod,
     /// Multiples of the standard deviation added as penalty (SPOT penaltyImputation, 3).
     pub penalty: f64,
 }
 
+/// The base of the imputed value for a failed evaluation.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum ImputeMethod {
@@ -375,9 +436,11 @@ pub enum ImputeMethod {
 /// The budget broken down, so `plan` shows where every evaluation goes before anything runs.
 #[derive(Debug, Clone, Default, PartialEq, Serialize, Deserialize)]
 pub struct Budget {
+    /// Total evaluations, as `control.fun_evals`.
     pub fun_evals: usize,
     /// Distinct configurations of the initial design (defaults included when asked for).
     pub initial_configs: usize,
+    /// Evaluations of each initial configuration.
     pub initial_replicates: usize,
     /// initial_configs × initial_replicates.
     pub initial_evaluations: usize,
@@ -414,20 +477,26 @@ impl Budget {
     }
 }
 
+/// The validation phase: the tuned and the default configuration rerun on fresh seeds and compared.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Validation {
+    /// Runs of each of the two configurations.
     pub replicates: usize,
     /// Fixed-variable overrides for the validation runs (e.g. `max_episodes = 100`).
     pub fixed: IndexMap<String, Value>,
     /// First seed of the validation runs. Replicate i of both configurations uses
     /// `seed_start + i` (common random numbers); tuning seeds are all below it.
     pub seed_start: u64,
+    /// The error rates and effect size the comparison is judged with.
     pub severity: Severity,
 }
 
+/// The error rates and relevant difference of the validation's comparison (Mayo's severity).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct Severity {
+    /// Type I error rate of the one-sided test.
     pub alpha: f64,
+    /// Type II error rate, which with `delta` gives the sample size the power analysis asks for.
     pub beta: f64,
     /// Relevant difference Δ in units of the objective; `None` derives nothing from power.
     pub delta: Option<f64>,
@@ -436,11 +505,20 @@ pub struct Severity {
 /// Why a point could not be turned into parameters.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum DecodeError {
+    /// The point has `got` coordinates; the plan has `expected` dimensions.
     #[error("expected {expected} coordinates, got {got}")]
-    WrongLength { expected: usize, got: usize },
+    WrongLength {
+        /// The plan's dimensions.
+        expected: usize,
+        /// The point's coordinates.
+        got: usize,
+    },
+    /// A relative variable's expression failed (e.g. division by zero, log of a negative).
     #[error("relative variable `{name}`: {source}")]
     Relative {
+        /// The relative variable.
         name: String,
+        /// Why its expression failed.
         source: crate::expr::EvalError,
     },
 }

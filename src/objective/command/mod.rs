@@ -26,6 +26,7 @@ use std::path::{Path, PathBuf};
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::{Duration, Instant};
 
+/// The objective name a spec writes to run an external program.
 pub const NAME: &str = "command";
 
 /// How long a per-eval program may take to exit after it has replied before it is killed (its
@@ -218,14 +219,18 @@ impl Objective for CommandObjective {
 /// Which key of the `[objective]` table a [`Preflight`] problem is about.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum PreflightKey {
+    /// `objective.command`: the program.
     Command,
+    /// `objective.cwd`: the working folder.
     Cwd,
 }
 
 /// Why a command cannot start, found without starting it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Preflight {
+    /// The key the diagnostic is labelled at.
     pub key: PreflightKey,
+    /// What is wrong, in words.
     pub reason: String,
 }
 

@@ -35,6 +35,7 @@ pub fn request_line(id: u64, params: &Params, seed: u64) -> String {
 /// A reply that yields no value.
 #[derive(Debug, Clone, PartialEq)]
 pub struct BadReply {
+    /// What the evaluation is journalled with.
     pub error: EvalError,
     /// The program may be out of step (it printed something that is not the reply we asked
     /// for): kill it rather than send it another request.
