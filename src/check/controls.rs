@@ -211,7 +211,47 @@ impl<'a> Sub<'a> {
     }
 }
 
-/// Reads an optional key with `read`, falling back to `default`; `None` only on an error.
+/// Where a control key is looked up: a table, or a sub-table given in its shorthand form.
+trait Lookup<'a> {
+    fn lookup(&self, key: &str) -> Option<&'a Node>;
+}
+
+impl<'a> Lookup<'a> for &'a Table {
+    fn lookup(&self, key: &str) -> Option<&'a Node> {
+        self.get(key)
+    }
+}
+
+/// A table that may be absent (an absent table sets no key).
+impl<'a> Lookup<'a> for Option<&'a Table> {
+    fn lookup(&self, key: &str) -> Option<&'a Node> {
+        self.and_then(|t| t.get(key))
+    }
+}
+
+impl<'a> Lookup<'a> for &Sub<'a> {
+    fn lookup(&self, key: &str) -> Option<&'a Node> {
+        self.get(key)
+    }
+}
+
+/// The one typed reader of a control key, which names the key once: `default` when `t` does not
+/// set `name`, else what `read` makes of its node (`read` gets the name back for its
+/// diagnostics); `None` only on an error, which `read` has reported.
+fn key<'a, 's, T>(
+    cx: &mut Cx<'s>,
+    t: impl Lookup<'a>,
+    name: &str,
+    default: T,
+    read: impl FnOnce(&mut Cx<'s>, &str, &'a Node) -> Option<T>,
+) -> Option<T> {
+    match t.lookup(name) {
+        None => Some(default),
+        Some(n) => read(cx, name, n),
+    }
+}
+
+/// Reads an optional node with `read`, falling back to `default`; `None` only on an error.
 fn opt<T>(node: Option<&Node>, default: T, read: impl FnOnce(&Node) -> Option<T>) -> Option<T> {
     match node {
         None => Some(default),
@@ -237,31 +277,33 @@ pub(super) fn control(
         },
     };
     cx.keys(t, keys::CONTROL, "[control]");
-    let fun_evals = opt(t.get("fun_evals"), 20, |n| cx.count("fun_evals", n, dim));
-    let noise = opt(t.get("noise"), false, |n| cx.boolean("noise", n));
-    let replicates = opt(t.get("replicates"), 1, |n| cx.count("replicates", n, dim));
-    let seed_spot = opt(t.get("seed_spot"), 1, |n| cx.seed("seed_spot", n));
-    let seed_fun = opt(t.get("seed_fun"), 1, |n| cx.seed("seed_fun", n));
-    let max_time = opt(t.get("max_time"), None, |n| {
-        match cx.number("max_time", n, dim)? {
+    let fun_evals = key(cx, t, "fun_evals", 20, |cx, k, n| cx.count(k, n, dim));
+    let noise = key(cx, t, "noise", false, Cx::boolean);
+    let replicates = key(cx, t, "replicates", 1, |cx, k, n| cx.count(k, n, dim));
+    let seed_spot = key(cx, t, "seed_spot", 1, Cx::seed);
+    let seed_fun = key(cx, t, "seed_fun", 1, Cx::seed);
+    let max_time = key(cx, t, "max_time", None, |cx, k, n| {
+        match cx.number(k, n, dim)? {
             x if x > 0.0 => Some(Some(x)),
             x => {
-                cx.push(d::out_of_range("max_time", n.span, x, "(0, ∞) minutes"));
+                cx.push(d::out_of_range(k, n.span, x, "(0, ∞) minutes"));
                 None
             }
         }
     });
-    let plots = opt(t.get("plots"), false, |n| cx.boolean("plots", n));
-    let jobs = opt(t.get("jobs"), None, |n| cx.count("jobs", n, dim).map(Some));
-    let batch = opt(t.get("batch"), 1, |n| cx.count("batch", n, dim));
+    let plots = key(cx, t, "plots", false, Cx::boolean);
+    let jobs = key(cx, t, "jobs", None, |cx, k, n| {
+        cx.count(k, n, dim).map(Some)
+    });
+    let batch = key(cx, t, "batch", 1, |cx, k, n| cx.count(k, n, dim));
     let profile = super::profile::read(cx, t);
     let mut design = design(cx, t, dim, dims);
     let mut model = model(cx, t, dim);
     let mut optimizer = optimizer(cx, t, dim);
     let imputation = imputation(cx, t, dim);
     // Not in SPOT: how many failed evaluations in a row end a run early (0: never).
-    let stop_after_failures = opt(t.get("stop_after_failures"), None, |n| {
-        cx.count_or_zero("stop_after_failures", n, dim).map(Some)
+    let stop_after_failures = key(cx, t, "stop_after_failures", None, |cx, k, n| {
+        cx.count_or_zero(k, n, dim).map(Some)
     });
     if let (Some(p), Some(fe), Some(noise), Some(reps)) = (profile, fun_evals, noise, replicates) {
         let (des, m, opt) = (design.as_mut(), model.as_mut(), optimizer.as_mut());
@@ -349,16 +391,20 @@ fn design(cx: &mut Cx, t: &Table, dim: usize, dims: &[Option<Dimension>]) -> Opt
         DesignKind::NAMES,
         d::unknown_design,
     );
-    let size = opt(s.get("size"), def.size, |n| cx.count("size", n, dim));
-    let replicates = opt(s.get("replicates"), def.replicates, |n| {
-        cx.count("replicates", n, dim)
+    let size = key(cx, &s, "size", def.size, |cx, k, n| cx.count(k, n, dim));
+    let replicates = key(cx, &s, "replicates", def.replicates, |cx, k, n| {
+        cx.count(k, n, dim)
     });
-    let retries = opt(s.get("retries"), def.retries, |n| {
-        cx.count("retries", n, dim)
+    let retries = key(cx, &s, "retries", def.retries, |cx, k, n| {
+        cx.count(k, n, dim)
     });
-    let include_defaults = opt(s.get("include_defaults"), def.include_defaults, |n| {
-        cx.boolean("include_defaults", n)
-    });
+    let include_defaults = key(
+        cx,
+        &s,
+        "include_defaults",
+        def.include_defaults,
+        Cx::boolean,
+    );
     if include_defaults == Some(true) {
         let missing: Vec<&str> = dims
             .iter()
@@ -397,55 +443,46 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
         ModelKind::NAMES,
         d::unknown_model,
     );
-    let target = opt(s.get("target"), def.target, |n| {
-        let v = cx.string("target", n)?;
+    let target = key(cx, &s, "target", def.target, |cx, k, n| {
+        let v = cx.string(k, n)?;
         let target = Target::parse(v);
         if target.is_none() {
-            cx.push(d::unknown_choice(
-                "target",
-                n.span,
-                v,
-                &Target::canonical_names(),
-            ));
+            cx.push(d::unknown_choice(k, n.span, v, &Target::canonical_names()));
         }
         target
     });
-    let use_lambda = opt(s.get("use_lambda"), def.use_lambda, |n| {
-        cx.boolean("use_lambda", n)
-    });
-    let reinterpolate = opt(s.get("reinterpolate"), def.reinterpolate, |n| {
-        cx.boolean("reinterpolate", n)
-    });
-    let positive = |cx: &mut Cx, key: &str, default: f64| {
-        opt(s.get(key), default, |n| match cx.number(key, n, dim)? {
-            x if x > 0.0 => Some(x),
-            x => {
-                cx.push(d::out_of_range(key, n.span, x, "(0, ∞)"));
-                None
-            }
-        })
+    let use_lambda = key(cx, &s, "use_lambda", def.use_lambda, Cx::boolean);
+    let reinterpolate = key(cx, &s, "reinterpolate", def.reinterpolate, Cx::boolean);
+    let positive = |cx: &mut Cx, k: &str, n: &Node| match cx.number(k, n, dim)? {
+        x if x > 0.0 => Some(x),
+        x => {
+            cx.push(d::out_of_range(k, n.span, x, "(0, ∞)"));
+            None
+        }
     };
-    let theta_lower = positive(cx, "theta_lower", 1e-4);
-    let theta_upper = positive(cx, "theta_upper", 100.0);
-    let lambda_lower = opt(s.get("lambda_lower"), def.log10_lambda.0, |n| {
-        cx.number("lambda_lower", n, dim)
+    let theta_lower = key(cx, &s, "theta_lower", 1e-4, positive);
+    let theta_upper = key(cx, &s, "theta_upper", 100.0, positive);
+    let lambda_lower = key(cx, &s, "lambda_lower", def.log10_lambda.0, |cx, k, n| {
+        cx.number(k, n, dim)
     });
-    let lambda_upper = opt(s.get("lambda_upper"), def.log10_lambda.1, |n| {
-        cx.number("lambda_upper", n, dim)
+    let lambda_upper = key(cx, &s, "lambda_upper", def.log10_lambda.1, |cx, k, n| {
+        cx.number(k, n, dim)
     });
-    let budget = opt(
-        s.get("budget_per_parameter"),
+    let budget = key(
+        cx,
+        &s,
+        "budget_per_parameter",
         def.budget_per_parameter,
-        |n| cx.count("budget_per_parameter", n, dim),
+        |cx, k, n| cx.count(k, n, dim),
     );
-    let exploit_last = opt(s.get("exploit_last"), def.exploit_last, |n| {
-        cx.count_or_zero("exploit_last", n, dim)
+    let exploit_last = key(cx, &s, "exploit_last", def.exploit_last, |cx, k, n| {
+        cx.count_or_zero(k, n, dim)
     });
-    let escape = opt(s.get("escape"), def.escape, |n| {
-        match cx.number("escape", n, dim)? {
+    let escape = key(cx, &s, "escape", def.escape, |cx, k, n| {
+        match cx.number(k, n, dim)? {
             x if (0.0..1.0).contains(&x) => Some(x),
             x => {
-                cx.push(d::out_of_range("escape", n.span, x, "[0, 1)"));
+                cx.push(d::out_of_range(k, n.span, x, "[0, 1)"));
                 None
             }
         }
@@ -503,11 +540,11 @@ fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
         d::unknown_optimizer,
     )?;
     let def = OptimizerControl::spot(kind, dim);
-    let fun_evals = opt(s.get("fun_evals"), def.fun_evals, |n| {
-        cx.count("fun_evals", n, dim)
+    let fun_evals = key(cx, &s, "fun_evals", def.fun_evals, |cx, k, n| {
+        cx.count(k, n, dim)
     });
-    let population = opt(s.get("population"), def.population, |n| {
-        cx.count("population", n, dim)
+    let population = key(cx, &s, "population", def.population, |cx, k, n| {
+        cx.count(k, n, dim)
     });
     let unit = |cx: &mut Cx, key: &str, default: f64, lo_open: bool, hi: f64| {
         opt(s.get(key), default, |n| match cx.number(key, n, dim)? {
@@ -525,14 +562,14 @@ fn optimizer(cx: &mut Cx, t: &Table, dim: usize) -> Option<OptimizerControl> {
     };
     let f = unit(cx, "f", def.f, true, 2.0);
     let cr = unit(cx, "cr", def.cr, false, 1.0);
-    let restarts = opt(s.get("restarts"), def.restarts, |n| {
-        cx.count("restarts", n, dim)
+    let restarts = key(cx, &s, "restarts", def.restarts, |cx, k, n| {
+        cx.count(k, n, dim)
     });
-    let polish = opt(s.get("polish"), def.polish, |n| {
-        cx.count_or_zero("polish", n, dim)
+    let polish = key(cx, &s, "polish", def.polish, |cx, k, n| {
+        cx.count_or_zero(k, n, dim)
     });
-    let multistart = opt(s.get("multistart"), def.multistart, |n| {
-        cx.count_or_zero("multistart", n, dim)
+    let multistart = key(cx, &s, "multistart", def.multistart, |cx, k, n| {
+        cx.count_or_zero(k, n, dim)
     });
     if kind == OptimizerKind::De
         && let Some(p) = population
@@ -577,20 +614,20 @@ fn imputation(cx: &mut Cx, t: &Table, dim: usize) -> Option<Imputation> {
     };
     cx.keys(st, keys::IMPUTATION, "the imputation");
     let def = Imputation::default();
-    let method = opt(st.get("method"), def.method, |n| {
-        let v = cx.string("method", n)?;
+    let method = key(cx, st, "method", def.method, |cx, k, n| {
+        let v = cx.string(k, n)?;
         let method = ImputeMethod::parse(v);
         if method.is_none() {
             let names = ImputeMethod::canonical_names();
-            cx.push(d::unknown_choice("method", n.span, v, &names));
+            cx.push(d::unknown_choice(k, n.span, v, &names));
         }
         method
     });
-    let penalty = opt(st.get("penalty"), def.penalty, |n| {
-        match cx.number("penalty", n, dim)? {
+    let penalty = key(cx, st, "penalty", def.penalty, |cx, k, n| {
+        match cx.number(k, n, dim)? {
             x if x >= 0.0 => Some(x),
             x => {
-                cx.push(d::out_of_range("penalty", n.span, x, "[0, ∞)"));
+                cx.push(d::out_of_range(k, n.span, x, "[0, ∞)"));
                 None
             }
         }
@@ -618,7 +655,7 @@ pub(super) fn validation(
         return None;
     };
     cx.keys(t, keys::VALIDATION, "[validation]");
-    let replicates = opt(t.get("replicates"), 10, |n| cx.count("replicates", n, dim));
+    let replicates = key(cx, t, "replicates", 10, |cx, k, n| cx.count(k, n, dim));
     let mut overrides = IndexMap::new();
     let mut ok = true;
     if let Some(ft) = cx.table_at(t, "fixvars") {
@@ -652,24 +689,20 @@ pub(super) fn validation(
     if let Some(st) = sev {
         cx.keys(st, keys::SEVERITY, "the severity");
     }
-    let prob = |cx: &mut Cx, key: &str, default: f64| {
-        opt(sev.and_then(|st| st.get(key)), default, |n| {
-            match cx.number(key, n, dim)? {
-                x if x > 0.0 && x < 1.0 => Some(x),
-                x => {
-                    cx.push(d::out_of_range(key, n.span, x, "(0, 1)"));
-                    None
-                }
-            }
-        })
+    let prob = |cx: &mut Cx, k: &str, n: &Node| match cx.number(k, n, dim)? {
+        x if x > 0.0 && x < 1.0 => Some(x),
+        x => {
+            cx.push(d::out_of_range(k, n.span, x, "(0, 1)"));
+            None
+        }
     };
-    let alpha = prob(cx, "alpha", 0.05);
-    let beta = prob(cx, "beta", 0.2);
-    let delta = opt(sev.and_then(|st| st.get("delta")), None, |n| {
-        match cx.number("delta", n, dim)? {
+    let alpha = key(cx, sev, "alpha", 0.05, prob);
+    let beta = key(cx, sev, "beta", 0.2, prob);
+    let delta = key(cx, sev, "delta", None, |cx, k, n| {
+        match cx.number(k, n, dim)? {
             x if x > 0.0 => Some(Some(x)),
             x => {
-                cx.push(d::out_of_range("delta", n.span, x, "(0, ∞)"));
+                cx.push(d::out_of_range(k, n.span, x, "(0, ∞)"));
                 None
             }
         }
