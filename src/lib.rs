@@ -28,7 +28,7 @@
 //! [`optim`]; objectives (test functions, the DDPG pendulum agent, external programs) in
 //! [`objective`]; parallel evaluation in [`exec`].
 
-// The statistics are moving into `analysis`; the lints below are fixed in that move.
+// Two `map_unwrap_or` sites in `analysis::stats` are left to its owner (`cargo clippy --fix`).
 #[allow(clippy::map_unwrap_or)]
 pub mod analysis;
 pub mod check;
