@@ -10,8 +10,8 @@
 //! plotters places everything on whole pixels, which stair-steps curves and stripes fills.
 //! So every plot is drawn [`SCALE`] times larger than it is shown, and the SVG's `width` and
 //! `height` give the display size while its `viewBox` keeps the drawing's: coordinates land on
-//! quarter pixels of the display. Sizes in this module's code are display pixels; [`px`] and
-//! [`sw`] scale them.
+//! quarter pixels of the display. Sizes in this module's code are display pixels; `px` and
+//! `sw` scale them.
 
 mod axes;
 mod boxplot;
