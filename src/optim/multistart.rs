@@ -1,5 +1,6 @@
-//! Candidates plus bounded local search: the GP's second search of its criterion
-//! (docs/engine.md, "The GP model").
+//! Candidates plus bounded local search: the second search of the infill criterion after
+//! DE or LHD (`optimizer.multistart`; on under the default profile and for the GP,
+//! docs/engine.md, "The default profile" and "The GP model").
 //!
 //! Half the budget goes to candidates: uniform points of the box and perturbations of given
 //! incumbents (each coordinate moved, with probability 1/2, by a normal step of 0.1 of the
