@@ -591,21 +591,26 @@ fn committed_branin_spec_produces_every_table_and_plot() {
     );
 }
 
-/// The committed Chapter 11 result is what the committed code derives from its journal: the
-/// report of `docs/ch11/` redrawn from its `plan.json` + `journal.jsonl` is byte-identical.
-/// (If the report's format changes on purpose, redraw `docs/ch11` with `spotlang report`.)
+/// The committed Chapter 11 results are what the committed code derives from their journals:
+/// the report of each run under `docs/ch11/` (the `spot` profile at two seed pairs, the default
+/// profile) redrawn from its `plan.json` + `journal.jsonl` is byte-identical. (If the report's
+/// format changes on purpose, redraw each folder with `spotlang report`.)
 #[test]
-fn committed_ch11_report_is_redrawn_identically() {
-    let src = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/ch11");
-    let tmp = tempfile::tempdir().expect("tempdir");
-    for f in ["plan.json", "journal.jsonl"] {
-        std::fs::copy(src.join(f), tmp.path().join(f)).expect("copy");
-    }
-    spotlang::report::write_all(tmp.path()).expect("report");
-    for f in DERIVED {
-        let a = std::fs::read(src.join(f)).expect("committed file");
-        let b = std::fs::read(tmp.path().join(f)).expect("redrawn file");
-        assert!(a == b, "docs/ch11/{f} differs from its redraw");
+fn committed_ch11_reports_are_redrawn_identically() {
+    let docs = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("docs/ch11");
+    for run in [".", "seeds-2-2", "default-profile"] {
+        let src = docs.join(run);
+        let tmp = tempfile::tempdir().expect("tempdir");
+        for f in ["plan.json", "journal.jsonl"] {
+            std::fs::copy(src.join(f), tmp.path().join(f))
+                .unwrap_or_else(|e| panic!("docs/ch11/{run}/{f}: {e}"));
+        }
+        spotlang::report::write_all(tmp.path()).expect("report");
+        for f in DERIVED {
+            let a = std::fs::read(src.join(f)).expect("committed file");
+            let b = std::fs::read(tmp.path().join(f)).expect("redrawn file");
+            assert!(a == b, "docs/ch11/{run}/{f} differs from its redraw");
+        }
     }
 }
 
