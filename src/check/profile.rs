@@ -94,6 +94,12 @@ pub(super) fn apply(
     // lost Branin, Hartmann-6 and the mixed space (docs/engine.md).
     let kind = model.as_ref().map_or(ModelKind::Kriging, |m| m.kind);
     if let Some(des) = design {
+        // Under noise a design point gets the replicates every later configuration gets: one
+        // evaluated once can win the best-by-mean ranking on a single lucky draw (the winner's
+        // curse), and the chapter's R call gives its design the same 5 replicates.
+        if noise && replicates > 1 && !is_set(t, "design", "replicates") {
+            des.replicates = replicates;
+        }
         if !is_set(t, "design", "size") {
             des.size =
                 default_design_size(dim, fun_evals, des.replicates, des.include_defaults, kind);

@@ -214,6 +214,12 @@ fn refinements(plan: &Plan, out: &mut Vec<String>) {
                 c.design.size
             ));
         }
+        if c.design.replicates != 1 {
+            out.push(format!(
+                "Initial design replicates: {} per point, as every later configuration gets; SPOT's default is 1.",
+                c.design.replicates
+            ));
+        }
         if m.target != crate::plan::Target::Y {
             out.push("Infill criterion: expected improvement; SPOT's default target is the predicted mean y.".into());
         }
