@@ -132,23 +132,33 @@ fn bench_cholesky(mach: &Machine) {
             mach.pct_f64(gflops)
         );
         if mach.path == spotlang::simd::Path::Avx2Fma {
-            let mut former = f64::INFINITY;
-            for _ in 0..5 {
-                let (_, _, c) = timed(|| {
-                    for _ in 0..reps {
-                        a.copy_from_slice(&psi);
-                        assert_eq!(linalg::cholesky_former_avx2(&mut a, n), Some(true));
-                    }
-                    black_box(&a);
-                });
-                former = former.min(c / reps as f64);
+            type Build = fn(&mut [f64], usize) -> Option<bool>;
+            let builds: [(&str, Build); 2] = [
+                (
+                    "the hand-written tile on the unpacked buffer",
+                    linalg::cholesky_unpacked_avx2,
+                ),
+                ("the portable tiles", linalg::cholesky_former_avx2),
+            ];
+            for (what, build) in builds {
+                let mut former = f64::INFINITY;
+                for _ in 0..5 {
+                    let (_, _, c) = timed(|| {
+                        for _ in 0..reps {
+                            a.copy_from_slice(&psi);
+                            assert_eq!(build(&mut a, n), Some(true));
+                        }
+                        black_box(&a);
+                    });
+                    former = former.min(c / reps as f64);
+                }
+                let g = (n * n * n) as f64 / 3.0 / former / 1e9;
+                println!(
+                    "           the AVX2 path's former build ({what}): {:8.1} µs, {g:5.1} GFLOP/s = {:4.1} %",
+                    former * 1e6,
+                    mach.pct_f64(g)
+                );
             }
-            let g = (n * n * n) as f64 / 3.0 / former / 1e9;
-            println!(
-                "           the AVX2 path's former build (portable tiles): {:8.1} µs, {g:5.1} GFLOP/s = {:4.1} %",
-                former * 1e6,
-                mach.pct_f64(g)
-            );
         }
     }
 }

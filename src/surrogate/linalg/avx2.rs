@@ -1,9 +1,22 @@
 //! The AVX2 + FMA build of the kernels: the portable bodies compiled for AVX2 + FMA, and a
-//! hand-written factorization tile (the compiler spills the portable tile's accumulators on
-//! AVX2's 16 vector registers).
+//! hand-written factorization (the compiler spills the portable tile's accumulators on AVX2's
+//! 16 vector registers).
+//!
+//! The factorization ([`cholesky`]) keeps a second, packed copy of the factor's finished
+//! entries: rows in panels of four, each panel holding its four rows' entries column after
+//! column (`P[r/4][p][r % 4]`, columns `0..4·(r/4 + 1)` only, the panels one after another in a
+//! per-thread buffer aligned to a cache line). A tile's sums then read three panels and the
+//! group's two panels as contiguous streams, 32 bytes per earlier column, that the hardware
+//! prefetchers follow, instead of one or two cache lines of a column-major column `n` doubles
+//! apart per earlier column; and its inner loop is written in assembly, so that its twelve
+//! accumulators stay in registers (the compiler kept one in memory, a store-to-load chain in
+//! every step). Per entry the operations and their order are those of the portable tiles
+//! compiled for FMA (tested bit for bit): packing moves finished values, it computes nothing.
 
 use super::*;
+use std::arch::asm;
 use std::arch::x86_64::*;
+use std::cell::RefCell;
 
 /// How many columns ahead the tile prefetches (as the AVX-512 tile).
 const PREFETCH: usize = 16;
@@ -158,17 +171,481 @@ unsafe fn tile<const NV: usize, const FULL: bool>(
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     super::dot_kernel::<true>(a, b)
 }
+/// The AVX2 factorization before the packed panels (the hand-written tile on the column-major
+/// buffer): the same bits, for the benchmark's comparison and the tests.
 #[target_feature(enable = "avx2,fma")]
-pub fn cholesky(a: &mut [f64], n: usize) -> bool {
+pub fn cholesky_unpacked(a: &mut [f64], n: usize) -> bool {
     super::cholesky_kernel::<true, MR_AVX2, HAND_AVX2>(a, n)
+}
+
+thread_local! {
+    /// The packed copy of the factor ([`cholesky`]), kept per thread so that the likelihood's
+    /// evaluations allocate nothing after the first.
+    static PACKED: RefCell<Vec<f64>> = const { RefCell::new(Vec::new()) };
+}
+
+/// The AVX2 build of [`super::cholesky`]: left-looking by groups of `W` columns as
+/// [`super::cholesky_kernel`], the sums read from packed panels (see the module docs).
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA.
+pub unsafe fn cholesky(a: &mut [f64], n: usize) -> bool {
+    PACKED.with(|cell| match cell.try_borrow_mut() {
+        // SAFETY: the caller guarantees AVX2 and FMA.
+        Ok(mut buf) => unsafe { cholesky_packed(a, n, &mut buf) },
+        // Not reached (nothing here calls back into the factorization); a fresh buffer keeps
+        // it correct anyway.
+        // SAFETY: as above.
+        Err(_) => unsafe { cholesky_packed(a, n, &mut Vec::new()) },
+    })
+}
+
+/// Where panel `r` (rows `4r..4r+4`, columns `0..4r+4`, four doubles each) starts in the
+/// packed buffer: after panels `0..r`, `16·(r'+1)` doubles each.
+#[inline(always)]
+fn panel(r: usize) -> usize {
+    8 * r * (r + 1)
+}
+
+/// [`cholesky`] with the packed buffer `buf` (grown as needed; its old contents are never
+/// read: every entry is written before it is read, the lanes beyond row n are zeroed first).
+#[target_feature(enable = "avx2,fma")]
+fn cholesky_packed(a: &mut [f64], n: usize, buf: &mut Vec<f64>) -> bool {
+    assert!(a.len() >= n * n, "buffer smaller than n²");
+    let np = n.div_ceil(4);
+    let len = panel(np);
+    if buf.len() < len + 8 {
+        buf.resize(len + 8, 0.0);
+    }
+    // A cache-line start for the panels (every panel, and every column in it, is then
+    // 32-byte aligned); a misaligned start would only be slower.
+    let off = buf.as_ptr().align_offset(64).min(8);
+    let pk = &mut buf[off..off + len];
+    if n % 4 != 0 {
+        // The last panel's lanes beyond row n: zero, so full-width loads of it add zeros.
+        let base = panel(np - 1);
+        for p in 0..4 * np {
+            pk[base + 4 * p + n % 4..base + 4 * p + 4].fill(0.0);
+        }
+    }
+    let mut inv = [0.0f64; W];
+    let mut blk = [[0.0f64; W]; W];
+    let mut j = 0;
+    while j < n {
+        let w = W.min(n - j);
+        if w < W {
+            last_group_update_packed(a, pk, n, j, w);
+            return factor_diagonal_block::<true>(a, n, j, w, &mut inv, &mut blk);
+        }
+        // As `cholesky_kernel`: the rows sharing a tile with the diagonal block updated,
+        // the block factored, those rows solved, then the tiles below updated and solved.
+        let head = W.max(MR_AVX2).min(n - j);
+        let mut i = j;
+        while i < j + head {
+            let r = MR_AVX2.min(j + head - i);
+            packed_tile(a, pk, n, i, r, j, j, None);
+            i += r;
+        }
+        if !factor_diagonal_block::<true>(a, n, j, W, &mut inv, &mut blk) {
+            return false;
+        }
+        let mut i = j + W;
+        while i < j + head {
+            let r = MR_AVX2.min(j + head - i);
+            packed_tile(a, pk, n, i, r, j, 0, Some((&inv, &blk)));
+            i += r;
+        }
+        let mut i = j + head;
+        while i < n {
+            let r = MR_AVX2.min(n - i);
+            packed_tile(a, pk, n, i, r, j, j, Some((&inv, &blk)));
+            i += r;
+        }
+        j += W;
+    }
+    true
+}
+
+/// [`super::last_group_update`] from the packed panels: the sums of the last, narrower group's
+/// diagonal block (`w < W` columns at j, rows j..n), each entry's chain over the earlier
+/// columns in a vector lane, in order, then subtracted from the entry.
+#[allow(clippy::needless_range_loop)] // as in `super::tile`
+#[target_feature(enable = "avx2,fma")]
+fn last_group_update_packed(a: &mut [f64], pk: &[f64], n: usize, j: usize, w: usize) {
+    let nv = w.div_ceil(4);
+    assert!(
+        j + w == n && w < W && j.is_multiple_of(4) && pk.len() >= panel(n.div_ceil(4)),
+        "last group out of range"
+    );
+    for c0 in (0..w).step_by(4) {
+        let mut acc = [[_mm256_setzero_pd(); 2]; 4];
+        for p in 0..j {
+            let mut v = [_mm256_setzero_pd(); 2];
+            for h in 0..nv {
+                let at = panel(j / 4 + h) + 4 * p;
+                // SAFETY: panel j/4 + h holds rows below n (h < nv ≤ 2, j + 4h < n) and
+                // columns up to 4·(j/4 + h + 1) > p; four doubles from `at` lie in `pk`.
+                v[h] = unsafe { _mm256_loadu_pd(pk[at..at + 4].as_ptr()) };
+            }
+            for c in c0..w.min(c0 + 4) {
+                let b = _mm256_set1_pd(pk[panel((j + c) / 4) + 4 * p + (j + c) % 4]);
+                for h in 0..nv {
+                    acc[c - c0][h] = _mm256_fmadd_pd(v[h], b, acc[c - c0][h]);
+                }
+            }
+        }
+        for c in c0..w.min(c0 + 4) {
+            let mut s = [0.0f64; 8];
+            for h in 0..nv {
+                // SAFETY: `s` holds eight doubles.
+                unsafe { _mm256_storeu_pd(s[4 * h..].as_mut_ptr(), acc[c - c0][h]) };
+            }
+            for r in c..w {
+                a[j + r + (j + c) * n] -= s[r];
+            }
+        }
+    }
+}
+
+/// One tile of the packed factorization: [`x2_tile`]'s operations, the sums over earlier
+/// columns read from the packed panels, the finished entries (after the solve) stored into
+/// them as well as into `a`.
+#[allow(clippy::too_many_arguments)]
+#[inline(always)]
+fn packed_tile(
+    a: &mut [f64],
+    pk: &mut [f64],
+    n: usize,
+    i: usize,
+    rows: usize,
+    j: usize,
+    k: usize,
+    solve: Option<(&[f64; W], &[[f64; W]; W])>,
+) {
+    assert!(
+        a.len() >= n * n
+            && pk.len() >= panel(n.div_ceil(4))
+            && i.is_multiple_of(4)
+            && j.is_multiple_of(4)
+            && i + rows <= n
+            && rows <= 12
+            && j + W <= n
+            && k <= j
+            && (solve.is_none() || i >= j + W),
+        "tile out of range"
+    );
+    // SAFETY: only the AVX2 build (`cholesky_packed`, run only where the path has AVX2 and
+    // FMA) calls this; the assertion keeps every entry the tile touches inside `a` and `pk`
+    // (see `ptile`).
+    unsafe {
+        let (p, q) = (a.as_mut_ptr(), pk.as_mut_ptr());
+        match (rows.div_ceil(4), rows.is_multiple_of(4)) {
+            (0, _) => {}
+            (1, true) => ptile::<1, true>(p, q, n, i, rows, j, k, solve),
+            (1, false) => ptile::<1, false>(p, q, n, i, rows, j, k, solve),
+            (2, true) => ptile::<2, true>(p, q, n, i, rows, j, k, solve),
+            (2, false) => ptile::<2, false>(p, q, n, i, rows, j, k, solve),
+            (_, true) => ptile::<3, true>(p, q, n, i, rows, j, k, solve),
+            (_, false) => ptile::<3, false>(p, q, n, i, rows, j, k, solve),
+        }
+    }
+}
+
+/// `s[c][h] += A_h(p) · B_c(p)` for the earlier columns `p` of `range` in order, one fused
+/// multiply-add per entry and column (the portable tile's chain), twelve accumulators in
+/// registers: `A_h(p)` the four doubles at `a[h] + 4p`, `B_c(p)` the double at `b + 4p + c`.
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA; for every p in `range`, the four doubles at
+/// `a[h] + 4p` (h < 3) and at `b + 4p` must be readable.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn sums_3x4(
+    s: &mut [[__m256d; 3]; 4],
+    a: [*const f64; 3],
+    b: *const f64,
+    range: std::ops::Range<usize>,
+) {
+    if range.is_empty() {
+        return;
+    }
+    let [
+        [mut s00, mut s01, mut s02],
+        [mut s10, mut s11, mut s12],
+        [mut s20, mut s21, mut s22],
+        [mut s30, mut s31, mut s32],
+    ] = *s;
+    // SAFETY: the caller guarantees the reads (byte offsets 32·p for p in `range`, from each
+    // of the four bases) and the CPU features; the loop writes only the named registers.
+    unsafe {
+        asm!(
+            "2:",
+            "vmovupd ymm12, ymmword ptr [{a0} + {x}]",
+            "vmovupd ymm13, ymmword ptr [{a1} + {x}]",
+            "vmovupd ymm14, ymmword ptr [{a2} + {x}]",
+            "vbroadcastsd ymm15, qword ptr [{b} + {x}]",
+            "vfmadd231pd ymm0, ymm12, ymm15",
+            "vfmadd231pd ymm1, ymm13, ymm15",
+            "vfmadd231pd ymm2, ymm14, ymm15",
+            "vbroadcastsd ymm15, qword ptr [{b} + {x} + 8]",
+            "vfmadd231pd ymm3, ymm12, ymm15",
+            "vfmadd231pd ymm4, ymm13, ymm15",
+            "vfmadd231pd ymm5, ymm14, ymm15",
+            "vbroadcastsd ymm15, qword ptr [{b} + {x} + 16]",
+            "vfmadd231pd ymm6, ymm12, ymm15",
+            "vfmadd231pd ymm7, ymm13, ymm15",
+            "vfmadd231pd ymm8, ymm14, ymm15",
+            "vbroadcastsd ymm15, qword ptr [{b} + {x} + 24]",
+            "vfmadd231pd ymm9, ymm12, ymm15",
+            "vfmadd231pd ymm10, ymm13, ymm15",
+            "vfmadd231pd ymm11, ymm14, ymm15",
+            "add {x}, 32",
+            "cmp {x}, {end}",
+            "jne 2b",
+            a0 = in(reg) a[0],
+            a1 = in(reg) a[1],
+            a2 = in(reg) a[2],
+            b = in(reg) b,
+            x = inout(reg) 32 * range.start => _,
+            end = in(reg) 32 * range.end,
+            inout("ymm0") s00,
+            inout("ymm1") s01,
+            inout("ymm2") s02,
+            inout("ymm3") s10,
+            inout("ymm4") s11,
+            inout("ymm5") s12,
+            inout("ymm6") s20,
+            inout("ymm7") s21,
+            inout("ymm8") s22,
+            inout("ymm9") s30,
+            inout("ymm10") s31,
+            inout("ymm11") s32,
+            out("ymm12") _,
+            out("ymm13") _,
+            out("ymm14") _,
+            out("ymm15") _,
+            options(nostack, readonly),
+        );
+    }
+    *s = [
+        [s00, s01, s02],
+        [s10, s11, s12],
+        [s20, s21, s22],
+        [s30, s31, s32],
+    ];
+}
+
+/// [`packed_tile`] for `NV` vectors of four rows (`FULL`: all `4·NV` rows below n).
+///
+/// # Safety
+/// The CPU must support AVX2 and FMA, and `packed_tile`'s assertion must hold for `a` (n × n)
+/// and `pk` (the panels of n rows).
+#[allow(clippy::needless_range_loop, clippy::too_many_arguments)] // as in `super::tile`
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+unsafe fn ptile<const NV: usize, const FULL: bool>(
+    a: *mut f64,
+    pk: *mut f64,
+    n: usize,
+    i: usize,
+    rows: usize,
+    j: usize,
+    k: usize,
+    solve: Option<(&[f64; W], &[[f64; W]; W])>,
+) {
+    let lane = _mm256_setr_epi64x(0, 1, 2, 3);
+    let mut m = [_mm256_setzero_si256(); NV];
+    for (h, mh) in m.iter_mut().enumerate() {
+        let r = rows.saturating_sub(4 * h).min(4) as i64;
+        *mh = _mm256_cmpgt_epi64(_mm256_set1_epi64x(r), lane);
+    }
+    // The tile's panels i/4 .. i/4 + NV (rows i.. below n, columns up to i + 4 > k: all
+    // their lanes readable, those beyond row n zero) and the group's two panels j/4, j/4 + 1
+    // (rows j..j+8 ≤ n, columns up to j + 4 ≥ k).
+    let pa: [*const f64; 3] =
+        std::array::from_fn(|h| pk.cast_const().wrapping_add(panel(i / 4 + h.min(NV - 1))));
+    let mut acc = [[[_mm256_setzero_pd(); NV]; 4]; 2];
+    for (half, acc_h) in acc.iter_mut().enumerate() {
+        let pb = pk.cast_const().wrapping_add(panel(j / 4 + half));
+        if NV == 3 {
+            // SAFETY: `[[__m256d; NV]; 4]` is `[[__m256d; 3]; 4]` here.
+            let s3: &mut [[__m256d; 3]; 4] =
+                unsafe { &mut *(acc_h as *mut [[__m256d; NV]; 4]).cast() };
+            // SAFETY: columns 0..k of the three panels and of panel j/4 + half, as above.
+            unsafe { sums_3x4(s3, pa, pb, 0..k) };
+            continue;
+        }
+        for p in 0..k {
+            let mut v = [_mm256_setzero_pd(); NV];
+            for h in 0..NV {
+                // SAFETY: column p < k of panel i/4 + h, as above.
+                v[h] = unsafe { _mm256_loadu_pd(pa[h].add(4 * p)) };
+            }
+            for (c, s_c) in acc_h.iter_mut().enumerate() {
+                // SAFETY: column p < k of panel j/4 + half, as above.
+                let b = _mm256_set1_pd(unsafe { *pb.add(4 * p + c) });
+                for h in 0..NV {
+                    s_c[h] = _mm256_fmadd_pd(v[h], b, s_c[h]);
+                }
+            }
+        }
+    }
+    let mut x = [[_mm256_setzero_pd(); NV]; W];
+    for (half, acc_h) in acc.iter().enumerate() {
+        for (c, acc_c) in acc_h.iter().enumerate() {
+            // SAFETY (loads and stores of `a` below): column j + c < n, rows i + 4h + lane,
+            // those at or beyond i + rows masked off (not touched) unless the tile is full.
+            let pc = a.cast_const().wrapping_add((j + 4 * half + c) * n + i);
+            for h in 0..NV {
+                let cv = if FULL {
+                    // SAFETY: as above.
+                    unsafe { _mm256_loadu_pd(pc.wrapping_add(4 * h)) }
+                } else {
+                    // SAFETY: as above.
+                    unsafe { _mm256_maskload_pd(pc.wrapping_add(4 * h), m[h]) }
+                };
+                x[4 * half + c][h] = _mm256_sub_pd(cv, acc_c[h]);
+            }
+        }
+    }
+    if let Some((inv, blk)) = solve {
+        for c in 0..W {
+            let r = _mm256_set1_pd(inv[c]);
+            for h in 0..NV {
+                x[c][h] = _mm256_mul_pd(x[c][h], r);
+            }
+            for q in c + 1..W {
+                let f = _mm256_set1_pd(blk[c][q]);
+                for h in 0..NV {
+                    // −x·f + x_q, one rounding: the portable `madd(−x, f, x_q)`.
+                    x[q][h] = _mm256_fnmadd_pd(x[c][h], f, x[q][h]);
+                }
+            }
+        }
+    }
+    for (c, x_c) in x.iter().enumerate() {
+        let pc = a.wrapping_add((j + c) * n + i);
+        for h in 0..NV {
+            // SAFETY: as for the loads of `a` above.
+            unsafe {
+                if FULL {
+                    _mm256_storeu_pd(pc.wrapping_add(4 * h), x_c[h]);
+                } else {
+                    _mm256_maskstore_pd(pc.wrapping_add(4 * h), m[h], x_c[h]);
+                }
+            }
+        }
+        if solve.is_some() {
+            for h in 0..NV {
+                // SAFETY: column j + c < j + W ≤ i + 4 of panel i/4 + h (solved tiles lie
+                // below the group's block); lanes beyond row n masked off (they stay zero).
+                unsafe {
+                    let pp = pk.wrapping_add(panel(i / 4 + h) + 4 * (j + c));
+                    if FULL {
+                        _mm256_storeu_pd(pp, x_c[h]);
+                    } else {
+                        _mm256_maskstore_pd(pp, m[h], x_c[h]);
+                    }
+                }
+            }
+        }
+    }
 }
 #[target_feature(enable = "avx2,fma")]
 pub fn forward(l: &[f64], n: usize, b: &mut [f64]) {
-    super::forward_kernel::<true>(l, n, b);
+    forward_blocked::<1>(l, n, [b]);
 }
 #[target_feature(enable = "avx2,fma")]
 pub fn forward2(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
+    forward_blocked::<2>(l, n, [b1, b2]);
+}
+/// The portable forward sweeps compiled for AVX2 + FMA: the bits [`forward`] and [`forward2`]
+/// must match (tested).
+#[cfg(test)]
+#[target_feature(enable = "avx2,fma")]
+pub fn forward_reference(l: &[f64], n: usize, b: &mut [f64]) {
+    super::forward_kernel::<true>(l, n, b);
+}
+#[cfg(test)]
+#[target_feature(enable = "avx2,fma")]
+pub fn forward2_reference(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
     super::forward2_kernel::<true>(l, n, b1, b2);
+}
+
+/// [`super::forward_kernel`] for `R` right-hand sides at once, by blocks of four columns: the
+/// block's 4 × 4 triangle swept as the kernel sweeps it, then each row below takes the block's
+/// four updates in column order with its running value in a register (loaded and stored once
+/// per block, not once per column), four rows a vector. Per entry the same fused
+/// multiply-adds in the same order as the kernel compiled for FMA (tested bit for bit).
+#[allow(clippy::needless_range_loop)] // as in `super::tile`
+#[target_feature(enable = "avx2,fma")]
+fn forward_blocked<const R: usize>(l: &[f64], n: usize, mut b: [&mut [f64]; R]) {
+    assert!(
+        l.len() >= n * n && b.iter().all(|v| v.len() >= n),
+        "buffers too small"
+    );
+    let mut j = 0;
+    while j + 4 <= n {
+        let mut z = [[0.0f64; 4]; R];
+        for t in 0..4 {
+            let jj = j + t;
+            let d = l[jj + jj * n];
+            for (r, v) in b.iter_mut().enumerate() {
+                let y = v[jj] / d;
+                v[jj] = y;
+                z[r][t] = y;
+                for i in jj + 1..j + 4 {
+                    v[i] = (-l[i + jj * n]).mul_add(y, v[i]);
+                }
+            }
+        }
+        let mut zv = [[_mm256_setzero_pd(); 4]; R];
+        for r in 0..R {
+            for t in 0..4 {
+                zv[r][t] = _mm256_set1_pd(z[r][t]);
+            }
+        }
+        let mut i = j + 4;
+        while i + 4 <= n {
+            let mut lv = [_mm256_setzero_pd(); 4];
+            for t in 0..4 {
+                // SAFETY: rows i..i+4 ≤ n of column j + t < n, inside the asserted n × n.
+                lv[t] = unsafe { _mm256_loadu_pd(l.as_ptr().add(i + (j + t) * n)) };
+            }
+            for (r, v) in b.iter_mut().enumerate() {
+                let p = v.as_mut_ptr().wrapping_add(i);
+                // SAFETY: entries i..i+4 ≤ n of a right-hand side of length ≥ n.
+                let mut x = unsafe { _mm256_loadu_pd(p) };
+                for t in 0..4 {
+                    // −l·z + x, one rounding: the kernel's `madd(−l, z, x)`.
+                    x = _mm256_fnmadd_pd(lv[t], zv[r][t], x);
+                }
+                // SAFETY: as for the load.
+                unsafe { _mm256_storeu_pd(p, x) };
+            }
+            i += 4;
+        }
+        for i in i..n {
+            for (r, v) in b.iter_mut().enumerate() {
+                let mut x = v[i];
+                for t in 0..4 {
+                    x = (-l[i + (j + t) * n]).mul_add(z[r][t], x);
+                }
+                v[i] = x;
+            }
+        }
+        j += 4;
+    }
+    for jj in j..n {
+        let d = l[jj + jj * n];
+        for v in &mut b {
+            let y = v[jj] / d;
+            v[jj] = y;
+            for i in jj + 1..n {
+                v[i] = (-l[i + jj * n]).mul_add(y, v[i]);
+            }
+        }
+    }
 }
 #[target_feature(enable = "avx2,fma")]
 pub fn exp_neg(v: &mut [f64]) {

@@ -51,7 +51,8 @@ mod tests;
 
 /// Rows per register tile of the factorization in each build: 24 rows × 8 columns are 24 of
 /// AVX-512's 32 vector registers; AVX2 has 16, so its hand-written tile takes 12 rows and the
-/// group's 8 columns in two passes of 4 (12 accumulators); the portable build takes 4.
+/// group's 8 columns in two passes of 4 (12 accumulators, reading packed copies of the rows:
+/// `avx2.rs`); the portable build takes 4.
 const MR_AVX512: usize = 24;
 const MR_AVX2: usize = 12;
 const MR_PORTABLE: usize = 4;
@@ -103,6 +104,20 @@ pub fn cholesky_former_avx2(a: &mut [f64], n: usize) -> Option<bool> {
     if Level::Avx2Fma.supported() {
         // SAFETY: AVX2 and FMA were detected just above.
         return Some(unsafe { avx2::cholesky_portable_tiles(a, n) });
+    }
+    let _ = (a, n);
+    None
+}
+
+/// The AVX2 build of [`cholesky`] before its packed panels (the hand-written tile on the
+/// column-major buffer; the same bits, slower), for the benchmark's comparison; `None` where the
+/// CPU lacks AVX2 or FMA.
+#[doc(hidden)]
+pub fn cholesky_unpacked_avx2(a: &mut [f64], n: usize) -> Option<bool> {
+    #[cfg(target_arch = "x86_64")]
+    if Level::Avx2Fma.supported() {
+        // SAFETY: AVX2 and FMA were detected just above.
+        return Some(unsafe { avx2::cholesky_unpacked(a, n) });
     }
     let _ = (a, n);
     None

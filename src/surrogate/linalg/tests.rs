@@ -202,16 +202,88 @@ fn norm1_estimate_is_exact_on_kernel_matrices() {
     }
 }
 
+/// A Kriging correlation matrix as the likelihood builds it: `exp(−Σ θ d²)` on `n` points of
+/// a scrambled grid in `k` dimensions, plus the nugget `lambda` on the diagonal.
+fn kriging_psi(n: usize, k: usize, theta: f64, lambda: f64, seed: u64) -> Vec<f64> {
+    let coord = |i: usize, l: usize| {
+        let h = (i as u64 + 1).wrapping_mul(0x9e37_79b9_7f4a_7c15) ^ (l as u64 + seed) << 32;
+        (h.wrapping_mul(0xbf58_476d_1ce4_e5b9) >> 11) as f64 / (1u64 << 53) as f64
+    };
+    let mut a = vec![0.0; n * n];
+    for i in 0..n {
+        for j in 0..n {
+            let d: f64 = (0..k).map(|l| (coord(i, l) - coord(j, l)).powi(2)).sum();
+            a[i + j * n] = (-theta * d).exp() + if i == j { lambda } else { 0.0 };
+        }
+    }
+    a
+}
+
+/// The lower triangles of two factors have the same bits.
+fn assert_same_bits(got: &[f64], want: &[f64], n: usize, what: &str) {
+    for jj in 0..n {
+        for ii in jj..n {
+            assert_eq!(
+                got[ii + jj * n].to_bits(),
+                want[ii + jj * n].to_bits(),
+                "{what}: n = {n}, L[{ii}][{jj}]"
+            );
+        }
+    }
+}
+
 #[cfg(target_arch = "x86_64")]
 #[test]
 fn the_avx2_tile_has_the_bits_of_the_portable_tiles_built_for_fma() {
     if !Level::Avx2Fma.supported() {
         return;
     }
-    for n in [1usize, 5, 8, 12, 13, 20, 24, 31, 33, 64, 97, 150, 301] {
-        let a = spd(n);
-        let (mut got, mut want) = (a.clone(), a.clone());
+    let sizes = (1usize..=40).chain([41, 47, 48, 49, 63, 64, 97, 150, 151, 299, 300, 301]);
+    for n in sizes {
+        for (which, a) in [
+            ("grid", spd(n)),
+            ("kriging", kriging_psi(n, 6, 3.0, 1e-6, n as u64)),
+        ] {
+            let (mut packed, mut unpacked, mut want) = (a.clone(), a.clone(), a.clone());
+            // SAFETY: AVX2 and FMA were detected.
+            let (ok1, ok2, ok3) = unsafe {
+                (
+                    avx2::cholesky(&mut packed, n),
+                    avx2::cholesky_unpacked(&mut unpacked, n),
+                    avx2::cholesky_portable_tiles(&mut want, n),
+                )
+            };
+            assert!(ok1 && ok2 && ok3, "{which}, n = {n}");
+            assert_same_bits(&packed, &want, n, which);
+            assert_same_bits(&unpacked, &want, n, which);
+        }
+    }
+}
+
+/// The packed factorization's per-thread buffer keeps the previous call's panels (another
+/// n, a failed factorization's NaN): none of it may reach a later factor.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn the_avx2_packed_buffer_carries_nothing_between_calls() {
+    if !Level::Avx2Fma.supported() {
+        return;
+    }
+    // NaN in rows 200.. (below the diagonal and on it): the tiles of every group before 200
+    // write NaN into those rows' panels, the pivot at 200 fails.
+    let mut poisoned = kriging_psi(301, 6, 3.0, 1e-6, 1);
+    for j in 0..301 {
+        for i in j.max(200)..301 {
+            poisoned[i + j * 301] = f64::NAN;
+        }
+    }
+    for n in [301usize, 13, 150, 7, 298, 299, 301, 57] {
+        // A factorization that fails part-way with NaN in its panels, then a good one.
+        let mut bad = poisoned.clone();
         // SAFETY: AVX2 and FMA were detected.
+        assert!(!unsafe { avx2::cholesky(&mut bad, 301) });
+        let a = kriging_psi(n, 6, 2.0, 1e-6, 7);
+        let (mut got, mut want) = (a.clone(), a.clone());
+        // SAFETY: as above.
         let (ok1, ok2) = unsafe {
             (
                 avx2::cholesky(&mut got, n),
@@ -219,13 +291,37 @@ fn the_avx2_tile_has_the_bits_of_the_portable_tiles_built_for_fma() {
             )
         };
         assert!(ok1 && ok2, "n = {n}");
-        for jj in 0..n {
-            for ii in jj..n {
-                assert_eq!(
-                    got[ii + jj * n].to_bits(),
-                    want[ii + jj * n].to_bits(),
-                    "n = {n}, L[{ii}][{jj}]"
-                );
+        assert_same_bits(&got, &want, n, "after a failed factorization");
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn the_avx2_blocked_forward_sweeps_have_the_bits_of_the_fma_kernel() {
+    if !Level::Avx2Fma.supported() {
+        return;
+    }
+    for n in (0usize..=20).chain([31, 32, 33, 150, 299, 301]) {
+        let mut l = kriging_psi(n, 6, 3.0, 1e-6, 3);
+        // SAFETY: AVX2 and FMA were detected (so on every call below).
+        assert!(unsafe { avx2::cholesky(&mut l, n) });
+        let b1: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() + 1.0).collect();
+        let b2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos() - 0.5).collect();
+        let (mut g1, mut w1) = (b1.clone(), b1.clone());
+        // SAFETY: as above.
+        unsafe {
+            avx2::forward(&l, n, &mut g1);
+            avx2::forward_reference(&l, n, &mut w1);
+        }
+        let (mut g2, mut g3, mut w2, mut w3) = (b1.clone(), b2.clone(), b1.clone(), b2.clone());
+        // SAFETY: as above.
+        unsafe {
+            avx2::forward2(&l, n, &mut g2, &mut g3);
+            avx2::forward2_reference(&l, n, &mut w2, &mut w3);
+        }
+        for (got, want) in [(&g1, &w1), (&g2, &w2), (&g3, &w3), (&g2, &w1)] {
+            for (i, (x, y)) in got.iter().zip(want.iter()).enumerate() {
+                assert_eq!(x.to_bits(), y.to_bits(), "n = {n}, entry {i}");
             }
         }
     }
