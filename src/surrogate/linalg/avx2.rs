@@ -221,7 +221,7 @@ fn cholesky_packed(a: &mut [f64], n: usize, buf: &mut Vec<f64>) -> bool {
     // 32-byte aligned); a misaligned start would only be slower.
     let off = buf.as_ptr().align_offset(64).min(8);
     let pk = &mut buf[off..off + len];
-    if n % 4 != 0 {
+    if !n.is_multiple_of(4) {
         // The last panel's lanes beyond row n: zero, so full-width loads of it add zeros.
         let base = panel(np - 1);
         for p in 0..4 * np {
