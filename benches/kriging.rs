@@ -6,7 +6,8 @@
 //!
 //! Run: `cargo bench --bench kriging` (add `-- --quick` for one repetition). It first prints
 //! the CPU, the kernel path and the path's FMA peak (`machine.rs`), then the Cholesky alone
-//! in GFLOP/s and % of the f64 peak (on the AVX2 path beside its former build).
+//! in GFLOP/s and % of the f64 peak (on the AVX2 path beside its two former builds: the
+//! hand-written tile on the unpacked buffer, and the portable tiles).
 //! Earlier baseline measurements (spotpython, one core, another session's machine): fit 0.11 / 0.22 / 4.6 / 40.4 s.
 //! To measure spotpython beside it in one run (same load; not part of CI), see
 //! `benches/baselines/side_by_side.sh` and `benches/baselines/spotpython_kriging.py`.
@@ -21,6 +22,11 @@
 //! (`side_by_side.sh`, three runs, `baselines/side_by_side.out.txt`: fit 10.6–11.1 / 48–51 s
 //! CPU at n = 150 / 300, its scipy DE running 3,200–3,900 likelihood evaluations per fit)
 //! 181–207× and 133–163×, and fit + EI search 268–292× and 207–271×.
+//! With the packed AVX2 factorization (a later session, same machine but a measured clock of
+//! 4.2–4.4 GHz, load 4.4–6.7; `benches/README.md`): AVX2 path fit 0.072–0.074 / 0.370 s at
+//! n = 150 / 300 (the previous AVX2 build beside it 0.081 / 0.42 s), the Cholesky at n = 300 in
+//! 178–192 µs, 69–72 % of the path's f64 peak; AVX-512 path 0.038 / 0.22 s; spotpython in the
+//! same run 7.15 s at n = 150: 98× (AVX2) and 189× (AVX-512).
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
