@@ -202,8 +202,9 @@ pub fn build_psi(
     build_psi_kernel::<false>(dist, theta, lambda, psi, colsum, full)
 }
 
-/// [`build_psi`] with AVX2 + FMA intrinsics: per column, sixteen rows at a time (four vectors
-/// of four, so four exp chains overlap), the distance sum, exp, the store and the column sums
+/// [`build_psi`] with AVX2 + FMA intrinsics: per column, 24 rows at a time (six vectors of
+/// four, so six exp chains overlap: the Horner chain of 12 dependent fused multiply-adds is
+/// what bounds it with fewer), the distance sum, exp, the store and the column sums
 /// in registers, the tail of a column masked. Every entry, and ‖Ψ‖₁, has the bits of
 /// [`build_psi_kernel`] compiled for FMA (the former AVX2 build, tested): the same fused
 /// distance sums, exp with the same roundings as `exp_neg_kernel` (2^m built from the
@@ -234,10 +235,10 @@ fn build_psi_avx2(
         // The portable kernel's partial sums s[0..4] and s[4..8].
         let mut s = [_mm256_setzero_pd(); 2];
         let mut r0 = j + 1;
-        while r0 + 16 <= n {
-            // SAFETY: AVX2 and FMA are enabled here; rows r0..r0+16 ≤ n.
-            unsafe { psi_vectors_avx2::<4>(dist, theta, j, r0, 16, psi, colsum, &mut s) };
-            r0 += 16;
+        while r0 + 24 <= n {
+            // SAFETY: AVX2 and FMA are enabled here; rows r0..r0+24 ≤ n.
+            unsafe { psi_vectors_avx2::<6>(dist, theta, j, r0, 24, psi, colsum, &mut s) };
+            r0 += 24;
         }
         let rows = n - r0;
         // SAFETY: as above, rows r0..r0+rows = n.
@@ -247,7 +248,9 @@ fn build_psi_avx2(
                 1 => psi_vectors_avx2::<1>(dist, theta, j, r0, rows, psi, colsum, &mut s),
                 2 => psi_vectors_avx2::<2>(dist, theta, j, r0, rows, psi, colsum, &mut s),
                 3 => psi_vectors_avx2::<3>(dist, theta, j, r0, rows, psi, colsum, &mut s),
-                _ => psi_vectors_avx2::<4>(dist, theta, j, r0, rows, psi, colsum, &mut s),
+                4 => psi_vectors_avx2::<4>(dist, theta, j, r0, rows, psi, colsum, &mut s),
+                5 => psi_vectors_avx2::<5>(dist, theta, j, r0, rows, psi, colsum, &mut s),
+                _ => psi_vectors_avx2::<6>(dist, theta, j, r0, rows, psi, colsum, &mut s),
             }
         }
         let mut h = [0.0f64; 4];
@@ -260,7 +263,7 @@ fn build_psi_avx2(
 }
 
 /// `Q` vectors of four rows of column j of Ψ, rows `r0..r0+rows` (`rows ≤ 4Q`, lanes beyond
-/// masked), `r0 − j − 1` a multiple of 16: the distance sums, exp, the store, the column
+/// masked), `r0 − j − 1` a multiple of 8 (so vector q is the column's vector of parity q % 2): the distance sums, exp, the store, the column
 /// sums by row and column j's partial sums `s` (vector q of the group into `s[q % 2]`).
 ///
 /// # Safety
@@ -866,7 +869,7 @@ mod tests {
         assert_eq!(a, c);
         assert_eq!(na.to_bits(), nc.to_bits());
         // The hand-written AVX2 build: the bits of the former one (the portable kernel
-        // compiled for AVX2 + FMA), the norm included, at every column length mod 16.
+        // compiled for AVX2 + FMA), the norm included, at every column length mod 24.
         #[cfg(target_arch = "x86_64")]
         if linalg::Level::Avx2Fma.supported() {
             let (mut d, mut cd) = (vec![0.0; n * n], vec![0.0; n]);
