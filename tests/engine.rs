@@ -743,3 +743,38 @@ fn gp_runs_are_reproducible_and_resume() {
         assert_eq!(journal_of(dir.path()), want);
     }
 }
+
+/// `model.group_replicates` (Kriging fitted on the distinct configurations) gives one journal
+/// for any job count and across kills. (Here it is also the ungrouped run's journal: the
+/// grouped likelihood and predictions equal the ungrouped ones up to rounding, and DE's
+/// choices rarely turn on the last bits; the unit tests of `surrogate` pin the equality.)
+#[test]
+fn grouped_replicates_are_reproducible_and_resume() {
+    let mut plan = small("rosenbrock_noisy", &[-2.0; 3], &[2.0; 3], 36);
+    plan.control.noise = true;
+    plan.control.replicates = 3;
+    plan.control.design.size = 5;
+    plan.control.design.replicates = 3;
+    plan.control.model.reinterpolate = false;
+    plan.control.model.target = spotlang::plan::Target::Ei;
+    plan.control.model.group_replicates = true;
+    engine::refresh_budget(&mut plan);
+    let f = builtin(&plan);
+    let (a, b) = (tempfile::tempdir().unwrap(), tempfile::tempdir().unwrap());
+    run(&plan, a.path(), f.as_ref(), opts_jobs(1));
+    run(&plan, b.path(), f.as_ref(), opts_jobs(2));
+    let want = journal_of(a.path());
+    assert_eq!(want.len(), 36);
+    assert_eq!(want, journal_of(b.path()));
+    let dir = tempfile::tempdir().unwrap();
+    for n in [17, 4] {
+        let opts = Options {
+            stop_after: Some(n),
+            ..Options::default()
+        };
+        run(&plan, dir.path(), f.as_ref(), opts);
+    }
+    let out = run(&plan, dir.path(), f.as_ref(), opts_jobs(2));
+    assert!(out.replayed > 0);
+    assert_eq!(journal_of(dir.path()), want);
+}

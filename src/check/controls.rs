@@ -453,6 +453,13 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
     });
     let use_lambda = key(cx, &s, "use_lambda", def.use_lambda, Cx::boolean);
     let reinterpolate = key(cx, &s, "reinterpolate", def.reinterpolate, Cx::boolean);
+    let group_replicates = key(
+        cx,
+        &s,
+        "group_replicates",
+        def.group_replicates,
+        Cx::boolean,
+    );
     let positive = |cx: &mut Cx, k: &str, n: &Node| match cx.number(k, n, dim)? {
         x if x > 0.0 => Some(x),
         x => {
@@ -524,6 +531,7 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
         budget_per_parameter: budget?,
         exploit_last: exploit_last?,
         escape: escape?,
+        group_replicates: group_replicates?,
     })
 }
 

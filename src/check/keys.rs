@@ -44,6 +44,7 @@ pub const MODEL: &[&str] = &[
     "budget_per_parameter",
     "exploit_last",
     "escape",
+    "group_replicates",
 ];
 pub const OPTIMIZER: &[&str] = &[
     "type",

@@ -113,6 +113,11 @@ pub(super) fn apply(
             if !set("reinterpolate") {
                 m.reinterpolate = false;
             }
+            // Replicates as one row each: the same likelihood, a fifth of the rows at 5
+            // replicates (docs/engine.md).
+            if !set("group_replicates") {
+                m.group_replicates = true;
+            }
         } else if !set("use_lambda") && !set("lambda_lower") && !set("lambda_upper") {
             // A tiny fitted nugget keeps Ψ conditioned when proposals cluster.
             m.use_lambda = true;

@@ -49,6 +49,18 @@ pub fn json_schema() -> Value {
                     "time": { "type": "string", "description": "per worker, as srun --time: minutes or [D-]HH:MM:SS" },
                     "srun_args": { "type": "array", "items": { "type": "string" } }
                 }), &[]) ] });
+    let model = json!({ "anyOf": [ { "enum": ["kriging", "gp"] }, object(json!({
+                    "type": { "enum": ["kriging", "gp"] },
+                    "target": { "enum": ["y", "s", "ei"] },
+                    "use_lambda": { "type": "boolean" },
+                    "reinterpolate": { "type": "boolean" },
+                    "theta_lower": number(), "theta_upper": number(),
+                    "lambda_lower": number(), "lambda_upper": number(),
+                    "budget_per_parameter": count(),
+                    "exploit_last": count_or_zero(),
+                    "escape": fraction,
+                    "group_replicates": { "type": "boolean" }
+                }), &[]) ] });
     let mut schema = json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",
         "$id": "https://spotlang.invalid/spec.schema.json",
@@ -98,17 +110,7 @@ pub fn json_schema() -> Value {
                     "size": count(), "replicates": count(), "retries": count(),
                     "include_defaults": { "type": "boolean" }
                 }), &[]) ] },
-                "model": { "anyOf": [ { "enum": ["kriging", "gp"] }, object(json!({
-                    "type": { "enum": ["kriging", "gp"] },
-                    "target": { "enum": ["y", "s", "ei"] },
-                    "use_lambda": { "type": "boolean" },
-                    "reinterpolate": { "type": "boolean" },
-                    "theta_lower": number(), "theta_upper": number(),
-                    "lambda_lower": number(), "lambda_upper": number(),
-                    "budget_per_parameter": count(),
-                    "exploit_last": count_or_zero(),
-                    "escape": fraction
-                }), &[]) ] },
+                "model": model,
                 "optimizer": { "anyOf": [ { "enum": ["lhd", "de"] }, object(json!({
                     "type": { "enum": ["lhd", "de"] },
                     "fun_evals": count(), "population": count(),

@@ -234,6 +234,13 @@ fn refinements(plan: &Plan, out: &mut Vec<String>) {
             out.push("Re-interpolation: off, EI uses the noisy model as fitted; SPOT's default re-interpolates.".into());
         }
     }
+    if m.group_replicates && m.kind == crate::plan::ModelKind::Kriging && c.noise {
+        out.push(if m.use_lambda {
+            "Replicates grouped (not in SPOT): the evaluations of one configuration are one row of the Kriging fit, their mean with nugget lambda / count plus their scatter about it: the likelihood of every evaluation, fitted on the distinct points; SPOT fits every evaluation as a row.".into()
+        } else {
+            "Replicates grouped: has no effect without the nugget (use_lambda = false), every evaluation is a row as in SPOT.".into()
+        });
+    }
     if o.polish > 0 {
         out.push(format!(
             "Polish (not in SPOT): the surrogate search's best point is refined by a Nelder-Mead simplex of {} surrogate evaluations.",

@@ -269,6 +269,7 @@ impl Default for ModelControl {
             budget_per_parameter: 200,
             exploit_last: 0,
             escape: 0.0,
+            group_replicates: false,
         }
     }
 }
@@ -343,6 +344,12 @@ pub struct ModelControl {
     /// does; not serialized when 0.
     #[serde(default, skip_serializing_if = "is_zero_f64")]
     pub escape: f64,
+    /// Kriging with a nugget: the evaluations of one configuration enter the fit as one row,
+    /// their mean with nugget λ / count, plus their scatter about it, which is the
+    /// likelihood of every evaluation at the cost of the distinct points (docs/engine.md).
+    /// Off (the default, SPOT's behaviour), every evaluation is a row; not serialized when off.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub group_replicates: bool,
 }
 
 /// The surrogate fitted to the evaluations (`control.model.type`).
@@ -402,6 +409,11 @@ fn is_zero(n: &usize) -> bool {
 
 fn is_zero_f64(x: &f64) -> bool {
     *x == 0.0
+}
+
+#[allow(clippy::trivially_copy_pass_by_ref)] // serde's skip_serializing_if passes a reference
+fn is_false(b: &bool) -> bool {
+    !*b
 }
 
 /// The search on the surrogate (`control.optimizer.type`).

@@ -182,6 +182,10 @@ pub fn controls(p: &Plan) -> String {
             )
         } else {
             String::new()
+        } + if c.model.group_replicates {
+            ", replicates grouped"
+        } else {
+            ""
         }
     );
     let _ = writeln!(

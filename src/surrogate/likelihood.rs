@@ -138,6 +138,30 @@ impl Workspace {
     }
 }
 
+/// Replicated rows grouped into one (`model.group_replicates`): row i of the fit is the mean
+/// of `a_i` evaluations at one configuration. The full data's correlation matrix
+/// `C = ZΨZᵀ + λI` (Z the N × n incidence of evaluations to rows) splits into the span of the
+/// rows' indicators, where it is `A^½ (Ψ + λA⁻¹) A^½`, and its complement, where it is λI.
+/// Hence, with `M = Ψ + λA⁻¹` and ȳ the row means:
+/// `(y − 1μ)ᵀC⁻¹(y − 1μ) = (ȳ − 1μ)ᵀM⁻¹(ȳ − 1μ) + SS_w / λ`,
+/// `ln|C| = ln|M| + Σ ln a_i + (N − n) ln λ`, μ̂ is the GLS mean of ȳ under M, and
+/// `σ̂² = [(ȳ − 1μ̂)ᵀM⁻¹(ȳ − 1μ̂) + SS_w/λ] / N`: SPOT's concentrated likelihood of all N
+/// evaluations, computed on the n distinct points (the replicate identities of Binois,
+/// Gramacy and Ludkovski, "Practical heteroscedastic Gaussian process modeling for large
+/// simulation experiments", JCGS 2018, with one nugget for all rows). The conditioning test
+/// is made on M, the matrix actually factorized.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Groups {
+    /// 1 / a_i per row.
+    pub inv_reps: Vec<f64>,
+    /// N, the evaluations.
+    pub total: usize,
+    /// Σ_i Σ_r (y_ir − ȳ_i)², the scatter of the replicates about their row means.
+    pub ss_within: f64,
+    /// Σ ln a_i.
+    pub ln_reps: f64,
+}
+
 /// Why an evaluation returned a penalty instead of the likelihood.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Penalty {
@@ -718,6 +742,33 @@ pub fn evaluate(
     penval: f64,
     ws: &mut Workspace,
 ) -> Likelihood {
+    evaluate_grouped(dist, y, params, use_lambda, penval, None, ws)
+}
+
+/// Puts `1 + λ / a_j` on Ψ's diagonal (built with `1 + λ`) and returns ‖Ψ‖₁ anew, as
+/// [`build_psi`] sums it (the off-diagonal column sums are in `colsum`).
+fn group_diagonal(psi: &mut [f64], colsum: &[f64], n: usize, lambda: f64, g: &Groups) -> f64 {
+    let mut norm = 0.0f64;
+    for j in 0..n {
+        let d = lambda * g.inv_reps[j];
+        psi[j * n + j] = 1.0 + d;
+        norm = norm.max(colsum[j] + 1.0 + d);
+    }
+    norm
+}
+
+/// [`evaluate`] on grouped rows (`groups`, see [`Groups`]); `None` is [`evaluate`]. `y` holds
+/// the row means, `penval` is that of all N evaluations. With groups, `sigma2` and
+/// `neg_ln_like` are those of the N evaluations; `ws.uy` holds `L⁻¹(ȳ − 1μ̂)` of M = L Lᵀ.
+pub fn evaluate_grouped(
+    dist: &Distances,
+    y: &[f64],
+    params: &[f64],
+    use_lambda: bool,
+    penval: f64,
+    groups: Option<&Groups>,
+    ws: &mut Workspace,
+) -> Likelihood {
     let (n, k) = (dist.n, dist.k);
     let pen = |v: f64, why: Penalty, rcond: f64| Likelihood {
         neg_ln_like: v,
@@ -742,10 +793,19 @@ pub fn evaluate(
     {
         return pen(1e4, Penalty::BadParameter, f64::NAN);
     }
-    let norm1 = build_psi(dist, theta, lambda, &mut ws.psi, &mut ws.colsum, false);
+    let mut norm1 = build_psi(dist, theta, lambda, &mut ws.psi, &mut ws.colsum, false);
+    // The smallest addition to Ψ's diagonal: λ, or λ / max a_i with groups.
+    let mut lambda_min = lambda;
+    if let Some(g) = groups {
+        norm1 = group_diagonal(&mut ws.psi, &ws.colsum, n, lambda, g);
+        lambda_min = lambda * g.inv_reps.iter().copied().fold(1.0, f64::min);
+    }
     if !linalg::cholesky(&mut ws.psi, n) {
         // Rebuild Ψ (the failed factorization overwrote it) and follow R's order: rcond first.
         build_psi(dist, theta, lambda, &mut ws.psi, &mut ws.colsum, true);
+        if let Some(g) = groups {
+            group_diagonal(&mut ws.psi, &ws.colsum, n, lambda, g);
+        }
         let m = nalgebra::DMatrix::from_row_slice(n, n, &ws.psi);
         let lu = m.clone().lu();
         let mut rcond = 0.0;
@@ -778,7 +838,7 @@ pub fn evaluate(
         return pen(penval - eig.log10(), Penalty::NotPositiveDefinite, rcond);
     }
     let l = &ws.psi;
-    let mut rcond = rcond_lower_bound(n, lambda, norm1);
+    let mut rcond = rcond_lower_bound(n, lambda_min, norm1);
     if rcond < 1e-10 {
         let est = linalg::inv_norm1_estimate(
             n,
@@ -810,8 +870,18 @@ pub fn evaluate(
     for (z, u) in ws.uy.iter_mut().zip(&ws.u1) {
         *z -= mu * u;
     }
-    let sigma2 = linalg::dot(&ws.uy, &ws.uy) / n as f64;
-    let nll = n as f64 * sigma2.ln() + ln_det;
+    let (sigma2, nll) = match groups {
+        None => {
+            let sigma2 = linalg::dot(&ws.uy, &ws.uy) / n as f64;
+            (sigma2, n as f64 * sigma2.ln() + ln_det)
+        }
+        Some(g) => {
+            let total = g.total as f64;
+            let sigma2 = (linalg::dot(&ws.uy, &ws.uy) + g.ss_within / lambda) / total;
+            let ln_det = ln_det + g.ln_reps + (total - n as f64) * lambda.ln();
+            (sigma2, total * sigma2.ln() + ln_det)
+        }
+    };
     Likelihood {
         neg_ln_like: if nll.is_finite() { nll } else { 1e4 },
         penalty: if nll.is_finite() {

@@ -68,6 +68,9 @@ pub struct KrigingConfig {
     pub reinterpolate: bool,
     /// Likelihood evaluations per hyperparameter (SPOT budgetAlgTheta, 200).
     pub budget_per_parameter: usize,
+    /// With the nugget on: fit the replicates of one x as one row (their mean, nugget
+    /// λ / count, their scatter in the likelihood; [`likelihood::Groups`]). Off in SPOT.
+    pub group_replicates: bool,
 }
 
 impl KrigingConfig {
@@ -80,6 +83,7 @@ impl KrigingConfig {
             use_lambda: m.use_lambda,
             reinterpolate: m.reinterpolate,
             budget_per_parameter: m.budget_per_parameter,
+            group_replicates: m.group_replicates,
         }
     }
 
@@ -92,6 +96,7 @@ impl KrigingConfig {
             use_lambda: true,
             reinterpolate: true,
             budget_per_parameter: 200,
+            group_replicates: false,
         }
     }
 }
@@ -211,7 +216,9 @@ impl Kriging {
             upper.push(cfg.log10_lambda.1);
         }
         let de_cfg = DeConfig::spot(n_par, cfg.budget_per_parameter * n_par);
-        let penval = likelihood::penalty_base(y);
+        let penval = prep.penval;
+        let groups = prep.groups.as_ref();
+        let y = &prep.y[..];
         let parallel = parallel.unwrap_or(n >= PARALLEL_MIN_N);
         let dist = &prep.dist;
         let use_lambda = cfg.use_lambda;
@@ -235,13 +242,23 @@ impl Kriging {
                             // A panic elsewhere poisoned it; the buffers are overwritten anyway.
                             Err(e) => e.into_inner(),
                         };
-                        *o = likelihood::evaluate(dist, y, p, use_lambda, penval, &mut ws)
-                            .neg_ln_like;
+                        *o = likelihood::evaluate_grouped(
+                            dist, y, p, use_lambda, penval, groups, &mut ws,
+                        )
+                        .neg_ln_like;
                     });
                 } else {
                     for (p, o) in pts.iter().zip(out.iter_mut()) {
-                        *o = likelihood::evaluate(dist, y, p, use_lambda, penval, &mut seq_ws)
-                            .neg_ln_like;
+                        *o = likelihood::evaluate_grouped(
+                            dist,
+                            y,
+                            p,
+                            use_lambda,
+                            penval,
+                            groups,
+                            &mut seq_ws,
+                        )
+                        .neg_ln_like;
                     }
                 }
             },
@@ -302,8 +319,16 @@ impl Kriging {
             });
         }
         let mut ws = Workspace::new(prep.n);
-        let pen = likelihood::penalty_base(y);
-        Ok(likelihood::evaluate(&prep.dist, y, params, cfg.use_lambda, pen, &mut ws).neg_ln_like)
+        Ok(likelihood::evaluate_grouped(
+            &prep.dist,
+            &prep.y,
+            params,
+            cfg.use_lambda,
+            prep.penval,
+            prep.groups.as_ref(),
+            &mut ws,
+        )
+        .neg_ln_like)
     }
 
     pub fn predict(&self, x: &[f64]) -> Prediction {
@@ -455,7 +480,8 @@ impl Kriging {
     pub fn evaluations(&self) -> usize {
         self.evaluations
     }
-    /// Rows of the training data.
+    /// Rows of the fit: the evaluations, or the distinct configurations where replicates
+    /// were grouped.
     pub fn len(&self) -> usize {
         self.n
     }
@@ -482,6 +508,10 @@ struct Prepared {
     dist: Distances,
     best_mean: f64,
     incumbents: Vec<Vec<f64>>,
+    /// SPOT's penalty base of all the evaluations.
+    penval: f64,
+    /// Set where replicates were grouped: `y` then holds the row means.
+    groups: Option<likelihood::Groups>,
 }
 
 impl Prepared {
@@ -495,7 +525,6 @@ impl Prepared {
         if y.is_empty() {
             return Err(FitError::Empty);
         }
-        let n = y.len();
         let k = x[0].len();
         for (row, p) in x.iter().enumerate() {
             if p.len() != k {
@@ -512,6 +541,19 @@ impl Prepared {
         if let Some(index) = y.iter().position(|v| !v.is_finite()) {
             return Err(FitError::NonFinite { index });
         }
+        let penval = likelihood::penalty_base(y);
+        let best_mean = best_mean_over_unique(x, y);
+        let incumbents = incumbents(x, y);
+        let grouped = if cfg.group_replicates && cfg.use_lambda {
+            group_replicates(x, y)
+        } else {
+            None
+        };
+        let (x, y, groups): (&[Vec<f64>], &[f64], _) = match &grouped {
+            Some((gx, gy, g)) => (gx, gy, Some(g.clone())),
+            None => (x, y, None),
+        };
+        let n = y.len();
         let mut types = cfg.types.clone();
         types.resize(k, VarType::Numeric);
         // normalizeMatrix: data min/max per column; a constant column maps to 0.5.
@@ -549,8 +591,10 @@ impl Prepared {
             xs,
             y: y.to_vec(),
             dist,
-            best_mean: best_mean_over_unique(x, y),
-            incumbents: incumbents(x, y),
+            best_mean,
+            incumbents,
+            penval,
+            groups,
         })
     }
 
@@ -568,7 +612,10 @@ impl Prepared {
         let mut use_lambda = cfg.use_lambda;
         let mut params: Vec<f64> = log10_theta.to_vec();
         params.push(l10);
-        let mut lk = likelihood::evaluate(&self.dist, &self.y, &params, use_lambda, 1e8, &mut ws);
+        let groups = self.groups.as_ref();
+        let mut lk = likelihood::evaluate_grouped(
+            &self.dist, &self.y, &params, use_lambda, 1e8, groups, &mut ws,
+        );
         let usable = |lk: &likelihood::Likelihood| {
             (lk.penalty.is_none() || lk.penalty == Some(likelihood::Penalty::NonFinite))
                 && lk.mu.is_finite()
@@ -584,7 +631,9 @@ impl Prepared {
             use_lambda = true;
             loop {
                 params[k] = l10;
-                lk = likelihood::evaluate(&self.dist, &self.y, &params, true, 1e8, &mut ws);
+                lk = likelihood::evaluate_grouped(
+                    &self.dist, &self.y, &params, true, 1e8, groups, &mut ws,
+                );
                 if usable(&lk) || l10 >= 6.0 {
                     break;
                 }
@@ -751,6 +800,51 @@ fn invert_like_r_solve(m: &nalgebra::DMatrix<f64>) -> Option<nalgebra::DMatrix<f
     lu.try_inverse()
 }
 
+/// The distinct rows of x (first occurrence order), the mean of y at each and their
+/// [`likelihood::Groups`]; `None` where no row repeats (the fit is then the ungrouped one).
+#[allow(clippy::type_complexity)]
+fn group_replicates(
+    x: &[Vec<f64>],
+    y: &[f64],
+) -> Option<(Vec<Vec<f64>>, Vec<f64>, likelihood::Groups)> {
+    use std::collections::HashMap;
+    let mut index: HashMap<Vec<u64>, usize> = HashMap::new();
+    let mut members: Vec<Vec<usize>> = Vec::new();
+    for (i, p) in x.iter().enumerate() {
+        // +0.0 and −0.0 are the same point.
+        let key: Vec<u64> = p.iter().map(|c| (c + 0.0).to_bits()).collect();
+        let g = *index.entry(key).or_insert_with(|| {
+            members.push(Vec::new());
+            members.len() - 1
+        });
+        members[g].push(i);
+    }
+    if members.len() == x.len() {
+        return None;
+    }
+    let mut gx = Vec::with_capacity(members.len());
+    let mut gy = Vec::with_capacity(members.len());
+    let mut g = likelihood::Groups {
+        inv_reps: Vec::with_capacity(members.len()),
+        total: y.len(),
+        ss_within: 0.0,
+        ln_reps: 0.0,
+    };
+    for m in &members {
+        let a = m.len() as f64;
+        let mean = m.iter().map(|&i| y[i]).sum::<f64>() / a;
+        g.ss_within += m
+            .iter()
+            .map(|&i| (y[i] - mean) * (y[i] - mean))
+            .sum::<f64>();
+        g.inv_reps.push(1.0 / a);
+        g.ln_reps += a.ln();
+        gx.push(x[m[0]].clone());
+        gy.push(mean);
+    }
+    Some((gx, gy, g))
+}
+
 /// min over unique rows of x of the mean of y at that row (SPOT's `fit$min`).
 fn best_mean_over_unique(x: &[Vec<f64>], y: &[f64]) -> f64 {
     use std::collections::HashMap;
@@ -859,4 +953,108 @@ pub(crate) fn kernel_weights(theta: &[f64], range: &[f64], types: &[VarType]) ->
             }
         })
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{RngExt, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    /// `points` distinct 2-D points, each evaluated `reps` times with noise of sd 0.5 (rows
+    /// in the order the engine journals them: the design stacked, replicate by replicate).
+    fn replicated(points: usize, reps: usize, seed: u64) -> (Vec<Vec<f64>>, Vec<f64>) {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let base: Vec<Vec<f64>> = (0..points)
+            .map(|_| vec![rng.random::<f64>() * 15.0 - 5.0, rng.random::<f64>() * 15.0])
+            .collect();
+        let (mut x, mut y) = (Vec::new(), Vec::new());
+        for _ in 0..reps {
+            for p in &base {
+                x.push(p.clone());
+                let noise = (rng.random::<f64>() - 0.5) * 0.5 * 12f64.sqrt();
+                y.push(crate::objective::functions::branin(p[0], p[1]) + noise);
+            }
+        }
+        (x, y)
+    }
+
+    fn cfg(group: bool) -> KrigingConfig {
+        KrigingConfig {
+            reinterpolate: false,
+            budget_per_parameter: 40,
+            group_replicates: group,
+            ..KrigingConfig::spot(vec![VarType::Numeric; 2])
+        }
+    }
+
+    /// Where no configuration repeats, grouping changes nothing: the same hyperparameters,
+    /// the same predictions, bit for bit, from the same random stream.
+    #[test]
+    fn grouped_fit_without_replicates_is_the_ungrouped_fit() {
+        let (x, y) = replicated(14, 1, 5);
+        let fit = |group| {
+            let mut rng = ChaCha8Rng::seed_from_u64(9);
+            Kriging::fit(&x, &y, &cfg(group), &mut rng).expect("fits")
+        };
+        let (a, b) = (fit(false), fit(true));
+        assert_eq!(a.len(), 14);
+        assert_eq!(b.len(), 14);
+        assert_eq!(a.log10_theta(), b.log10_theta());
+        assert_eq!(a.lambda().to_bits(), b.lambda().to_bits());
+        assert_eq!(a.neg_ln_like().to_bits(), b.neg_ln_like().to_bits());
+        for p in [[0.0, 2.0], [9.0, 14.0], [-4.5, 7.5]] {
+            assert_eq!(a.predict(&p), b.predict(&p));
+        }
+    }
+
+    /// With replicates, the grouped likelihood is the likelihood of every evaluation, and the
+    /// grouped model predicts what the model on all rows predicts, at the same
+    /// hyperparameters (up to rounding), while fitting one row per configuration.
+    #[test]
+    fn grouped_likelihood_and_predictions_are_those_of_every_row() {
+        let (x, y) = replicated(10, 3, 7);
+        // Two configurations get an extra replicate: the counts differ between rows.
+        let (mut x, mut y) = (x, y);
+        x.push(x[0].clone());
+        y.push(y[0] + 0.3);
+        x.push(x[4].clone());
+        y.push(y[4] - 0.2);
+        for params in [[-1.0, 0.5, -2.0], [0.3, -0.7, -4.0], [-2.0, -2.0, -1.0]] {
+            let full = Kriging::neg_ln_like_at(&x, &y, &cfg(false), &params).expect("full");
+            let grouped = Kriging::neg_ln_like_at(&x, &y, &cfg(true), &params).expect("grouped");
+            assert!(
+                (full - grouped).abs() <= 1e-8 * full.abs().max(1.0),
+                "{params:?}: {full} vs {grouped}"
+            );
+            let a = Kriging::with_hyperparameters(&x, &y, &cfg(false), &params[..2], params[2])
+                .expect("full");
+            let b = Kriging::with_hyperparameters(&x, &y, &cfg(true), &params[..2], params[2])
+                .expect("grouped");
+            assert_eq!((a.len(), b.len()), (32, 10));
+            assert!(a.guard().is_none() && b.guard().is_none());
+            assert!((a.sigma2() - b.sigma2()).abs() <= 1e-9 * a.sigma2());
+            assert!((a.mu() - b.mu()).abs() <= 1e-9 * a.mu().abs().max(1.0));
+            assert_eq!(a.best_mean(), b.best_mean());
+            assert_eq!(a.incumbents(), b.incumbents());
+            for p in [x[0].clone(), x[3].clone(), vec![2.5, 2.5], vec![-5.0, 15.0]] {
+                let (pa, pb) = (a.predict(&p), b.predict(&p));
+                assert!((pa.mean - pb.mean).abs() <= 1e-7 * pa.mean.abs().max(1.0));
+                assert!(
+                    (pa.sd - pb.sd).abs() <= 1e-6 * pa.sd.max(1e-3),
+                    "{pa:?} vs {pb:?}"
+                );
+            }
+        }
+    }
+
+    /// Grouping needs the nugget: without it every evaluation stays a row (SPOT's fit).
+    #[test]
+    fn grouping_without_the_nugget_fits_every_row() {
+        let (x, y) = replicated(8, 2, 3);
+        let mut c = cfg(true);
+        c.use_lambda = false;
+        let m = Kriging::with_hyperparameters(&x, &y, &c, &[-1.0, -1.0], 0.0).expect("fits");
+        assert_eq!(m.len(), 16);
+    }
 }
