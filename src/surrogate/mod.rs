@@ -139,8 +139,11 @@ pub struct Kriging {
     k: usize,
     x_min: Vec<f64>,
     x_range: Vec<f64>,
-    /// Scaled inputs, row-major n × k.
-    xs: Vec<f64>,
+    /// Scaled inputs, dimension-major (`cols[l·n + i]`, as [`Distances`] lays them out), so
+    /// a prediction sums each dimension's terms over all rows in one vectorizable sweep.
+    cols: Vec<f64>,
+    /// Which dimensions are factors (Hamming distance).
+    factor: Vec<bool>,
     log10_theta: Vec<f64>,
     theta: Vec<f64>,
     log10_lambda: f64,
@@ -374,18 +377,23 @@ impl Kriging {
             }
             *t = (v - self.x_min[l]) / self.x_range[l];
         }
-        for (row, p) in self.xs.chunks_exact(k.max(1)).zip(psi.iter_mut()) {
-            let mut s = 0.0;
-            for l in 0..k {
-                let d2 = if self.types.get(l) == Some(&VarType::Factor) {
-                    if xt[l] == row[l] { 0.0 } else { 1.0 }
-                } else {
-                    let d = xt[l] - row[l];
-                    d * d
-                };
-                s += self.theta[l] * d2;
+        // Σ_l θ_l d_l², dimension by dimension: each row's terms are added in the order l = 0, 1,
+        // …, k − 1 from 0, as a row-by-row loop adds them, so the sums keep their bits.
+        let psi = &mut psi[..n];
+        psi.fill(0.0);
+        for l in 0..k {
+            let (t, xl) = (self.theta[l], xt[l]);
+            let col = &self.cols[l * n..(l + 1) * n];
+            if self.factor[l] {
+                for (p, c) in psi.iter_mut().zip(col) {
+                    *p += t * if xl == *c { 0.0 } else { 1.0 };
+                }
+            } else {
+                for (p, c) in psi.iter_mut().zip(col) {
+                    let d = xl - *c;
+                    *p += t * (d * d);
+                }
             }
-            *p = s;
         }
         linalg::exp_neg(psi);
         let mean = self.mu + linalg::dot(psi, &self.alpha);
@@ -503,7 +511,6 @@ struct Prepared {
     types: Vec<VarType>,
     x_min: Vec<f64>,
     x_range: Vec<f64>,
-    xs: Vec<f64>,
     y: Vec<f64>,
     dist: Distances,
     best_mean: f64,
@@ -588,7 +595,6 @@ impl Prepared {
             types,
             x_min,
             x_range,
-            xs,
             y: y.to_vec(),
             dist,
             best_mean,
@@ -665,7 +671,8 @@ impl Prepared {
             k,
             x_min: self.x_min,
             x_range: self.x_range,
-            xs: self.xs,
+            cols: self.dist.cols,
+            factor: self.dist.factor,
             log10_theta: log10_theta.to_vec(),
             theta,
             log10_lambda: if use_lambda { l10 } else { f64::NEG_INFINITY },
@@ -702,7 +709,8 @@ impl Prepared {
             k: self.k,
             x_min: self.x_min,
             x_range: self.x_range,
-            xs: self.xs,
+            cols: self.dist.cols,
+            factor: self.dist.factor,
             log10_theta: log10_theta.to_vec(),
             theta: vec![0.0; theta.len()],
             log10_lambda: f64::NEG_INFINITY,
