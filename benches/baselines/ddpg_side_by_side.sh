@@ -6,7 +6,7 @@
 # Usage, from anywhere inside the repository:
 #   benches/baselines/ddpg_side_by_side.sh [--quick]
 # Environment:
-#   PYTHON           a Python with torch (default: python3 on PATH)
+#   PYTHON           a Python with torch (default: python3 on PATH; without torch, PyTorch is skipped)
 #   KERAS_PYTHON     a Python with TensorFlow (tensorflow-cpu); unset: Keras is skipped
 #   SPOTLANG_KERNEL  the kernel path to time (avx512, avx2, portable; default: the CPU's best)
 #   OUT_DIR          where the outputs go; default target/side_by_side/ddpg-<date-time>
@@ -29,10 +29,17 @@ cargo bench --bench ddpg --no-run
 echo "== spotlang: cargo bench --bench ddpg -- steps" >&2
 cargo bench --bench ddpg -- steps | tee "$OUT/rust.txt"
 echo "load after Rust: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$OUT/env.txt"
-echo "== torch: $PY benches/baselines/torch_ddpg.py ${QUICK[*]}" >&2
-OMP_NUM_THREADS=1 "$PY" benches/baselines/torch_ddpg.py "${QUICK[@]}" | tee "$OUT/torch.txt"
-echo "load after torch: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$OUT/env.txt"
-PEERS=("$OUT/torch.txt")
+PEERS=()
+if "$PY" -c "import torch" 2>/dev/null; then
+    echo "== torch: $PY benches/baselines/torch_ddpg.py ${QUICK[*]}" >&2
+    OMP_NUM_THREADS=1 "$PY" benches/baselines/torch_ddpg.py "${QUICK[@]}" | tee "$OUT/torch.txt"
+    echo "load after torch: $(cut -d' ' -f1-3 /proc/loadavg)" >> "$OUT/env.txt"
+    PEERS+=("$OUT/torch.txt")
+else
+    # PyTorch's CPU wheels come from its own index, which not every machine reaches.
+    echo "== torch: not importable by $PY, skipped" >&2
+    echo "torch: not importable by $PY, skipped" >> "$OUT/env.txt"
+fi
 if [[ -n "${KERAS_PYTHON:-}" ]]; then
     echo "== keras: $KERAS_PYTHON benches/baselines/keras_ddpg.py ${QUICK[*]}" >&2
     OMP_NUM_THREADS=1 "$KERAS_PYTHON" benches/baselines/keras_ddpg.py "${QUICK[@]}" \
