@@ -107,8 +107,10 @@ fn best_single_and_best_by_mean() {
         .fold(f64::INFINITY, f64::min);
     assert_eq!(single.y, min);
 
-    let best = best_by_mean(&records).expect("some success");
-    // (2.2 − 2)² with two replicates beats 1.9 with one? Compare with the means by hand.
+    let best = best_by_mean(&records, &plan.control).expect("some success");
+    // The means by hand, over the complete configurations: the last one (x1 = 1.9) got one of
+    // its two replicates before the budget ended, so it ranks after them, though its single
+    // value is the smallest mean of all.
     let mean_of = |x0: f64| {
         let ys: Vec<f64> = records
             .iter()
@@ -117,11 +119,15 @@ fn best_single_and_best_by_mean() {
             .collect();
         ys.iter().sum::<f64>() / ys.len() as f64
     };
-    let expected = [1.0, 6.0, 2.2, 1.9]
+    let expected = [1.0, 6.0, 2.2]
         .into_iter()
         .min_by(|a, b| mean_of(*a).total_cmp(&mean_of(*b)))
         .expect("non-empty");
     assert_eq!(best.x[0], expected);
+    assert!(
+        mean_of(1.9) < mean_of(expected),
+        "the short configuration's mean is smaller"
+    );
     close(best.mean, mean_of(expected), 1e-15, "best mean");
     assert_eq!(best.n_failed, 0);
 }
@@ -138,7 +144,7 @@ fn validation_runs_pairs_seeds_and_resumes() {
     let all = journal::read(&path).expect("journal");
     let val: Vec<_> = all.iter().filter(|r| r.phase == Phase::Validate).collect();
     assert_eq!(val.len(), 12);
-    let best = best_by_mean(&tune).expect("best");
+    let best = best_by_mean(&tune, &plan.control).expect("best");
     let default_x = plan.default_x().expect("defaults");
     for (i, r) in val.iter().enumerate() {
         assert_eq!(r.eval, i);
@@ -225,11 +231,11 @@ fn validation_refuses_missing_defaults_and_foreign_records() {
 fn validation_follows_a_new_best_after_resume() {
     let plan = run_folder::plan(true);
     let tune = run_folder::tune_records(&plan);
-    let full_best = best_by_mean(&tune).expect("best");
+    let full_best = best_by_mean(&tune, &plan.control).expect("best");
     // The prefix whose best by mean differs from the full journal's.
     let cut = (1..tune.len())
         .rev()
-        .find(|&n| best_by_mean(&tune[..n]).is_some_and(|b| b.x != full_best.x))
+        .find(|&n| best_by_mean(&tune[..n], &plan.control).is_some_and(|b| b.x != full_best.x))
         .expect("some prefix has another best");
     let dir = tempfile::tempdir().expect("tempdir");
     run_folder::write(dir.path(), &plan, &tune[..cut]);
@@ -249,7 +255,7 @@ fn validation_follows_a_new_best_after_resume() {
     let arms = second.arms.expect("arms");
     assert_eq!(arms.tuned.x, full_best.x);
     let records = journal::read(&path).expect("journal");
-    let samples = spotlang::analysis::validation::Samples::from_records(&records);
+    let samples = spotlang::analysis::validation::Samples::from_records(&records, &plan.control);
     assert_eq!(samples.tuned_done, 6);
     assert_eq!(samples.default_done, 6);
     // The samples are the new best's values, seed by seed.
@@ -383,7 +389,7 @@ fn every_best_by_mean_agrees_when_a_configuration_failed_on_some_seeds() {
     let configs = configurations(&records);
     let failing = configs.iter().find(|c| c.x == flattering).expect("added");
     assert_eq!((failing.ys.len(), failing.n_failed), (1, 1));
-    let best = best_by_mean(&records).expect("some success");
+    let best = best_by_mean(&records, &plan.control).expect("some success");
     assert_ne!(best.x, flattering.to_vec());
     assert_eq!(best.n_failed, 0);
     // The case is a real one: by its mean alone the failing configuration would win.
@@ -394,7 +400,10 @@ fn every_best_by_mean_agrees_when_a_configuration_failed_on_some_seeds() {
     for r in &records {
         archive.push(r.x.clone(), r.y);
     }
-    let engine_best = archive.best_mean().expect("some success");
+    // The design's 4 points × 2 replicates are the first 8 rows.
+    let engine_best = archive
+        .best_complete_mean(8, &plan.control)
+        .expect("some success");
     assert_eq!(engine_best.x, best.x);
     assert_eq!((engine_best.n, engine_best.mean), (best.n, best.mean));
 

@@ -778,3 +778,41 @@ fn grouped_replicates_are_reproducible_and_resume() {
     assert!(out.replayed > 0);
     assert_eq!(journal_of(dir.path()), want);
 }
+
+/// `sphere`, with every configuration's first replicate (seed `seed_fun` = 1) 100 better and
+/// the others 100 worse: a configuration evaluated once looks far better than it is.
+struct LuckyFirstSeed;
+impl Objective for LuckyFirstSeed {
+    fn evaluate(&self, p: &Params, seed: u64) -> Result<Evaluation, EvalError> {
+        let x1 = p["x1"].as_f64().unwrap_or(0.0);
+        let x2 = p["x2"].as_f64().unwrap_or(0.0);
+        let luck = if seed == 1 { -100.0 } else { 100.0 };
+        Ok(Evaluation::value(x1 * x1 + x2 * x2 + luck))
+    }
+}
+
+#[test]
+fn a_configuration_the_budget_cut_short_is_not_the_result() {
+    // Design 6 × 3 = 18, then one new point of 3 and one cut to 1 evaluation by the budget.
+    let mut plan = small("sphere", &[-2.0, -2.0], &[2.0, 2.0], 22);
+    plan.control.noise = true;
+    plan.control.replicates = 3;
+    plan.control.design.replicates = 3;
+    engine::refresh_budget(&mut plan);
+    let dir = tempfile::tempdir().unwrap();
+    let out = run(&plan, dir.path(), &LuckyFirstSeed, Options::default());
+    let records = journal_of(dir.path());
+    let configs = spotlang::analysis::best::configurations(&records);
+    let last = configs.last().expect("configurations");
+    assert_eq!((last.ys.len(), last.design_point), (1, false));
+    let best = out.best_mean.expect("a result");
+    assert_eq!(best.n, 3, "the result has all its replicates");
+    // The case is a real one: by its mean alone the short configuration would win.
+    assert!(last.mean().expect("one value") < best.mean);
+    // The report's rule is the engine's.
+    let by_mean = spotlang::analysis::best::best_by_mean(&records, &plan.control).expect("best");
+    assert_eq!(
+        (by_mean.x, by_mean.n, by_mean.mean),
+        (best.x, best.n, best.mean)
+    );
+}

@@ -370,7 +370,10 @@ fn validate_follows_a_resumed_run() {
     let r = spotlang_in(p.path(), &["run", "quad.toml", "--out", "run", "--quiet"]);
     assert_eq!(code(&r), 0, "{}", stderr(&r));
     let after = journal::read(&journal_path).expect("journal");
-    let best = spotlang::analysis::best::best_by_mean(&after).expect("best");
+    let plan: spotlang::plan::Plan =
+        serde_json::from_str(&std::fs::read_to_string(dir.join("plan.json")).expect("plan"))
+            .expect("plan json");
+    let best = spotlang::analysis::best::best_by_mean(&after, &plan.control).expect("best");
     let summary: serde_json::Value =
         serde_json::from_str(&std::fs::read_to_string(dir.join("summary.json")).expect("summary"))
             .expect("json");

@@ -21,6 +21,8 @@ pub struct Configuration {
     pub n_failed: usize,
     /// Evaluation indices (tune phase), in order.
     pub evals: Vec<usize>,
+    /// Whether its first evaluation was one of the initial design's (iteration 0).
+    pub design_point: bool,
 }
 
 impl Configuration {
@@ -53,6 +55,7 @@ pub fn configurations(records: &[Record]) -> Vec<Configuration> {
                 ys: Vec::new(),
                 n_failed: 0,
                 evals: Vec::new(),
+                design_point: r.iteration == 0,
             });
             out.len() - 1
         });
@@ -106,11 +109,13 @@ pub struct BestMean {
 
 /// The configuration with the smallest mean over its successful evaluations, ranked by the
 /// engine's one rule ([`crate::engine::by_mean`]: a configuration that failed on some
-/// seed after every one that never failed; ties to the earlier configuration).
-pub fn best_by_mean(records: &[Record]) -> Option<BestMean> {
+/// seed after every one that never failed, one with fewer evaluations than `control` meant it
+/// to get after every complete one; ties to the earlier configuration).
+pub fn best_by_mean(records: &[Record], control: &crate::plan::Control) -> Option<BestMean> {
     use crate::engine::{MeanRank, by_mean};
     let rank = |c: &Configuration, mean: f64| MeanRank {
         failed: c.n_failed > 0,
+        short: c.ys.len() + c.n_failed < control.intended_evaluations(c.design_point),
         mean,
         first: c.evals[0],
     };

@@ -81,7 +81,7 @@ pub fn arms(plan: &Plan, records: &[Record]) -> Result<Arms, AnalysisError> {
         )));
     };
     plan.repair(&mut default_x);
-    let tuned = best_by_mean(records).ok_or_else(|| {
+    let tuned = best_by_mean(records, &plan.control).ok_or_else(|| {
         AnalysisError::Invalid(
             "the journal has no successful tuning evaluation, so there is no tuned \
              configuration to validate"
@@ -308,9 +308,9 @@ impl Samples {
     /// The samples of the validation of the current best configuration by mean: tuned
     /// records of an earlier best (tuning went on after a validation) are left out, and of
     /// an evaluation run more than once the last record counts.
-    pub fn from_records(records: &[Record]) -> Samples {
+    pub fn from_records(records: &[Record], control: &crate::plan::Control) -> Samples {
         let mut s = Samples::default();
-        let current = best_by_mean(records).map(|b| b.x);
+        let current = best_by_mean(records, control).map(|b| b.x);
         let mut last: BTreeMap<usize, &Record> = BTreeMap::new();
         for r in records.iter().filter(|r| r.phase == Phase::Validate) {
             let stale = r.eval.is_multiple_of(2)

@@ -28,12 +28,16 @@ pub struct BestMean {
     pub sd: f64,
 }
 
-/// What ranks a configuration by mean: whether it failed on some seed, its mean over the
-/// successful evaluations, and when it was first evaluated.
+/// What ranks a configuration by mean: whether it failed on some seed, whether the budget cut
+/// it short of its intended evaluations, its mean over the successful evaluations, and when it
+/// was first evaluated.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct MeanRank {
     /// Whether any evaluation of the configuration failed.
     pub failed: bool,
+    /// Whether it got fewer evaluations than it was meant to
+    /// ([`crate::plan::Control::intended_evaluations`]): the budget ended inside its replicates.
+    pub short: bool,
     /// Mean over the successful evaluations.
     pub mean: f64,
     /// Index of the configuration's first evaluation (the tie-break).
@@ -43,10 +47,13 @@ pub struct MeanRank {
 /// The one ranking rule of "the best configuration by mean" (D7), used by the engine's outcome,
 /// `report.txt`, `summary.json` and the validation alike: the smaller mean wins, but a
 /// configuration that failed on some seed ranks after every configuration that never failed
-/// (a mean over the seeds that happened to work would flatter it); ties go to the earlier one.
+/// (a mean over the seeds that happened to work would flatter it), and one the budget cut short
+/// of its replicates after every complete one (a mean over one or two lucky seeds would win
+/// for the same reason: the winner's curse); ties go to the earlier one.
 pub fn by_mean(a: MeanRank, b: MeanRank) -> std::cmp::Ordering {
     a.failed
         .cmp(&b.failed)
+        .then(a.short.cmp(&b.short))
         .then(a.mean.total_cmp(&b.mean))
         .then(a.first.cmp(&b.first))
 }
@@ -120,13 +127,22 @@ impl Archive {
     /// The unique points with the mean and count of their successful evaluations, in order of
     /// first appearance; points with no successful evaluation are left out.
     pub fn groups(&self) -> Vec<BestMean> {
-        let mut keys: Vec<(Vec<f64>, Vec<f64>, usize)> = Vec::new();
-        for (x, y) in self.x.iter().zip(&self.y) {
-            let pos = keys.iter().position(|(k, _, _)| same(k, x));
+        self.indexed_groups()
+            .into_iter()
+            .map(|(_, _, g)| g)
+            .collect()
+    }
+
+    /// [`Archive::groups`] with each group's first row and its evaluations, failed ones included.
+    fn indexed_groups(&self) -> Vec<(usize, usize, BestMean)> {
+        // (point, successful values, failures, first row)
+        let mut keys: Vec<(Vec<f64>, Vec<f64>, usize, usize)> = Vec::new();
+        for (row, (x, y)) in self.x.iter().zip(&self.y).enumerate() {
+            let pos = keys.iter().position(|(k, ..)| same(k, x));
             let i = match pos {
                 Some(i) => i,
                 None => {
-                    keys.push((x.clone(), Vec::new(), 0));
+                    keys.push((x.clone(), Vec::new(), 0, row));
                     keys.len() - 1
                 }
             };
@@ -136,33 +152,54 @@ impl Archive {
             }
         }
         keys.into_iter()
-            .filter(|(_, ys, _)| !ys.is_empty())
-            .map(|(x, ys, n_failed)| {
+            .filter(|(_, ys, ..)| !ys.is_empty())
+            .map(|(x, ys, n_failed, first)| {
                 let (mean, sd) = mean_sd(&ys);
-                BestMean {
+                let evaluations = ys.len() + n_failed;
+                let g = BestMean {
                     x,
                     n: ys.len(),
                     n_failed,
                     mean,
                     sd,
-                }
+                };
+                (first, evaluations, g)
             })
             .collect()
     }
 
-    /// The best configuration by mean over its successful replicates ([`by_mean`]).
+    /// The best configuration by mean over its successful replicates ([`by_mean`]), every
+    /// configuration counted as complete: the incumbent of the search's own bookkeeping.
     pub fn best_mean(&self) -> Option<BestMean> {
-        self.groups()
+        self.ranked_best(|_, _| false)
+    }
+
+    /// The run's result: the best configuration by mean ([`by_mean`]) where a configuration
+    /// with fewer evaluations than `control` meant it to get ranks after the complete ones. The
+    /// archive's first `design_rows` rows are the initial design's.
+    pub fn best_complete_mean(
+        &self,
+        design_rows: usize,
+        control: &crate::plan::Control,
+    ) -> Option<BestMean> {
+        self.ranked_best(|first, evaluations| {
+            evaluations < control.intended_evaluations(first < design_rows)
+        })
+    }
+
+    fn ranked_best(&self, short: impl Fn(usize, usize) -> bool) -> Option<BestMean> {
+        self.indexed_groups()
             .into_iter()
-            .enumerate()
-            .min_by(|(i, a), (j, b)| {
-                let rank = |first: usize, g: &BestMean| MeanRank {
+            .map(|(first, evaluations, g)| {
+                let rank = MeanRank {
                     failed: g.n_failed > 0,
+                    short: short(first, evaluations),
                     mean: g.mean,
                     first,
                 };
-                by_mean(rank(*i, a), rank(*j, b))
+                (rank, g)
             })
+            .min_by(|(a, _), (b, _)| by_mean(*a, *b))
             .map(|(_, g)| g)
     }
 }
@@ -216,5 +253,45 @@ mod tests {
         assert_eq!(g.len(), 2);
         assert_eq!((g[0].n, g[0].mean), (2, 4.0));
         assert!((g[0].sd - 2f64.sqrt()).abs() < 1e-15);
+    }
+
+    /// The budget ended after one of a new point's three replicates: its single lucky value
+    /// must not make it the result, though it stays the search's incumbent.
+    #[test]
+    fn a_configuration_cut_short_ranks_after_complete_ones() {
+        let mut c = super::super::box_plan::box_plan("f", &[0.0], &[3.0], 10).control;
+        c.noise = true;
+        c.replicates = 3;
+        c.design.replicates = 2;
+        let mut a = Archive::default();
+        // Two design points of 2 replicates, a complete later point, one cut short.
+        for (x, y) in [(0.0, 5.0), (1.0, 4.0), (0.0, 5.2), (1.0, 4.2)] {
+            a.push(vec![x], Some(y));
+        }
+        for y in [3.0, 3.4, 3.2] {
+            a.push(vec![2.0], Some(y));
+        }
+        a.push(vec![3.0], Some(1.0));
+        assert_eq!(a.best_mean().map(|b| b.x), Some(vec![3.0]));
+        let b = a.best_complete_mean(4, &c).unwrap();
+        assert_eq!((b.x, b.n), (vec![2.0], 3));
+        // Only short configurations: the best of them.
+        let mut only = Archive::default();
+        only.push(vec![0.0], Some(2.0));
+        only.push(vec![1.0], Some(1.0));
+        assert_eq!(only.best_complete_mean(0, &c).map(|b| b.x), Some(vec![1.0]));
+        // A design point with its design replicates is complete, though fewer than `replicates`.
+        let b = a.best_complete_mean(
+            4,
+            &crate::plan::Control {
+                replicates: 9,
+                ..c.clone()
+            },
+        );
+        assert_eq!(b.map(|b| b.x), Some(vec![1.0]));
+        // Without noise every point is meant to be evaluated once.
+        c.noise = false;
+        c.design.replicates = 1;
+        assert_eq!(a.best_complete_mean(4, &c).map(|b| b.x), Some(vec![3.0]));
     }
 }

@@ -556,6 +556,7 @@ pub fn tune(
         rows.extend(design.iter().cloned());
     }
     rows.truncate(c.fun_evals - w);
+    let design_rows = rows.len();
     let mut completed = s.run_batch(rows, 0)?;
     let termination = loop {
         if !completed {
@@ -658,7 +659,7 @@ pub fn tune(
     };
     let own = own.as_ref().unwrap_or(&s.archive);
     let best = own.best_single().map(|(i, y)| (own.x[i].clone(), y));
-    let best_mean = own.best_mean();
+    let best_mean = own.best_complete_mean(design_rows, c);
     Ok(Outcome {
         termination,
         evaluations: s.archive.len() - w,

@@ -536,6 +536,18 @@ pub enum DecodeError {
 }
 
 impl Control {
+    /// Evaluations a configuration is meant to get when it enters the archive: the design's
+    /// replicates for a design point, [`Control::evaluations_per_new_point`] for a later one.
+    /// The budget can cut the last ones short; the best-by-mean ranking puts those behind every
+    /// configuration that got its count (`engine::by_mean`).
+    pub fn intended_evaluations(&self, design_point: bool) -> usize {
+        if design_point {
+            self.design.replicates.max(1)
+        } else {
+            self.evaluations_per_new_point()
+        }
+    }
+
     /// Evaluations a new infill point gets: `replicates` with noise (SPOT's `replicates`), else one.
     pub fn evaluations_per_new_point(&self) -> usize {
         if self.noise {

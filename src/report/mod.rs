@@ -79,7 +79,7 @@ pub fn plots(
         )?,
     ));
     if let Some(v) = &summary.validation {
-        let samples = Samples::from_records(records);
+        let samples = Samples::from_records(records, &plan.control);
         if !samples.is_empty() {
             let fixed = if v.fixed.is_empty() {
                 String::new()
@@ -104,7 +104,7 @@ pub fn plots(
         }
     }
     let configs = best::configurations(records);
-    let by_mean = best::best_by_mean(records);
+    let by_mean = best::best_by_mean(records, &plan.control);
     let default = plan.default_x().map(|mut d| {
         plan.repair(&mut d);
         d

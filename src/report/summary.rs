@@ -181,7 +181,7 @@ fn type_name(plan: &Plan, i: usize) -> String {
 pub fn summarize(plan: &Plan, records: &[Record]) -> Summary {
     let tune: Vec<&Record> = records.iter().filter(|r| r.phase == Phase::Tune).collect();
     let single = best::best_single(records);
-    let by_mean = best::best_by_mean(records);
+    let by_mean = best::best_by_mean(records, &plan.control);
     let validation = plan
         .validation
         .as_ref()
@@ -230,7 +230,7 @@ fn validation_summary(
     records: &[Record],
     by_mean: Option<&best::BestMean>,
 ) -> ValidationSummary {
-    let samples = Samples::from_records(records);
+    let samples = Samples::from_records(records, &plan.control);
     // The tuned configuration as validated (from the validate records), else as it would be.
     let val_x = |config: &str| {
         records
