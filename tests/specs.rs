@@ -161,10 +161,17 @@ fn ch11_plan_matches_the_chapter() {
 #[test]
 fn quick_spec_fits_its_budget() {
     let p = plan_of(&specs_dir().join("ch11-quick.toml"));
-    assert_eq!(p.budget.fun_evals, 100);
-    assert_eq!(p.budget.initial_evaluations, 36);
-    assert_eq!(p.budget.max_iterations, 22);
-    assert_eq!(p.fixed["max_episodes"], spotlang::value::Value::Int(50));
+    // The default profile: a design of 10 points, each with the run's 3 replicates.
+    assert_eq!(p.control.profile, spotlang::plan::Profile::Default);
+    assert_eq!(p.budget.fun_evals, 90);
+    assert_eq!(p.budget.initial_evaluations, 30);
+    assert_eq!(p.budget.max_iterations, 20);
+    // No configuration's replicates straddle the end of the budget.
+    assert_eq!(
+        (p.budget.fun_evals - p.budget.initial_evaluations) % p.control.replicates,
+        0
+    );
+    assert_eq!(p.fixed["max_episodes"], spotlang::value::Value::Int(30));
     assert_eq!(p.fixed["num_hidden"], spotlang::value::Value::Int(64));
     let v = p.validation.as_ref().unwrap();
     assert_eq!(v.replicates, 8);
