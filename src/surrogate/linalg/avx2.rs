@@ -66,6 +66,28 @@ pub(super) fn x2_tile(
     }
 }
 
+/// A tile's solve against the factored diagonal block, for both tile builds: column c is
+/// scaled by `inv[c]` (1 / the diagonal), then taken out of the later columns with one
+/// rounding each, the portable tile's `madd(−x, f, x_q)`, so the bits are the portable FMA
+/// build's.
+#[allow(clippy::needless_range_loop)] // as in `super::tile`
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn solve_tile<const NV: usize>(x: &mut [[__m256d; NV]; W], inv: &[f64; W], blk: &[[f64; W]; W]) {
+    for c in 0..W {
+        let r = _mm256_set1_pd(inv[c]);
+        for h in 0..NV {
+            x[c][h] = _mm256_mul_pd(x[c][h], r);
+        }
+        for q in c + 1..W {
+            let f = _mm256_set1_pd(blk[c][q]);
+            for h in 0..NV {
+                x[q][h] = _mm256_fnmadd_pd(x[c][h], f, x[q][h]);
+            }
+        }
+    }
+}
+
 #[allow(clippy::needless_range_loop)] // as in `super::tile`
 #[inline]
 #[target_feature(enable = "avx2,fma")]
@@ -143,19 +165,7 @@ unsafe fn tile<const NV: usize, const FULL: bool>(
         }
     }
     if let Some((inv, blk)) = solve {
-        for c in 0..W {
-            let r = _mm256_set1_pd(inv[c]);
-            for h in 0..NV {
-                x[c][h] = _mm256_mul_pd(x[c][h], r);
-            }
-            for q in c + 1..W {
-                let f = _mm256_set1_pd(blk[c][q]);
-                for h in 0..NV {
-                    // −x·f + x_q, one rounding: the portable `madd(−x, f, x_q)`.
-                    x[q][h] = _mm256_fnmadd_pd(x[c][h], f, x[q][h]);
-                }
-            }
-        }
+        solve_tile(&mut x, inv, blk);
     }
     for (c, x_c) in x.iter().enumerate() {
         // SAFETY: as for the loads of the tile above; masked-off lanes are not written.
@@ -509,19 +519,7 @@ unsafe fn ptile<const NV: usize, const FULL: bool>(
         }
     }
     if let Some((inv, blk)) = solve {
-        for c in 0..W {
-            let r = _mm256_set1_pd(inv[c]);
-            for h in 0..NV {
-                x[c][h] = _mm256_mul_pd(x[c][h], r);
-            }
-            for q in c + 1..W {
-                let f = _mm256_set1_pd(blk[c][q]);
-                for h in 0..NV {
-                    // −x·f + x_q, one rounding: the portable `madd(−x, f, x_q)`.
-                    x[q][h] = _mm256_fnmadd_pd(x[c][h], f, x[q][h]);
-                }
-            }
-        }
+        solve_tile(&mut x, inv, blk);
     }
     for (c, x_c) in x.iter().enumerate() {
         let pc = a.wrapping_add((j + c) * n + i);
