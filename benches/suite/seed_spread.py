@@ -2,8 +2,8 @@
 
 The suite runs each BBOB case at instances 1-3 with the tuner's seed equal to the instance:
 three draws, whose median decides "at least as good as random". This script draws more: for
-each instance 1-3 and tuner seeds 1..K (the instance fixed), it runs spotlang (the default
-profile, the suite's own spec) and Optuna's RandomSampler (the suite's `random` peer) with
+each instance 1-3 and tuner seeds 1..K (the instance fixed), it runs spotlang (the suite's own
+spec, under the default profile unless `--profile` names another) and Optuna's RandomSampler (the suite's `random` peer) with
 the case's budget, and prints both medians over the 3·K runs, their quartiles, and the
 probability that a random-search run ends below a spotlang run.
 
@@ -29,7 +29,7 @@ import problems  # noqa: E402
 import run as suite  # noqa: E402
 
 
-def spotlang_run(binary, work, case, inst, seed):
+def spotlang_run(binary, profile, extra, work, case, inst, seed):
     """Best f - f_opt of one spotlang run at BBOB instance `inst`, tuner seed `seed`."""
     folder = os.path.join(work, f"{case['name']}-i{inst}-s{seed}")
     os.makedirs(folder)
@@ -38,7 +38,7 @@ def spotlang_run(binary, work, case, inst, seed):
         json.dump(dict(case["problem"], instance=inst), fh)
     spec = os.path.join(folder, "spec.toml")
     with open(spec, "w") as fh:
-        fh.write(suite.spec_text(case, seed, "default", sys.executable, problem_file))
+        fh.write(suite.spec_text(case, seed, profile, sys.executable, problem_file) + "".join(x + "\n" for x in extra))
     out = os.path.join(folder, "run")
     subprocess.run([binary, "run", spec, "--out", out, "--quiet"], cwd=folder, check=True,
                    stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
@@ -70,6 +70,9 @@ def main():
     ap.add_argument("--spotlang", default=os.path.join(REPO, "target", "release", "spotlang"))
     ap.add_argument("--cases", required=True, help="comma-separated BBOB case names")
     ap.add_argument("-k", type=int, default=10, help="tuner seeds per instance")
+    ap.add_argument("--profile", default="default", help="spotlang's control.profile (default: default)")
+    ap.add_argument("--control", action="append", default=[],
+                    help="a line added to the spec's [control] table, e.g. 'model = { target = \"y\" }' (repeatable)")
     args = ap.parse_args()
     cases = {c["name"]: c for c in problems.all_cases()}
     work = tempfile.mkdtemp(prefix="seed-spread-")
@@ -78,11 +81,11 @@ def main():
             case = cases[name]
             draws = [(i, s) for i in (1, 2, 3) for s in range(1, args.k + 1)]
             with cf.ThreadPoolExecutor(2) as ex:
-                sp = list(ex.map(lambda d: spotlang_run(args.spotlang, work, case, *d), draws))
+                sp = list(ex.map(lambda d: spotlang_run(args.spotlang, args.profile, args.control, work, case, *d), draws))
             rd = [random_run(case, *d) for d in draws]
             below = sum(1 for a in sp for b in rd if b < a) / (len(sp) * len(rd))
             q = lambda v: statistics.quantiles(v, n=4)  # noqa: E731
-            print(f"{name}: {len(draws)} runs each; spotlang median {statistics.median(sp):.4g} "
+            print(f"{name}: {len(draws)} runs each; spotlang ({args.profile}{'; ' + '; '.join(args.control) if args.control else ''}) median {statistics.median(sp):.4g} "
                   f"(quartiles {q(sp)[0]:.3g} to {q(sp)[2]:.3g}), random median "
                   f"{statistics.median(rd):.4g} (quartiles {q(rd)[0]:.3g} to {q(rd)[2]:.3g}); "
                   f"P(a random run ends below a spotlang run) = {below:.2f}", flush=True)
