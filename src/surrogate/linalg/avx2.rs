@@ -66,6 +66,20 @@ pub(super) fn x2_tile(
     }
 }
 
+/// The lane masks of a tile's `rows` rows in NV vectors of four: lane l of vector h is on
+/// where 4·h + l < rows, so the masked loads and stores of a partial tile touch only its rows.
+#[inline]
+#[target_feature(enable = "avx2,fma")]
+fn row_masks<const NV: usize>(rows: usize) -> [__m256i; NV] {
+    let lane = _mm256_setr_epi64x(0, 1, 2, 3);
+    let mut m = [_mm256_setzero_si256(); NV];
+    for (h, mh) in m.iter_mut().enumerate() {
+        let r = rows.saturating_sub(4 * h).min(4) as i64;
+        *mh = _mm256_cmpgt_epi64(_mm256_set1_epi64x(r), lane);
+    }
+    m
+}
+
 /// A tile's solve against the factored diagonal block, for both tile builds: column c is
 /// scaled by `inv[c]` (1 / the diagonal), then taken out of the later columns with one
 /// rounding each, the portable tile's `madd(−x, f, x_q)`, so the bits are the portable FMA
@@ -100,12 +114,7 @@ unsafe fn tile<const NV: usize, const FULL: bool>(
     k: usize,
     solve: Option<(&[f64; W], &[[f64; W]; W])>,
 ) {
-    let lane = _mm256_setr_epi64x(0, 1, 2, 3);
-    let mut m = [_mm256_setzero_si256(); NV];
-    for (h, mh) in m.iter_mut().enumerate() {
-        let r = rows.saturating_sub(4 * h).min(4) as i64;
-        *mh = _mm256_cmpgt_epi64(_mm256_set1_epi64x(r), lane);
-    }
+    let m = row_masks::<NV>(rows);
     // The sums over the earlier columns, by blocks of `KB` columns: both halves of the group
     // take the block in turn (the second finds its rows in L1), each continuing its chains
     // from the partial sums kept here (stored and reloaded exactly, so the order of each
@@ -463,12 +472,7 @@ unsafe fn ptile<const NV: usize, const FULL: bool>(
     k: usize,
     solve: Option<(&[f64; W], &[[f64; W]; W])>,
 ) {
-    let lane = _mm256_setr_epi64x(0, 1, 2, 3);
-    let mut m = [_mm256_setzero_si256(); NV];
-    for (h, mh) in m.iter_mut().enumerate() {
-        let r = rows.saturating_sub(4 * h).min(4) as i64;
-        *mh = _mm256_cmpgt_epi64(_mm256_set1_epi64x(r), lane);
-    }
+    let m = row_masks::<NV>(rows);
     // The tile's panels i/4 .. i/4 + NV (rows i.. below n, columns up to i + 4 > k: all
     // their lanes readable, those beyond row n zero) and the group's two panels j/4, j/4 + 1
     // (rows j..j+8 ≤ n, columns up to j + 4 ≥ k).
