@@ -133,30 +133,20 @@ struct Grouped {
 }
 
 fn group(x: &[Vec<f64>], xs: &[f64], ys: &[f64], k: usize, noise: bool) -> Grouped {
-    let mut first: Vec<usize> = Vec::new();
-    let mut members: Vec<Vec<usize>> = Vec::new();
-    for i in 0..x.len() {
-        let at = if noise {
-            first.iter().position(|&f| x[f] == x[i])
-        } else {
-            None
-        };
-        match at {
-            Some(g) => members[g].push(i),
-            None => {
-                first.push(i);
-                members.push(vec![i]);
-            }
-        }
-    }
+    let members = if noise {
+        super::distinct_rows(x)
+    } else {
+        (0..x.len()).map(|i| vec![i]).collect()
+    };
     let mut g = Grouped {
-        xs: Vec::with_capacity(first.len() * k),
-        y: Vec::with_capacity(first.len()),
-        reps: Vec::with_capacity(first.len()),
+        xs: Vec::with_capacity(members.len() * k),
+        y: Vec::with_capacity(members.len()),
+        reps: Vec::with_capacity(members.len()),
         ss_within: 0.0,
         extra: 0.0,
     };
-    for (f, m) in first.iter().zip(&members) {
+    for m in &members {
+        let f = m[0];
         g.xs.extend_from_slice(&xs[f * k..(f + 1) * k]);
         let mean = m.iter().map(|&i| ys[i]).sum::<f64>() / m.len() as f64;
         g.ss_within += m.iter().map(|&i| (ys[i] - mean).powi(2)).sum::<f64>();

@@ -552,16 +552,21 @@ impl Prepared {
             return Err(FitError::NonFinite { index });
         }
         let penval = likelihood::penalty_base(y);
-        let best_mean = best_mean_over_unique(x, y);
+        let members = distinct_rows(x);
+        let best_mean = best_mean_over_unique(&members, y);
         let incumbents = incumbents(x, y);
         let grouped = if cfg.group_replicates && cfg.use_lambda {
-            group_replicates(x, y)
+            group_replicates(x, y, &members)
         } else {
             None
         };
-        let (x, y, groups): (&[Vec<f64>], &[f64], _) = match &grouped {
-            Some((gx, gy, g)) => (gx, gy, Some(g.clone())),
-            None => (x, y, None),
+        let (rows, groups) = match grouped {
+            Some((gx, gy, g)) => (Some((gx, gy)), Some(g)),
+            None => (None, None),
+        };
+        let (x, y): (&[Vec<f64>], &[f64]) = match &rows {
+            Some((gx, gy)) => (gx, gy),
+            None => (x, y),
         };
         let n = y.len();
         let mut types = cfg.types.clone();
@@ -892,18 +897,14 @@ fn invert_like_r_solve(m: &nalgebra::DMatrix<f64>) -> Option<nalgebra::DMatrix<f
     lu.try_inverse()
 }
 
-/// The distinct rows of x (first occurrence order), the mean of y at each and their
-/// [`likelihood::Groups`]; `None` where no row repeats (the fit is then the ungrouped one).
-#[allow(clippy::type_complexity)]
-fn group_replicates(
-    x: &[Vec<f64>],
-    y: &[f64],
-) -> Option<(Vec<Vec<f64>>, Vec<f64>, likelihood::Groups)> {
+/// The rows of `x` grouped by equal point (+0.0 and −0.0 are the same point), in order of
+/// first occurrence, each group its row indices in order: what Kriging's replicate grouping,
+/// its best mean over distinct points and the GP's replicate grouping all read.
+pub(crate) fn distinct_rows(x: &[Vec<f64>]) -> Vec<Vec<usize>> {
     use std::collections::HashMap;
     let mut index: HashMap<Vec<u64>, usize> = HashMap::new();
     let mut members: Vec<Vec<usize>> = Vec::new();
     for (i, p) in x.iter().enumerate() {
-        // +0.0 and −0.0 are the same point.
         let key: Vec<u64> = p.iter().map(|c| (c + 0.0).to_bits()).collect();
         let g = *index.entry(key).or_insert_with(|| {
             members.push(Vec::new());
@@ -911,6 +912,17 @@ fn group_replicates(
         });
         members[g].push(i);
     }
+    members
+}
+
+/// The distinct rows of x (`members`, from [`distinct_rows`]), the mean of y at each and their
+/// [`likelihood::Groups`]; `None` where no row repeats (the fit is then the ungrouped one).
+#[allow(clippy::type_complexity)]
+fn group_replicates(
+    x: &[Vec<f64>],
+    y: &[f64],
+    members: &[Vec<usize>],
+) -> Option<(Vec<Vec<f64>>, Vec<f64>, likelihood::Groups)> {
     if members.len() == x.len() {
         return None;
     }
@@ -922,7 +934,7 @@ fn group_replicates(
         ss_within: 0.0,
         ln_reps: 0.0,
     };
-    for m in &members {
+    for m in members {
         let a = m.len() as f64;
         let mean = m.iter().map(|&i| y[i]).sum::<f64>() / a;
         g.ss_within += m
@@ -937,20 +949,12 @@ fn group_replicates(
     Some((gx, gy, g))
 }
 
-/// min over unique rows of x of the mean of y at that row (SPOT's `fit$min`).
-fn best_mean_over_unique(x: &[Vec<f64>], y: &[f64]) -> f64 {
-    use std::collections::HashMap;
-    let mut groups: HashMap<Vec<u64>, (f64, usize)> = HashMap::new();
-    for (p, &v) in x.iter().zip(y) {
-        // +0.0 and −0.0 are the same point.
-        let key: Vec<u64> = p.iter().map(|c| (c + 0.0).to_bits()).collect();
-        let e = groups.entry(key).or_insert((0.0, 0));
-        e.0 += v;
-        e.1 += 1;
-    }
-    groups
-        .values()
-        .map(|(s, c)| s / *c as f64)
+/// min over the distinct rows (`members`, from [`distinct_rows`]) of the mean of y at each
+/// (SPOT's `fit$min`).
+fn best_mean_over_unique(members: &[Vec<usize>], y: &[f64]) -> f64 {
+    members
+        .iter()
+        .map(|m| m.iter().fold(0.0, |s, &i| s + y[i]) / m.len() as f64)
         .fold(f64::INFINITY, f64::min)
 }
 
