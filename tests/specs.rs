@@ -271,3 +271,41 @@ fn shipped_toml_specs_are_toml_1_0() {
     }
     assert!(seen >= 6, "found {seen} TOML specs");
 }
+
+/// The default profile gives the design the run's replicates under noise and says so; where a
+/// spec sets the design's replicates apart from the run's, the plan does not claim they match.
+#[test]
+fn design_replicates_deviation_says_only_what_holds() {
+    let spec = |design: &str| {
+        format!(
+            "[experiment]\nname = \"t\"\nobjective = \"sphere_noisy\"\n\
+             [tunevars.x1]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\
+             [control]\nfun_evals = 60\nnoise = true\nreplicates = 5\n{design}"
+        )
+    };
+    let line = |src: &str| {
+        let out = compile_str(src, Format::Toml);
+        let plan = out.plan.expect("valid spec");
+        let lines: Vec<String> = plan
+            .deviations
+            .iter()
+            .filter(|d| d.starts_with("Initial design replicates"))
+            .cloned()
+            .collect();
+        (plan.control.design.replicates, lines)
+    };
+    let (reps, lines) = line(&spec(""));
+    assert_eq!(reps, 5);
+    assert_eq!(
+        lines,
+        [
+            "Initial design replicates: 5 per point, as every later configuration gets; SPOT's default is 1."
+        ]
+    );
+    let (reps, lines) = line(&spec("design = { replicates = 2 }\n"));
+    assert_eq!(reps, 2);
+    assert_eq!(
+        lines,
+        ["Initial design replicates: 2 per point; SPOT's default is 1."]
+    );
+}

@@ -215,8 +215,15 @@ fn refinements(plan: &Plan, out: &mut Vec<String>) {
             ));
         }
         if c.design.replicates != 1 {
+            // "As every later configuration gets" only where it is true: a spec may set the
+            // design's replicates apart from the run's.
+            let same = if c.design.replicates == c.evaluations_per_new_point() {
+                ", as every later configuration gets"
+            } else {
+                ""
+            };
             out.push(format!(
-                "Initial design replicates: {} per point, as every later configuration gets; SPOT's default is 1.",
+                "Initial design replicates: {} per point{same}; SPOT's default is 1.",
                 c.design.replicates
             ));
         }
