@@ -64,6 +64,27 @@ fn opts_jobs(jobs: usize) -> Options {
     }
 }
 
+/// Runs `plan` into a fresh folder stopped after each count of `stops` in turn (each a killed
+/// session), then resumed to the end with `jobs` workers: the last outcome and the folder's
+/// journal.
+fn kill_and_resume(
+    plan: &Plan,
+    f: &dyn Objective,
+    stops: &[usize],
+    jobs: usize,
+) -> (engine::Outcome, Vec<Record>) {
+    let dir = tempfile::tempdir().unwrap();
+    for &n in stops {
+        let opts = Options {
+            stop_after: Some(n),
+            ..Options::default()
+        };
+        run(plan, dir.path(), f, opts);
+    }
+    let out = run(plan, dir.path(), f, opts_jobs(jobs));
+    (out, journal_of(dir.path()))
+}
+
 #[test]
 fn budget_is_spent_exactly_and_never_exceeded() {
     for (fun_evals, replicates, batch) in [(17, 3, 1), (20, 4, 2), (13, 5, 1), (9, 2, 3)] {
@@ -596,16 +617,8 @@ fn polished_runs_are_reproducible_and_resume() {
     run(&plain, c.path(), f.as_ref(), opts_jobs(1));
     assert_eq!(want[..6], journal_of(c.path())[..6]);
     assert_ne!(want, journal_of(c.path()));
-    let dir = tempfile::tempdir().unwrap();
-    for n in [8usize, 3] {
-        let opts = Options {
-            stop_after: Some(n),
-            ..Options::default()
-        };
-        run(&plan, dir.path(), f.as_ref(), opts);
-    }
-    run(&plan, dir.path(), f.as_ref(), opts_jobs(1));
-    assert_eq!(journal_of(dir.path()), want);
+    let (_, resumed) = kill_and_resume(&plan, f.as_ref(), &[8, 3], 1);
+    assert_eq!(resumed, want);
 }
 
 /// `model.escape` sets converged basins aside: the run is SPOT's until the first one, the
@@ -670,16 +683,8 @@ fn escaping_runs_set_basins_aside_reproducibly() {
     let spot = journal_of(c.path());
     assert_eq!(want[..first], spot[..first]);
     assert_ne!(want[first], spot[first]);
-    let dir = tempfile::tempdir().unwrap();
-    for n in [first - 2, 3] {
-        let opts = Options {
-            stop_after: Some(n),
-            ..Options::default()
-        };
-        run(&plan, dir.path(), f.as_ref(), opts);
-    }
-    let resumed = run(&plan, dir.path(), f.as_ref(), opts_jobs(1));
-    assert_eq!(journal_of(dir.path()), want);
+    let (resumed, journal) = kill_and_resume(&plan, f.as_ref(), &[first - 2, 3], 1);
+    assert_eq!(journal, want);
     assert_eq!(resumed.escapes, out.escapes);
     // With the constant liar (two points per iteration) as well; a basin is centred on an
     // evaluated point, never on a pending proposal.
@@ -730,17 +735,9 @@ fn gp_runs_are_reproducible_and_resume() {
         let design = plan.control.design.size * plan.control.design.replicates.max(1);
         assert_eq!(want[..design], journal_of(c.path())[..design]);
         assert_ne!(want, journal_of(c.path()));
-        let dir = tempfile::tempdir().unwrap();
-        for n in [design + 3, 2] {
-            let opts = Options {
-                stop_after: Some(n),
-                ..Options::default()
-            };
-            run(&plan, dir.path(), f.as_ref(), opts);
-        }
-        let out = run(&plan, dir.path(), f.as_ref(), opts_jobs(2));
+        let (out, resumed) = kill_and_resume(&plan, f.as_ref(), &[design + 3, 2], 2);
         assert!(out.replayed > 0);
-        assert_eq!(journal_of(dir.path()), want);
+        assert_eq!(resumed, want);
     }
 }
 
@@ -766,17 +763,9 @@ fn grouped_replicates_are_reproducible_and_resume() {
     let want = journal_of(a.path());
     assert_eq!(want.len(), 36);
     assert_eq!(want, journal_of(b.path()));
-    let dir = tempfile::tempdir().unwrap();
-    for n in [17, 4] {
-        let opts = Options {
-            stop_after: Some(n),
-            ..Options::default()
-        };
-        run(&plan, dir.path(), f.as_ref(), opts);
-    }
-    let out = run(&plan, dir.path(), f.as_ref(), opts_jobs(2));
+    let (out, resumed) = kill_and_resume(&plan, f.as_ref(), &[17, 4], 2);
     assert!(out.replayed > 0);
-    assert_eq!(journal_of(dir.path()), want);
+    assert_eq!(resumed, want);
 }
 
 /// `sphere`, with every configuration's first replicate (seed `seed_fun` = 1) 100 better and
