@@ -97,18 +97,21 @@ def suggest(trial, space):
     return p
 
 
-def run_peer(tool, case, seed):
+def run_peer(tool, case, seed, instance=None):
+    """One peer run; `instance` (the BBOB instance) defaults to the run's seed, as in the suite."""
     for var in ("OMP_NUM_THREADS", "MKL_NUM_THREADS", "OPENBLAS_NUM_THREADS"):
         os.environ.setdefault(var, "1")
     import optuna
-    import torch
 
-    torch.set_num_threads(1)
     optuna.logging.set_verbosity(optuna.logging.ERROR)
     import warnings
 
     warnings.filterwarnings("ignore")
     if tool == "optuna-gp":
+        # Only the GP needs torch (one thread, like every run here).
+        import torch
+
+        torch.set_num_threads(1)
         sampler = optuna.samplers.GPSampler(seed=seed)
     elif tool == "optuna-tpe":
         sampler = optuna.samplers.TPESampler(seed=seed)
@@ -116,7 +119,7 @@ def run_peer(tool, case, seed):
         sampler = optuna.samplers.RandomSampler(seed=seed)
     else:
         raise ValueError(tool)
-    problem = dict(case["problem"], instance=seed)
+    problem = dict(case["problem"], instance=seed if instance is None else instance)
     reps = case["replicates"]
     n_trials = case["budget"] // reps
     study = optuna.create_study(direction="minimize", sampler=sampler)
@@ -259,16 +262,20 @@ def spec_text(case, seed, profile, python, problem_file):
     return "\n".join(lines) + "\n"
 
 
-def run_spotlang(tool, profile, binary, python, workdir, case, seed):
-    folder = os.path.join(workdir, tool, f"{case['name']}-s{seed}")
+def run_spotlang(tool, profile, binary, python, workdir, case, seed, instance=None, control=()):
+    """One spotlang run; `instance` (the BBOB instance) defaults to the run's seed, as in the
+    suite, and `control` lines are added to the spec's [control] table."""
+    inst = seed if instance is None else instance
+    name = f"{case['name']}-s{seed}" if instance is None else f"{case['name']}-i{inst}-s{seed}"
+    folder = os.path.join(workdir, tool, name)
     shutil.rmtree(folder, ignore_errors=True)
     os.makedirs(folder)
     problem_file = os.path.join(folder, "problem.json")
     with open(problem_file, "w") as fh:
-        json.dump(dict(case["problem"], instance=seed), fh)
+        json.dump(dict(case["problem"], instance=inst), fh)
     spec = os.path.join(folder, "spec.toml")
     with open(spec, "w") as fh:
-        fh.write(spec_text(case, seed, profile, python, problem_file))
+        fh.write(spec_text(case, seed, profile, python, problem_file) + "".join(line + "\n" for line in control))
     out = os.path.join(folder, "run")
     log = os.path.join(folder, "spotlang.out")
     t0 = time.perf_counter()

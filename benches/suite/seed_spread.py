@@ -14,11 +14,9 @@ Needs what the suite needs (optuna, coco-experiment); spotlang runs two at a tim
 
 import argparse
 import concurrent.futures as cf
-import json
 import os
 import shutil
 import statistics
-import subprocess
 import sys
 import tempfile
 
@@ -29,40 +27,11 @@ import problems  # noqa: E402
 import run as suite  # noqa: E402
 
 
-def spotlang_run(binary, profile, extra, work, case, inst, seed):
-    """Best f - f_opt of one spotlang run at BBOB instance `inst`, tuner seed `seed`."""
-    folder = os.path.join(work, f"{case['name']}-i{inst}-s{seed}")
-    os.makedirs(folder)
-    problem_file = os.path.join(folder, "problem.json")
-    with open(problem_file, "w") as fh:
-        json.dump(dict(case["problem"], instance=inst), fh)
-    spec = os.path.join(folder, "spec.toml")
-    with open(spec, "w") as fh:
-        fh.write(suite.spec_text(case, seed, profile, sys.executable, problem_file) + "".join(x + "\n" for x in extra))
-    out = os.path.join(folder, "run")
-    subprocess.run([binary, "run", spec, "--out", out, "--quiet"], cwd=folder, check=True,
-                   stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    with open(os.path.join(out, "journal.jsonl")) as fh:
-        ok = [json.loads(line) for line in fh if line.strip()]
-    best = min(e["info"]["score"] for e in ok if e["status"] == "ok")
-    shutil.rmtree(folder, ignore_errors=True)
-    return best
-
-
-def random_run(case, inst, seed):
-    """Best f - f_opt of Optuna's RandomSampler(seed) at instance `inst`, as the suite's peer."""
-    import optuna
-
-    optuna.logging.set_verbosity(optuna.logging.ERROR)
-    study = optuna.create_study(sampler=optuna.samplers.RandomSampler(seed=seed))
-    best = float("inf")
-    for _ in range(case["budget"]):
-        trial = study.ask()
-        params = {v["name"]: trial.suggest_float(v["name"], v["low"], v["high"]) for v in case["space"]}
-        y, score = problems.evaluate(dict(case["problem"], instance=inst), params, inst)
-        study.tell(trial, y)
-        best = min(best, score)
-    return best
+def spotlang_score(args, work, case, inst, seed):
+    """The score of one spotlang run at BBOB instance `inst`, tuner seed `seed`."""
+    rec = suite.run_spotlang("spotlang", args.profile, args.spotlang, sys.executable, work, case,
+                             seed, instance=inst, control=args.control)
+    return rec["score"]
 
 
 def main():
@@ -81,8 +50,8 @@ def main():
             case = cases[name]
             draws = [(i, s) for i in (1, 2, 3) for s in range(1, args.k + 1)]
             with cf.ThreadPoolExecutor(2) as ex:
-                sp = list(ex.map(lambda d: spotlang_run(args.spotlang, args.profile, args.control, work, case, *d), draws))
-            rd = [random_run(case, *d) for d in draws]
+                sp = list(ex.map(lambda d: spotlang_score(args, work, case, *d), draws))
+            rd = [suite.run_peer("random", case, seed, instance=inst)["score"] for inst, seed in draws]
             below = sum(1 for a in sp for b in rd if b < a) / (len(sp) * len(rd))
             q = lambda v: statistics.quantiles(v, n=4)  # noqa: E731
             print(f"{name}: {len(draws)} runs each; spotlang ({args.profile}{'; ' + '; '.join(args.control) if args.control else ''}) median {statistics.median(sp):.4g} "
