@@ -120,17 +120,22 @@ fn bench_cholesky(mach: &Machine) {
         }
         let mut a = psi.clone();
         let reps = (3e9 / (n * n * n) as f64).ceil() as usize; // ≥ 0.05 s a round
-        let mut best = f64::INFINITY;
-        for _ in 0..5 {
-            let (_, _, c) = timed(|| {
-                for _ in 0..reps {
-                    a.copy_from_slice(&psi);
-                    assert!(linalg::cholesky(&mut a, n), "positive definite");
-                }
-                black_box(&a);
-            });
-            best = best.min(c / reps as f64);
-        }
+        // Thread CPU seconds per factorization of a fresh copy of Ψ, best of 5 rounds.
+        let mut per_call = |factor: &dyn Fn(&mut [f64]) -> bool| {
+            let mut best = f64::INFINITY;
+            for _ in 0..5 {
+                let (_, _, c) = timed(|| {
+                    for _ in 0..reps {
+                        a.copy_from_slice(&psi);
+                        assert!(factor(&mut a), "positive definite");
+                    }
+                    black_box(&a);
+                });
+                best = best.min(c / reps as f64);
+            }
+            best
+        };
+        let best = per_call(&|a| linalg::cholesky(a, n));
         let gflops = (n * n * n) as f64 / 3.0 / best / 1e9;
         println!(
             "  n = {n:>3}: {:8.1} µs, {gflops:5.1} GFLOP/s = {:4.1} % of the f64 peak",
@@ -147,17 +152,7 @@ fn bench_cholesky(mach: &Machine) {
                 ("the portable tiles", linalg::cholesky_former_avx2),
             ];
             for (what, build) in builds {
-                let mut former = f64::INFINITY;
-                for _ in 0..5 {
-                    let (_, _, c) = timed(|| {
-                        for _ in 0..reps {
-                            a.copy_from_slice(&psi);
-                            assert_eq!(build(&mut a, n), Some(true));
-                        }
-                        black_box(&a);
-                    });
-                    former = former.min(c / reps as f64);
-                }
+                let former = per_call(&|a| build(a, n) == Some(true));
                 let g = (n * n * n) as f64 / 3.0 / former / 1e9;
                 println!(
                     "           the AVX2 path's former build ({what}): {:8.1} µs, {g:5.1} GFLOP/s = {:4.1} %",
