@@ -401,7 +401,7 @@ impl Kriging {
             Some(ri) => {
                 // q = Σ_i ψ_i · (row i of Ψ_B⁻¹ · ψ), each row's dot product as `linalg::dot`.
                 let work = &mut work[..n];
-                row_dots(&ri.psi_b_inv, n, psi, work);
+                linalg::row_dots(&ri.psi_b_inv, n, psi, work);
                 let mut q = 0.0;
                 for i in 0..n {
                     q += psi[i] * work[i];
@@ -737,87 +737,6 @@ impl Prepared {
     }
 }
 
-/// `out[i] = linalg::dot(row i of m, v)` for the n rows of the row-major n × n `m`, with the
-/// bits of [`linalg::dot`]: per row the same eight partial sums over chunks of eight, the same
-/// tail and the same reduction, fused where `linalg::dot` is (its AVX2 and AVX-512 builds),
-/// plain where it is not. Four rows go at once, so their sums overlap instead of each row
-/// paying a call, a dispatch and a dependent reduction (the re-interpolated variance of a
-/// prediction takes n of them).
-fn row_dots(m: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
-    #[cfg(target_arch = "x86_64")]
-    match linalg::level() {
-        linalg::Level::Avx512 => {
-            // SAFETY: the CPU supports AVX-512F, AVX2 and FMA (checked at run time by `level`).
-            unsafe { row_dots_avx512(m, n, v, out) };
-            return;
-        }
-        linalg::Level::Avx2Fma => {
-            // SAFETY: the CPU supports AVX2 and FMA (checked at run time by `level`).
-            unsafe { row_dots_fma(m, n, v, out) };
-            return;
-        }
-        linalg::Level::Portable => {}
-    }
-    row_dots_kernel::<false>(m, n, v, out);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx2,fma")]
-fn row_dots_fma(m: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
-    row_dots_kernel::<true>(m, n, v, out);
-}
-
-#[cfg(target_arch = "x86_64")]
-#[target_feature(enable = "avx512f,avx2,fma")]
-fn row_dots_avx512(m: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
-    row_dots_kernel::<true>(m, n, v, out);
-}
-
-/// One row's eight partial sums over the chunks of eight (`linalg::dot`'s), for `R` rows.
-#[inline(always)]
-fn partial_sums<const FMA: bool, const R: usize>(rows: [&[f64]; R], v: &[f64]) -> [[f64; 8]; R] {
-    let mut acc = [[0.0f64; 8]; R];
-    let chunks = v.len() / 8;
-    for c in 0..chunks {
-        let vc = &v[c * 8..c * 8 + 8];
-        for (a, row) in acc.iter_mut().zip(&rows) {
-            let rc = &row[c * 8..c * 8 + 8];
-            for t in 0..8 {
-                a[t] = linalg::madd::<FMA>(rc[t], vc[t], a[t]);
-            }
-        }
-    }
-    acc
-}
-
-#[inline(always)]
-fn row_dots_kernel<const FMA: bool>(m: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
-    let v = &v[..n];
-    let full = n / 8 * 8;
-    let finish = |a: &[f64; 8], row: &[f64]| {
-        let mut tail = 0.0;
-        for (x, y) in row[full..].iter().zip(&v[full..]) {
-            tail = linalg::madd::<FMA>(*x, *y, tail);
-        }
-        ((a[0] + a[4]) + (a[1] + a[5])) + ((a[2] + a[6]) + (a[3] + a[7])) + tail
-    };
-    let row = |i: usize| &m[i * n..i * n + n];
-    let mut i = 0;
-    while i + 4 <= n {
-        let rows = [row(i), row(i + 1), row(i + 2), row(i + 3)];
-        let acc = partial_sums::<FMA, 4>(rows.map(|r| &r[..full]), &v[..full]);
-        for r in 0..4 {
-            out[i + r] = finish(&acc[r], rows[r]);
-        }
-        i += 4;
-    }
-    while i < n {
-        let acc = partial_sums::<FMA, 1>([&row(i)[..full]], &v[..full]);
-        out[i] = finish(&acc[0], row(i));
-        i += 1;
-    }
-}
-
 /// Forrester's re-interpolation parts (module docs), with SPOT's inverse fallbacks.
 fn reinterpolation(
     dist: &Distances,
@@ -1140,23 +1059,6 @@ mod tests {
                     (pa.sd - pb.sd).abs() <= 1e-6 * pa.sd.max(1e-3),
                     "{pa:?} vs {pb:?}"
                 );
-            }
-        }
-    }
-
-    /// `row_dots` gives every row's `linalg::dot`, bit for bit, for sizes around its blocks
-    /// of four rows and chunks of eight columns.
-    #[test]
-    fn row_dots_are_linalg_dots() {
-        let mut rng = ChaCha8Rng::seed_from_u64(2);
-        for n in [1, 3, 4, 5, 7, 8, 9, 16, 17, 31, 40, 63] {
-            let m: Vec<f64> = (0..n * n).map(|_| rng.random::<f64>() - 0.5).collect();
-            let v: Vec<f64> = (0..n).map(|_| rng.random::<f64>()).collect();
-            let mut out = vec![f64::NAN; n];
-            row_dots(&m, n, &v, &mut out);
-            for i in 0..n {
-                let want = linalg::dot(&m[i * n..i * n + n], &v);
-                assert_eq!(out[i].to_bits(), want.to_bits(), "n = {n}, row {i}");
             }
         }
     }

@@ -190,6 +190,10 @@ unsafe fn tile<const NV: usize, const FULL: bool>(
 pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     super::dot_kernel::<true>(a, b)
 }
+#[target_feature(enable = "avx2,fma")]
+pub fn row_dots(m: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
+    super::row_dots_kernel::<true>(m, n, v, out);
+}
 /// The AVX2 factorization before the packed panels (the hand-written tile on the column-major
 /// buffer): the same bits, for the benchmark's comparison and the tests.
 #[target_feature(enable = "avx2,fma")]

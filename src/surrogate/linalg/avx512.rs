@@ -416,6 +416,10 @@ pub fn dot512(a: &[f64], b: &[f64]) -> f64 {
     super::dot_kernel::<true>(a, b)
 }
 #[target_feature(enable = "avx512f,avx2,fma")]
+pub fn row_dots512(m: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
+    super::row_dots_kernel::<true>(m, n, v, out);
+}
+#[target_feature(enable = "avx512f,avx2,fma")]
 pub fn cholesky512(a: &mut [f64], n: usize) -> bool {
     super::cholesky_kernel::<true, MR_AVX512, { super::HAND_AVX512 }>(a, n)
 }

@@ -84,6 +84,18 @@ pub fn dot(a: &[f64], b: &[f64]) -> f64 {
     )
 }
 
+/// `out[i] = dot(row i of m, v)` for the n rows of the row-major n × n `m`, each with the bits
+/// of [`dot`]; four rows go at once, so their sums overlap instead of each row paying a call,
+/// a dispatch and a dependent reduction (the re-interpolated variance of a Kriging prediction
+/// takes n of them).
+pub fn row_dots(m: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
+    dispatch!(
+        avx2::row_dots(m, n, v, out),
+        avx512::row_dots512(m, n, v, out),
+        row_dots_kernel::<false>(m, n, v, out)
+    );
+}
+
 /// Cholesky factorization `A = L Lᵀ` in place (column-major lower triangle read and written;
 /// the strict upper triangle may be overwritten and must not be relied on). Returns false,
 /// leaving the buffer partly overwritten, when a pivot is not positive (the matrix is not

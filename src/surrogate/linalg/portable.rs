@@ -22,7 +22,60 @@ pub(super) fn dot_kernel<const FMA: bool>(a: &[f64], b: &[f64]) -> f64 {
     for (x, y) in ca.remainder().iter().zip(cb.remainder()) {
         tail = madd::<FMA>(*x, *y, tail);
     }
+    reduce8(&acc, tail)
+}
+
+/// [`dot_kernel`]'s reduction of its eight partial sums and the tail, in its fixed order.
+#[inline(always)]
+fn reduce8(acc: &[f64; 8], tail: f64) -> f64 {
     ((acc[0] + acc[4]) + (acc[1] + acc[5])) + ((acc[2] + acc[6]) + (acc[3] + acc[7])) + tail
+}
+
+/// `R` rows' eight partial sums over the chunks of eight, as [`dot_kernel`] forms them.
+#[inline(always)]
+fn partial_sums<const FMA: bool, const R: usize>(rows: [&[f64]; R], v: &[f64]) -> [[f64; 8]; R] {
+    let mut acc = [[0.0f64; 8]; R];
+    let chunks = v.len() / 8;
+    for c in 0..chunks {
+        let vc = &v[c * 8..c * 8 + 8];
+        for (a, row) in acc.iter_mut().zip(&rows) {
+            let rc = &row[c * 8..c * 8 + 8];
+            for t in 0..8 {
+                a[t] = madd::<FMA>(rc[t], vc[t], a[t]);
+            }
+        }
+    }
+    acc
+}
+
+/// [`dot_kernel`] of each row of the row-major n × n `m` with `v`, four rows at a time so their
+/// sums overlap; every row's bits are its `dot_kernel`'s.
+#[inline(always)]
+pub(super) fn row_dots_kernel<const FMA: bool>(m: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
+    let v = &v[..n];
+    let full = n / 8 * 8;
+    let finish = |a: &[f64; 8], row: &[f64]| {
+        let mut tail = 0.0;
+        for (x, y) in row[full..].iter().zip(&v[full..]) {
+            tail = madd::<FMA>(*x, *y, tail);
+        }
+        reduce8(a, tail)
+    };
+    let row = |i: usize| &m[i * n..i * n + n];
+    let mut i = 0;
+    while i + 4 <= n {
+        let rows = [row(i), row(i + 1), row(i + 2), row(i + 3)];
+        let acc = partial_sums::<FMA, 4>(rows.map(|r| &r[..full]), &v[..full]);
+        for r in 0..4 {
+            out[i + r] = finish(&acc[r], rows[r]);
+        }
+        i += 4;
+    }
+    while i < n {
+        let acc = partial_sums::<FMA, 1>([&row(i)[..full]], &v[..full]);
+        out[i] = finish(&acc[0], row(i));
+        i += 1;
+    }
 }
 
 /// Columns per step of the factorization (a column group).

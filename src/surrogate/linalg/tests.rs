@@ -326,3 +326,21 @@ fn the_avx2_blocked_forward_sweeps_have_the_bits_of_the_fma_kernel() {
         }
     }
 }
+
+/// `row_dots` gives every row's `dot`, bit for bit, for sizes around its blocks
+/// of four rows and chunks of eight columns.
+#[test]
+fn row_dots_are_linalg_dots() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+    for n in [1, 3, 4, 5, 7, 8, 9, 16, 17, 31, 40, 63] {
+        let m: Vec<f64> = (0..n * n).map(|_| rng.random::<f64>() - 0.5).collect();
+        let v: Vec<f64> = (0..n).map(|_| rng.random::<f64>()).collect();
+        let mut out = vec![f64::NAN; n];
+        row_dots(&m, n, &v, &mut out);
+        for i in 0..n {
+            let want = dot(&m[i * n..i * n + n], &v);
+            assert_eq!(out[i].to_bits(), want.to_bits(), "n = {n}, row {i}");
+        }
+    }
+}
