@@ -219,6 +219,97 @@ fn escape_is_a_checked_fraction() {
     assert_eq!(&src[span.start..span.end], "0.01");
 }
 
+/// `model.warm_fit` is a fraction of growth in [0, 100] and `model.compress_tail` a boolean;
+/// the default profile sets 0.2 for Kriging and compresses the tail without noise, `spot`
+/// leaves both off (and out of the plan's JSON), and a spec's own value wins.
+#[test]
+fn warm_fit_is_a_checked_fraction() {
+    let spec = |control: &str| {
+        format!(
+            "[experiment]\nname = \"t\"\nobjective = \"sphere\"\n\
+             [tunevars.x1]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\
+             [control]\nfun_evals = 30\n{control}\n"
+        )
+    };
+    let plan = |control: &str| {
+        let out = compile_str(&spec(control), Format::Toml);
+        assert!(out.diags.is_empty(), "{:?}", out.diags);
+        out.plan.expect("valid spec")
+    };
+    assert_eq!(plan("").control.model.warm_fit, 0.2);
+    let spot = plan("profile = \"spot\"");
+    assert_eq!(spot.control.model.warm_fit, 0.0);
+    assert!(!serde_json::to_string(&spot).unwrap().contains("warm_fit"));
+    assert_eq!(
+        plan("model = { warm_fit = 0.5 }").control.model.warm_fit,
+        0.5
+    );
+    assert_eq!(plan("model = { warm_fit = 0 }").control.model.warm_fit, 0.0);
+    assert_eq!(
+        plan("profile = \"spot\"\nmodel = { warm_fit = 1 }")
+            .control
+            .model
+            .warm_fit,
+        1.0
+    );
+    // The GP always starts from its previous fit; the key is Kriging's.
+    assert_eq!(
+        plan("model = { type = \"gp\" }").control.model.warm_fit,
+        0.0
+    );
+    // The upper tail of y is compressed by default without noise only; a spec's value wins.
+    assert!(plan("").control.model.compress_tail);
+    assert!(
+        !plan("noise = true\nreplicates = 2")
+            .control
+            .model
+            .compress_tail
+    );
+    assert!(!spot.control.model.compress_tail);
+    assert!(
+        !serde_json::to_string(&spot)
+            .unwrap()
+            .contains("compress_tail")
+    );
+    assert!(
+        !plan("model = { compress_tail = false }")
+            .control
+            .model
+            .compress_tail
+    );
+    assert!(
+        plan("profile = \"spot\"\nmodel = { compress_tail = true }")
+            .control
+            .model
+            .compress_tail
+    );
+    for (model, code, value) in [
+        (
+            "model = { warm_fit = -0.1 }",
+            "spotlang::value::out_of_range",
+            "-0.1",
+        ),
+        (
+            "model = { warm_fit = 101 }",
+            "spotlang::value::out_of_range",
+            "101",
+        ),
+        (
+            "model = { warm_fit = true }",
+            "spotlang::value::wrong_type",
+            "true",
+        ),
+        (
+            "model = { compress_tail = 1 }",
+            "spotlang::value::wrong_type",
+            "1",
+        ),
+    ] {
+        let src = spec(model);
+        assert_eq!(rejected_at(&src, code), value, "{src}");
+    }
+}
+
 /// The refinements SPOT lacks (`optimizer.polish`, `model.exploit_last`) are counts that may
 /// be 0 (off) or an expression over `dim`; anything else is a diagnostic with its span.
 #[test]

@@ -741,6 +741,87 @@ fn gp_runs_are_reproducible_and_resume() {
     }
 }
 
+/// Kriging's warm fits (`model.warm_fit`, noise-free with escape and a batch of 2, and noisy
+/// with replicates) give one journal for any job count and across kills after the warm fits
+/// began (the warm start is rebuilt by the replay), and differ from full searches once the
+/// rows reach `WARM_FIT_MIN_ROWS`, not before.
+#[test]
+fn warm_fits_are_reproducible_and_resume() {
+    let min = spotlang::surrogate::WARM_FIT_MIN_ROWS;
+    let mut branin = small("branin", &[-5.0, 0.0], &[10.0, 15.0], min + 8);
+    branin.control.model.target = spotlang::plan::Target::Ei;
+    branin.control.model.escape = 1e-3;
+    branin.control.model.warm_fit = 0.2;
+    let mut batched = branin.clone();
+    batched.control.batch = 2;
+    let mut noisy = noisy_grid(min + 9, 3);
+    noisy.control.model.warm_fit = 0.5;
+    for plan in [branin, batched, noisy] {
+        let f = builtin(&plan);
+        let (a, b, c) = (
+            tempfile::tempdir().unwrap(),
+            tempfile::tempdir().unwrap(),
+            tempfile::tempdir().unwrap(),
+        );
+        run(&plan, a.path(), f.as_ref(), opts_jobs(1));
+        run(&plan, b.path(), f.as_ref(), opts_jobs(2));
+        let want = journal_of(a.path());
+        assert_eq!(want.len(), plan.control.fun_evals);
+        assert_eq!(want, journal_of(b.path()));
+        let mut full = plan.clone();
+        full.control.model.warm_fit = 0.0;
+        run(&full, c.path(), f.as_ref(), opts_jobs(1));
+        let full_journal = journal_of(c.path());
+        // Fits on fewer rows than the minimum are full searches: the same proposals (the
+        // proposal from `min` rows is the first that may differ).
+        assert_eq!(want[..min], full_journal[..min]);
+        assert_ne!(want, full_journal);
+        let (out, resumed) = kill_and_resume(&plan, f.as_ref(), &[min + 2, 3], 2);
+        assert!(out.replayed > 0);
+        assert_eq!(resumed, want);
+    }
+}
+
+/// Bent cigar, `x1² + 1e6 · (x2² + x3²)`, whose values span orders of magnitude over a design.
+struct BentCigar;
+impl Objective for BentCigar {
+    fn evaluate(&self, p: &Params, _seed: u64) -> Result<Evaluation, EvalError> {
+        let v = |k: &str| p[k].as_f64().unwrap_or(0.0);
+        Ok(Evaluation::value(
+            v("x1").powi(2) + 1e6 * (v("x2").powi(2) + v("x3").powi(2)),
+        ))
+    }
+}
+
+/// `model.compress_tail` changes the proposals after the design and nothing before it, and
+/// gives one journal for any job count and across kills. (Whether it finds better points is
+/// the benchmark suite's question: on BBOB's rotated bent cigar it does, by orders of
+/// magnitude; on this unrotated 3-D one with SPOT's other settings it does not.)
+#[test]
+fn compressed_tail_is_reproducible_and_resumes() {
+    let mut plan = small("sphere", &[-5.0; 3], &[5.0; 3], 30);
+    plan.control.model.target = spotlang::plan::Target::Ei;
+    plan.control.design.size = 10;
+    engine::refresh_budget(&mut plan);
+    let mut tail = plan.clone();
+    tail.control.model.compress_tail = true;
+    let (a, b, c) = (
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+    );
+    run(&plan, a.path(), &BentCigar, opts_jobs(1));
+    run(&tail, b.path(), &BentCigar, opts_jobs(1));
+    run(&tail, c.path(), &BentCigar, opts_jobs(2));
+    let (ja, jb) = (journal_of(a.path()), journal_of(b.path()));
+    assert_eq!(ja[..10], jb[..10]);
+    assert_ne!(ja[10..], jb[10..]);
+    assert_eq!(journal_of(c.path()), jb);
+    let (out, resumed) = kill_and_resume(&tail, &BentCigar, &[14, 5], 2);
+    assert!(out.replayed > 0);
+    assert_eq!(resumed, jb);
+}
+
 /// `model.group_replicates` (Kriging fitted on the distinct configurations) gives one journal
 /// for any job count and across kills. (Here it is also the ungrouped run's journal: the
 /// grouped likelihood and predictions equal the ungrouped ones up to rounding, and DE's

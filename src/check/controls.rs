@@ -494,6 +494,16 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
             }
         }
     });
+    let compress_tail = key(cx, &s, "compress_tail", def.compress_tail, Cx::boolean);
+    let warm_fit = key(cx, &s, "warm_fit", def.warm_fit, |cx, k, n| {
+        match cx.number(k, n, dim)? {
+            x if (0.0..=100.0).contains(&x) => Some(x),
+            x => {
+                cx.push(d::out_of_range(k, n.span, x, "[0, 100]"));
+                None
+            }
+        }
+    });
     if let (Some(e), Some(t), Some(n)) = (escape, target, s.get("escape"))
         && e > 0.0
         && t != Target::Ei
@@ -532,6 +542,8 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
         exploit_last: exploit_last?,
         escape: escape?,
         group_replicates: group_replicates?,
+        warm_fit: warm_fit?,
+        compress_tail: compress_tail?,
     })
 }
 

@@ -45,6 +45,8 @@ pub const MODEL: &[&str] = &[
     "exploit_last",
     "escape",
     "group_replicates",
+    "warm_fit",
+    "compress_tail",
 ];
 pub const OPTIMIZER: &[&str] = &[
     "type",

@@ -66,6 +66,10 @@ pub fn default_design_size(
     wanted.min(half).max(1)
 }
 
+/// The default profile's `model.warm_fit`: a full likelihood search whenever the rows have
+/// grown by a fifth since the last.
+pub const WARM_FIT: f64 = 0.2;
+
 /// Fills the keys the spec does not set with the profile's values. `spot` changes nothing:
 /// the values read are SPOT's defaults already. `run` is (fun_evals, noise, replicates).
 pub(super) fn apply(
@@ -128,6 +132,16 @@ pub(super) fn apply(
             // A tiny fitted nugget keeps Ψ conditioned when proposals cluster.
             m.use_lambda = true;
             m.log10_lambda = (-10.0, -6.0);
+        }
+        // Kriging's likelihood searched locally from the previous fit between full searches:
+        // a tenth of the fitting cost (docs/engine.md).
+        if !set("warm_fit") && m.kind == ModelKind::Kriging {
+            m.warm_fit = WARM_FIT;
+        }
+        // Without noise, the model sees y with its upper tail compressed: outliers orders of
+        // magnitude above the rest no longer send EI to the box's corners (docs/engine.md).
+        if !noise && !set("compress_tail") {
+            m.compress_tail = true;
         }
         if !set("escape") && m.target == Target::Ei {
             m.escape = 1e-3;

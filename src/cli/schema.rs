@@ -59,7 +59,9 @@ pub fn json_schema() -> Value {
                     "budget_per_parameter": count(),
                     "exploit_last": count_or_zero(),
                     "escape": fraction,
-                    "group_replicates": { "type": "boolean" }
+                    "group_replicates": { "type": "boolean" },
+                    "warm_fit": { "type": "number", "minimum": 0, "maximum": 100 },
+                    "compress_tail": { "type": "boolean" }
                 }), &[]) ] });
     let mut schema = json!({
         "$schema": "https://json-schema.org/draft/2020-12/schema",

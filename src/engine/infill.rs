@@ -10,7 +10,7 @@ use super::archive::{Archive, BestMean, same};
 use crate::design;
 use crate::optim::{self, DeConfig, SPOT_RETRIES};
 use crate::plan::{OptimizerKind, Plan, Target, VarType};
-use crate::surrogate::Surrogate;
+use crate::surrogate::{Surrogate, WarmStart};
 use rand::Rng;
 
 /// Proposals tried before giving up on finding a non-duplicate random replacement (D9).
@@ -230,7 +230,7 @@ fn search_escaping<R: Rng + ?Sized>(
     y: &[f64],
     evaluated: usize,
     escapes: &mut Vec<Escaped>,
-    warm: Option<&[f64]>,
+    warm: Option<&WarmStart>,
     rng: &mut R,
 ) -> Vec<f64> {
     let types = plan.types();
@@ -251,8 +251,8 @@ fn search_escaping<R: Rng + ?Sized>(
         let m = if zones.is_empty() {
             model
         } else if ox.len() > plan.dim() + 1 {
-            // The GP's warm start for data outside the zones is the full model's, not kept.
-            let mut scratch = warm.map(<[f64]>::to_vec);
+            // The warm start for data outside the zones is the full model's, not kept.
+            let mut scratch = warm.cloned();
             match Surrogate::fit(plan, &ox, &oy, &mut scratch, rng) {
                 Ok(fitted) => {
                     local = fitted;
@@ -289,19 +289,25 @@ fn search_escaping<R: Rng + ?Sized>(
 /// The `plan.control.batch` points of one iteration (at least one), repaired, before the
 /// duplicate and replicate handling. Without successful data (every evaluation failed) the
 /// points are uniform random.
-/// `warm` carries the GP's fitted parameters from one proposal to the next (a warm start
-/// for its MAP fit; unused by Kriging); a resumed run rebuilds it by replaying the proposals.
+/// `warm` carries the fitted hyperparameters from one proposal to the next (the GP's MAP fit
+/// and Kriging's warm fits start from them); a resumed run rebuilds it by replaying the
+/// proposals.
 pub fn propose<R: Rng + ?Sized>(
     plan: &Plan,
     archive: &Archive,
     escapes: &mut Vec<Escaped>,
-    warm: &mut Option<Vec<f64>>,
+    warm: &mut Option<WarmStart>,
     rng: &mut R,
 ) -> Vec<Vec<f64>> {
     let q = plan.control.batch.max(1);
     let Some(mut y) = archive.model_y(&plan.control.imputation) else {
         return (0..q).map(|_| random_point(plan, rng)).collect();
     };
+    // The model (and the constant liar's lie, the escape threshold and EI's reference
+    // below) sees y with its upper tail compressed: a monotone map, so the best stays best.
+    if plan.control.model.compress_tail {
+        y = crate::surrogate::warp::compress_tail(&y);
+    }
     let mut x = archive.x.clone();
     // The constant liar's lie: the best mean over unique points of the model data.
     let lie = (q > 1)
@@ -326,7 +332,7 @@ pub fn propose<R: Rng + ?Sized>(
                         &y,
                         archive.len(),
                         escapes,
-                        w.as_deref(),
+                        w.as_ref(),
                         rng,
                     )
                 }

@@ -513,7 +513,7 @@ pub fn tune(
     let mut sequential_seconds = 0.0;
     let mut iterations = 0;
     let mut escapes: Vec<infill::Escaped> = Vec::new();
-    let mut warm: Option<Vec<f64>> = None;
+    let mut warm: Option<crate::surrogate::WarmStart> = None;
     let save =
         |s: &Session, escapes: &[infill::Escaped], status, termination, iterations, seconds| {
             State {

@@ -247,6 +247,16 @@ fn refinements(plan: &Plan, out: &mut Vec<String>) {
             out.push("Re-interpolation: off, EI uses the noisy model as fitted; SPOT's default re-interpolates.".into());
         }
     }
+    if m.warm_fit > 0.0 && m.kind == crate::plan::ModelKind::Kriging {
+        out.push(format!(
+            "Warm fits (not in SPOT): from {} rows on, between full likelihood searches (DE), the Kriging hyperparameters are searched by Nelder-Mead from the previous fit's; a full search runs again once the rows have grown by {}% since the last; SPOT runs the full search at every fit.",
+            crate::plan::WARM_FIT_MIN_ROWS,
+            fmt_num(m.warm_fit * 100.0)
+        ));
+    }
+    if m.compress_tail {
+        out.push("Tail compressed (not in SPOT): the surrogate is fitted to y with the values above their median compressed logarithmically (identity below), so a few evaluations orders of magnitude worse than the rest do not set the model's variance; SPOT fits y as it is.".into());
+    }
     if m.group_replicates && m.kind == crate::plan::ModelKind::Kriging && c.noise {
         out.push(if m.use_lambda {
             "Replicates grouped (not in SPOT): the evaluations of one configuration are one row of the Kriging fit, their mean with nugget lambda / count plus their scatter about it: the likelihood of every evaluation, fitted on the distinct points; SPOT fits every evaluation as a row.".into()

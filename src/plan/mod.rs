@@ -270,6 +270,8 @@ impl Default for ModelControl {
             exploit_last: 0,
             escape: 0.0,
             group_replicates: false,
+            warm_fit: 0.0,
+            compress_tail: false,
         }
     }
 }
@@ -350,7 +352,26 @@ pub struct ModelControl {
     /// Off (the default, SPOT's behaviour), every evaluation is a row; not serialized when off.
     #[serde(default, skip_serializing_if = "is_false")]
     pub group_replicates: bool,
+    /// Kriging: between full likelihood searches, a fit starts a local search from the
+    /// previous fit's hyperparameters; a full search runs again once the rows have grown by
+    /// this fraction since the last (docs/engine.md). 0 (the default, SPOT's behaviour):
+    /// every fit is a full search; not serialized when 0.
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub warm_fit: f64,
+    /// The surrogate is fitted to y with the values above their median compressed
+    /// logarithmically (`surrogate::warp`), so a few evaluations orders of magnitude worse
+    /// than the rest do not set the model's variance. Off (the default, SPOT's behaviour);
+    /// not serialized when off.
+    #[serde(default, skip_serializing_if = "is_false")]
+    pub compress_tail: bool,
 }
+
+/// Warm fits start at this many rows; below it every fit is the full search. A full search
+/// costs little there (a 50 × 50 Cholesky is 40 thousand flops), and with few rows the
+/// likelihood has several modes the data move between: on YAHPO's lcbench (7-D, up to 50
+/// rows) local fits from the previous hyperparameters lost 5 of 8 tasks' medians
+/// (docs/engine.md).
+pub const WARM_FIT_MIN_ROWS: usize = 50;
 
 /// The surrogate fitted to the evaluations (`control.model.type`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]

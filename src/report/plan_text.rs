@@ -186,6 +186,17 @@ pub fn controls(p: &Plan) -> String {
             ", replicates grouped"
         } else {
             ""
+        } + if c.model.compress_tail {
+            ", upper tail of y compressed"
+        } else {
+            ""
+        } + &if c.model.warm_fit > 0.0 && c.model.kind == crate::plan::ModelKind::Kriging {
+            format!(
+                ", warm fits (full search at {}% more rows)",
+                fmt_num(c.model.warm_fit * 100.0)
+            )
+        } else {
+            String::new()
         }
     );
     let _ = writeln!(

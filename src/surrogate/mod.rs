@@ -44,6 +44,7 @@ pub mod ei;
 pub mod gp;
 pub mod likelihood;
 pub mod linalg;
+pub mod warp;
 
 use crate::optim::{self, DeConfig};
 use crate::plan::{Plan, Target, VarType};
@@ -71,7 +72,27 @@ pub struct KrigingConfig {
     /// With the nugget on: fit the replicates of one x as one row (their mean, nugget
     /// λ / count, their scatter in the likelihood; [`likelihood::Groups`]). Off in SPOT.
     pub group_replicates: bool,
+    /// Warm fits (`model.warm_fit`): with a previous fit's hyperparameters at hand, the
+    /// likelihood is searched locally from them (Nelder–Mead) until the rows have grown by
+    /// this fraction since the last full DE search, which then runs again. 0: every fit is a
+    /// full search (SPOT).
+    pub warm_fit: f64,
 }
+
+/// What one fit hands the next ([`Surrogate::fit`]): the hyperparameters it chose (Kriging:
+/// log10 θ and, with the nugget, log10 λ; the GP: its log-parameters) and, for Kriging, the
+/// rows of the last full likelihood search. A resumed run rebuilds it by replaying its
+/// proposals.
+#[derive(Debug, Clone, PartialEq)]
+pub struct WarmStart {
+    pub params: Vec<f64>,
+    pub full_search_rows: usize,
+}
+
+/// Likelihood evaluations per hyperparameter of a warm fit's local search.
+pub const WARM_FIT_BUDGET_PER_PARAMETER: usize = 20;
+
+pub use crate::plan::WARM_FIT_MIN_ROWS;
 
 impl KrigingConfig {
     pub fn from_plan(plan: &Plan) -> KrigingConfig {
@@ -84,6 +105,7 @@ impl KrigingConfig {
             reinterpolate: m.reinterpolate,
             budget_per_parameter: m.budget_per_parameter,
             group_replicates: m.group_replicates,
+            warm_fit: m.warm_fit,
         }
     }
 
@@ -97,6 +119,7 @@ impl KrigingConfig {
             reinterpolate: true,
             budget_per_parameter: 200,
             group_replicates: false,
+            warm_fit: 0.0,
         }
     }
 }
@@ -161,6 +184,11 @@ pub struct Kriging {
     guard: Option<String>,
     /// The data's best rows by y (tuning scale), best first (see [`incumbents`]).
     incumbents: Vec<Vec<f64>>,
+    /// The likelihood search's best point (log10 θ, then log10 λ where fitted) before any
+    /// guard raised the nugget: the next warm fit's start. Empty without a search.
+    searched: Vec<f64>,
+    /// Rows of the last full likelihood search (this fit's, or the warm start's).
+    full_search_rows: usize,
 }
 
 /// Rows the second search (`optim::multistart`) starts around.
@@ -197,7 +225,23 @@ impl Kriging {
         cfg: &KrigingConfig,
         rng: &mut R,
     ) -> Result<Kriging, FitError> {
-        Self::fit_with(x, y, cfg, rng, None)
+        Self::fit_inner(x, y, cfg, rng, None, None)
+    }
+
+    /// [`Kriging::fit`] that may start from the previous fit ([`KrigingConfig::warm_fit`]):
+    /// where `warm` holds hyperparameters of the same shape and the rows have grown by less
+    /// than `warm_fit` since its last full search, the likelihood is minimized by a
+    /// Nelder–Mead search from them ([`WARM_FIT_BUDGET_PER_PARAMETER`] evaluations per
+    /// hyperparameter, no random numbers); otherwise by the full DE. The next fit's warm start
+    /// is [`Kriging::warm_start`].
+    pub fn fit_warm<R: Rng + ?Sized>(
+        x: &[Vec<f64>],
+        y: &[f64],
+        cfg: &KrigingConfig,
+        rng: &mut R,
+        warm: Option<&WarmStart>,
+    ) -> Result<Kriging, FitError> {
+        Self::fit_inner(x, y, cfg, rng, None, warm)
     }
 
     /// [`Kriging::fit`] with the MLE's parallelism forced on or off (`None`: by n). The
@@ -209,6 +253,17 @@ impl Kriging {
         rng: &mut R,
         parallel: Option<bool>,
     ) -> Result<Kriging, FitError> {
+        Self::fit_inner(x, y, cfg, rng, parallel, None)
+    }
+
+    fn fit_inner<R: Rng + ?Sized>(
+        x: &[Vec<f64>],
+        y: &[f64],
+        cfg: &KrigingConfig,
+        rng: &mut R,
+        parallel: Option<bool>,
+        warm: Option<&WarmStart>,
+    ) -> Result<Kriging, FitError> {
         let prep = Prepared::new(x, y, cfg)?;
         let (n, k) = (prep.n, prep.k);
         let n_par = k + usize::from(cfg.use_lambda);
@@ -218,11 +273,22 @@ impl Kriging {
             lower.push(cfg.log10_lambda.0);
             upper.push(cfg.log10_lambda.1);
         }
-        let de_cfg = DeConfig::spot(n_par, cfg.budget_per_parameter * n_par);
+        // A warm start of the right shape, inside the bounds, and rows not yet grown past
+        // the fraction that calls for a full search again.
+        let local_from = warm.filter(|w| {
+            cfg.warm_fit > 0.0
+                && n >= WARM_FIT_MIN_ROWS
+                && w.params.len() == n_par
+                && w.params
+                    .iter()
+                    .zip(lower.iter().zip(&upper))
+                    .all(|(p, (l, u))| p.is_finite() && (*l..=*u).contains(p))
+                && (n as f64) < w.full_search_rows as f64 * (1.0 + cfg.warm_fit)
+        });
         let penval = prep.penval;
         let groups = prep.groups.as_ref();
         let y = &prep.y[..];
-        let parallel = parallel.unwrap_or(n >= PARALLEL_MIN_N);
+        let parallel = parallel.unwrap_or(n >= PARALLEL_MIN_N) && local_from.is_none();
         let dist = &prep.dist;
         let use_lambda = cfg.use_lambda;
         let mut seq_ws = Workspace::new(n);
@@ -235,49 +301,75 @@ impl Kriging {
         } else {
             Vec::new()
         };
-        let res = optim::de_batch(
-            &mut |pts: &[Vec<f64>], out: &mut [f64]| {
-                if parallel {
-                    pts.par_iter().zip(out.par_iter_mut()).for_each(|(p, o)| {
-                        let slot = rayon::current_thread_index().unwrap_or(0) % pool.len();
-                        let mut ws = match pool[slot].lock() {
-                            Ok(g) => g,
-                            // A panic elsewhere poisoned it; the buffers are overwritten anyway.
-                            Err(e) => e.into_inner(),
-                        };
-                        *o = likelihood::evaluate_grouped(
-                            dist, y, p, use_lambda, penval, groups, &mut ws,
-                        )
-                        .neg_ln_like;
-                    });
-                } else {
-                    for (p, o) in pts.iter().zip(out.iter_mut()) {
-                        *o = likelihood::evaluate_grouped(
-                            dist,
-                            y,
-                            p,
-                            use_lambda,
-                            penval,
-                            groups,
-                            &mut seq_ws,
-                        )
-                        .neg_ln_like;
-                    }
+        let mut objective = |pts: &[Vec<f64>], out: &mut [f64]| {
+            if parallel {
+                pts.par_iter().zip(out.par_iter_mut()).for_each(|(p, o)| {
+                    let slot = rayon::current_thread_index().unwrap_or(0) % pool.len();
+                    let mut ws = match pool[slot].lock() {
+                        Ok(g) => g,
+                        // A panic elsewhere poisoned it; the buffers are overwritten anyway.
+                        Err(e) => e.into_inner(),
+                    };
+                    *o = likelihood::evaluate_grouped(
+                        dist, y, p, use_lambda, penval, groups, &mut ws,
+                    )
+                    .neg_ln_like;
+                });
+            } else {
+                for (p, o) in pts.iter().zip(out.iter_mut()) {
+                    *o = likelihood::evaluate_grouped(
+                        dist,
+                        y,
+                        p,
+                        use_lambda,
+                        penval,
+                        groups,
+                        &mut seq_ws,
+                    )
+                    .neg_ln_like;
                 }
-            },
-            &lower,
-            &upper,
-            &de_cfg,
-            rng,
-        );
+            }
+        };
+        let (best, evaluations, full_search_rows) = match local_from {
+            Some(w) => {
+                let mut start = [0.0];
+                objective(std::slice::from_ref(&w.params), &mut start);
+                let p = optim::nelder_mead(
+                    &mut objective,
+                    &w.params,
+                    start[0],
+                    &lower,
+                    &upper,
+                    WARM_FIT_BUDGET_PER_PARAMETER * n_par,
+                );
+                (p.x, p.evaluations + 1, w.full_search_rows)
+            }
+            None => {
+                let de_cfg = DeConfig::spot(n_par, cfg.budget_per_parameter * n_par);
+                let res = optim::de_batch(&mut objective, &lower, &upper, &de_cfg, rng);
+                (res.x, res.evaluations, n)
+            }
+        };
         let log10_lambda = if cfg.use_lambda {
-            res.x[k]
+            best[k]
         } else {
             f64::NEG_INFINITY
         };
-        let mut model = prep.finish(&res.x[..k], log10_lambda, cfg)?;
-        model.evaluations = res.evaluations;
+        let mut model = prep.finish(&best[..k], log10_lambda, cfg)?;
+        model.evaluations = evaluations;
+        model.searched = best;
+        model.full_search_rows = full_search_rows;
         Ok(model)
+    }
+
+    /// What the next fit starts from: the fitted hyperparameters as the likelihood search
+    /// saw them (log10 θ, then log10 λ where the nugget is fitted) and the rows of the last
+    /// full search.
+    pub fn warm_start(&self) -> WarmStart {
+        WarmStart {
+            params: self.searched.clone(),
+            full_search_rows: self.full_search_rows,
+        }
     }
 
     /// The model at given hyperparameters (no likelihood search): log10 θ per dimension and
@@ -695,6 +787,8 @@ impl Prepared {
             evaluations: 0,
             guard,
             incumbents: self.incumbents,
+            searched: Vec::new(),
+            full_search_rows: 0,
         })
     }
 
@@ -733,6 +827,8 @@ impl Prepared {
             evaluations: 0,
             guard: guard.map(|g| g + "; no λ helped, so the model is the constant mean"),
             incumbents: self.incumbents,
+            searched: Vec::new(),
+            full_search_rows: 0,
         }
     }
 }
@@ -893,19 +989,25 @@ impl Surrogate {
         }
     }
 
-    /// Fits the plan's model. Kriging draws its MLE's random numbers from `rng`; the GP's
-    /// MAP fit draws none and starts from `warm` (the previous GP fit's parameters), which
-    /// it updates.
+    /// Fits the plan's model from `warm`, the previous fit's [`WarmStart`], which it updates.
+    /// Kriging draws its full likelihood search's random numbers from `rng` and starts a
+    /// warm fit's local search from `warm` (`model.warm_fit`); the GP's MAP fit draws none
+    /// and always starts from `warm`.
     pub fn fit<R: Rng + ?Sized>(
         plan: &Plan,
         x: &[Vec<f64>],
         y: &[f64],
-        warm: &mut Option<Vec<f64>>,
+        warm: &mut Option<WarmStart>,
         rng: &mut R,
     ) -> Result<Surrogate, FitError> {
         match plan.control.model.kind {
             crate::plan::ModelKind::Kriging => {
-                Kriging::fit(x, y, &KrigingConfig::from_plan(plan), rng).map(Surrogate::Kriging)
+                let cfg = KrigingConfig::from_plan(plan);
+                let m = Kriging::fit_warm(x, y, &cfg, rng, warm.as_ref())?;
+                if cfg.warm_fit > 0.0 {
+                    *warm = Some(m.warm_start());
+                }
+                Ok(Surrogate::Kriging(m))
             }
             crate::plan::ModelKind::Gp => {
                 let (lower, upper) = plan.bounds();
@@ -915,8 +1017,11 @@ impl Surrogate {
                     upper,
                     noise: plan.control.noise,
                 };
-                let g = gp::Gp::fit(x, y, &cfg, warm.as_deref())?;
-                *warm = Some(g.params().to_vec());
+                let g = gp::Gp::fit(x, y, &cfg, warm.as_ref().map(|w| &w.params[..]))?;
+                *warm = Some(WarmStart {
+                    params: g.params().to_vec(),
+                    full_search_rows: 0,
+                });
                 Ok(Surrogate::Gp(g))
             }
         }
@@ -1000,6 +1105,118 @@ mod tests {
             budget_per_parameter: 40,
             group_replicates: group,
             ..KrigingConfig::spot(vec![VarType::Numeric; 2])
+        }
+    }
+
+    fn warm_cfg(warm_fit: f64) -> KrigingConfig {
+        KrigingConfig {
+            warm_fit,
+            ..cfg(false)
+        }
+    }
+
+    /// A warm fit without a warm start, or with warm fits off, is the full DE search: the
+    /// same model and the same draws from the random stream as `fit`.
+    #[test]
+    fn warm_fit_without_a_start_is_the_full_search() {
+        let (x, y) = replicated(12, 1, 3);
+        let mut r1 = ChaCha8Rng::seed_from_u64(4);
+        let mut r2 = ChaCha8Rng::seed_from_u64(4);
+        let a = Kriging::fit(&x, &y, &warm_cfg(0.0), &mut r1).expect("fits");
+        let b = Kriging::fit_warm(&x, &y, &warm_cfg(0.2), &mut r2, None).expect("fits");
+        assert_eq!(a.log10_theta(), b.log10_theta());
+        assert_eq!(a.neg_ln_like().to_bits(), b.neg_ln_like().to_bits());
+        assert_eq!(a.evaluations(), b.evaluations());
+        assert_eq!(r1.random::<u64>(), r2.random::<u64>());
+        let w = b.warm_start();
+        assert_eq!(w.full_search_rows, 12);
+        assert_eq!(&w.params[..2], b.log10_theta());
+        assert_eq!(w.params[2], b.log10_lambda());
+        // Off, a warm start is ignored: the full search again.
+        let mut r3 = ChaCha8Rng::seed_from_u64(4);
+        let c = Kriging::fit_warm(&x, &y, &warm_cfg(0.0), &mut r3, Some(&w)).expect("fits");
+        assert_eq!(c.log10_theta(), a.log10_theta());
+        assert_eq!(c.evaluations(), a.evaluations());
+    }
+
+    /// Within the growth allowance, the fit is a local search from the warm start: no random
+    /// numbers drawn, at most its budget of likelihood evaluations, a likelihood never worse
+    /// than the start's on the new data, and the last full search's row count carried on.
+    /// Past it, or below [`WARM_FIT_MIN_ROWS`], the full search runs and restarts the count.
+    #[test]
+    fn warm_fit_searches_locally_until_the_rows_have_grown() {
+        let m = WARM_FIT_MIN_ROWS;
+        let (x, y) = replicated(m + 20, 1, 8);
+        let cfg = warm_cfg(0.25);
+        let first = Kriging::fit_warm(
+            &x[..m],
+            &y[..m],
+            &cfg,
+            &mut ChaCha8Rng::seed_from_u64(1),
+            None,
+        )
+        .expect("fits");
+        let w = first.warm_start();
+        assert_eq!(w.full_search_rows, m);
+        // m + 6 rows < 1.25 m: local.
+        let rows = m + 6;
+        let mut rng = ChaCha8Rng::seed_from_u64(2);
+        let untouched = ChaCha8Rng::seed_from_u64(2).random::<u64>();
+        let local =
+            Kriging::fit_warm(&x[..rows], &y[..rows], &cfg, &mut rng, Some(&w)).expect("fits");
+        assert_eq!(rng.random::<u64>(), untouched, "a local fit draws nothing");
+        assert!(local.evaluations() <= WARM_FIT_BUDGET_PER_PARAMETER * 3 + 1);
+        let at_start =
+            Kriging::neg_ln_like_at(&x[..rows], &y[..rows], &cfg, &w.params).expect("ok");
+        assert!(
+            local.neg_ln_like() <= at_start,
+            "{} > {at_start}",
+            local.neg_ln_like()
+        );
+        assert_eq!(local.warm_start().full_search_rows, m);
+        // 1.25 m rows (rounded up): the full search, as `fit` runs it.
+        let grown = (m * 5).div_ceil(4);
+        let full = Kriging::fit_warm(
+            &x[..grown],
+            &y[..grown],
+            &cfg,
+            &mut ChaCha8Rng::seed_from_u64(2),
+            Some(&local.warm_start()),
+        )
+        .expect("fits");
+        let plain = Kriging::fit(
+            &x[..grown],
+            &y[..grown],
+            &cfg,
+            &mut ChaCha8Rng::seed_from_u64(2),
+        )
+        .expect("fits");
+        assert_eq!(full.log10_theta(), plain.log10_theta());
+        assert_eq!(full.warm_start().full_search_rows, grown);
+        // Too few rows, a start of another shape, or one outside the bounds: not used.
+        let few = Kriging::fit_warm(
+            &x[..m - 1],
+            &y[..m - 1],
+            &cfg,
+            &mut ChaCha8Rng::seed_from_u64(3),
+            Some(&w),
+        )
+        .expect("fits");
+        assert_eq!(few.warm_start().full_search_rows, m - 1);
+        let mut odd = w.clone();
+        odd.params.push(0.0);
+        let mut out = w.clone();
+        out.params[0] = 50.0;
+        for bad in [odd, out] {
+            let r = Kriging::fit_warm(
+                &x[..=m],
+                &y[..=m],
+                &cfg,
+                &mut ChaCha8Rng::seed_from_u64(3),
+                Some(&bad),
+            )
+            .expect("fits");
+            assert_eq!(r.warm_start().full_search_rows, m + 1);
         }
     }
 
