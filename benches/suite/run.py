@@ -512,6 +512,7 @@ def main():
     ap.add_argument("--table-only", action="store_true", help="run nothing; tabulate what is stored")
     ap.add_argument("--list", action="store_true", help="list the selected cases and exit")
     ap.add_argument("--nice", type=int, default=10, help="niceness increment for this process and its children")
+    ap.add_argument("--control", action="append", default=[], help="a line added to every spotlang spec's [control] table, e.g. 'model = { compress_tail = false }', to measure a variant (repeatable; use its own --out)")
     args = ap.parse_args()
 
     cases = select(problems.all_cases(args.full), args.cases)
@@ -582,7 +583,7 @@ def main():
             if t in PEERS:
                 f = pool.submit(run_peer, t, c, s)
             else:
-                f = pool.submit(run_spotlang, t, spot_tools[t], binary, args.python, workdir, c, s)
+                f = pool.submit(run_spotlang, t, spot_tools[t], binary, args.python, workdir, c, s, None, tuple(args.control))
             futs[f] = (t, c, s)
         done = 0
         last_save = time.perf_counter()
@@ -620,7 +621,8 @@ def main():
         "spotlang benchmark suite (benches/suite/run.py)",
         f"machine: {cpu_model()} ({os.cpu_count()} logical CPUs, {cpu_flags()}); "
         f"load average at the end {os.getloadavg()[0]:.2f} (shared machine)",
-        f"spotlang: {binary_version(binary)}; tools: {', '.join(tools)}; reference: {reference}",
+        f"spotlang: {binary_version(binary)}; tools: {', '.join(tools)}; reference: {reference}"
+        + (f"; spotlang specs add {'; '.join(args.control)}" if args.control else ""),
         f"python {platform.python_version()}; {peer_versions()}",
         f"this invocation ran {len(todo)} runs in {time.perf_counter() - t_all:.0f} s with --jobs {args.jobs}",
         "",
@@ -636,7 +638,8 @@ def main():
 
 def binary_version(binary):
     try:
-        v = subprocess.run([binary, "--version"], capture_output=True, text=True, timeout=30).stdout.strip()
+        out = subprocess.run([binary, "--version"], capture_output=True, text=True, timeout=30).stdout
+        v = "; ".join(line.strip() for line in out.splitlines() if line.strip())
     except OSError:
         v = "?"
     return f"{v} ({os.path.basename(binary)})"
