@@ -20,7 +20,9 @@
 //! under the default profile), same machine, loaded: Branin 0.397898 / 0.397977, Hartmann-6
 //! −3.322304 / −3.319957 (10 of 10 global; the profile's values equal `refined` here, and so
 //! do the figures), Rosenbrock 21.80 / 36.49 (design 20 × 5 instead of 30 × 5, still 60
-//! distinct points).
+//! distinct points). With the default profile's warm fits and compressed tail (2-core AMD
+//! EPYC, AVX2, a CI build beside it): Branin 0.397890 / 0.397906, Hartmann-6 −3.322326 /
+//! −3.321240 (10 of 10 global; the same figures as the suite's, which runs the same specs).
 //!
 //! Each problem runs in two configurations (and `default`, below): `spot`, SPOT's settings (as the baselines ran the
 //! SPOT ports), and `refined`, the same plus the refinements SPOT lacks: a Nelder–Mead polish
