@@ -169,6 +169,16 @@ fn warnings_are_not_errors() {
     assert!(out.diags.iter().all(|d| d.code.level() == Level::Warning));
 }
 
+/// A one-variable `sphere` spec of 30 evaluations with `control` added to its `[control]`
+/// table.
+fn sphere_spec(control: &str) -> String {
+    format!(
+        "[experiment]\nname = \"t\"\nobjective = \"sphere\"\n\
+         [tunevars.x1]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\
+         [control]\nfun_evals = 30\n{control}\n"
+    )
+}
+
 /// The spec text under the first label of the diagnostic `code`, which must reject `src`.
 fn rejected_at<'a>(src: &'a str, code: &str) -> &'a str {
     let out = compile_str(src, Format::Toml);
@@ -224,15 +234,8 @@ fn escape_is_a_checked_fraction() {
 /// leaves both off (and out of the plan's JSON), and a spec's own value wins.
 #[test]
 fn warm_fit_is_a_checked_fraction() {
-    let spec = |control: &str| {
-        format!(
-            "[experiment]\nname = \"t\"\nobjective = \"sphere\"\n\
-             [tunevars.x1]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\
-             [control]\nfun_evals = 30\n{control}\n"
-        )
-    };
     let plan = |control: &str| {
-        let out = compile_str(&spec(control), Format::Toml);
+        let out = compile_str(&sphere_spec(control), Format::Toml);
         assert!(out.diags.is_empty(), "{:?}", out.diags);
         out.plan.expect("valid spec")
     };
@@ -305,7 +308,7 @@ fn warm_fit_is_a_checked_fraction() {
             "1",
         ),
     ] {
-        let src = spec(model);
+        let src = sphere_spec(model);
         assert_eq!(rejected_at(&src, code), value, "{src}");
     }
 }
@@ -480,23 +483,16 @@ fn profile_is_checked_and_only_fills_unset_keys() {
 #[test]
 fn model_type_gp_is_checked() {
     use spotlang::plan::ModelKind;
-    let spec = |control: &str| {
-        format!(
-            "[experiment]\nname = \"t\"\nobjective = \"sphere\"\n\
-             [tunevars.x1]\ntype = \"numeric\"\nlower = -1\nupper = 1\n\
-             [control]\nfun_evals = 30\n{control}\n"
-        )
-    };
     for control in [
         "model = \"gp\"",
         "model = { type = \"gp\", target = \"ei\" }",
         "profile = \"spot\"\nmodel = { type = \"gp\" }",
     ] {
-        let out = compile_str(&spec(control), Format::Toml);
+        let out = compile_str(&sphere_spec(control), Format::Toml);
         assert!(!out.has_errors(), "{control}: {:?}", out.diags);
         assert_eq!(out.plan.expect("valid").control.model.kind, ModelKind::Gp);
     }
-    let spot = compile_str(&spec("profile = \"spot\""), Format::Toml);
+    let spot = compile_str(&sphere_spec("profile = \"spot\""), Format::Toml);
     assert_eq!(
         spot.plan.expect("valid").control.model.kind,
         ModelKind::Kriging
@@ -522,7 +518,7 @@ fn model_type_gp_is_checked() {
     assert_eq!(wide(40, "").design.size, 10);
     let g = wide(100, "model = \"gp\"");
     assert_eq!((g.model.kind, g.design.size), (ModelKind::Gp, 10));
-    let src = spec("model = { type = \"gpr\" }");
+    let src = sphere_spec("model = { type = \"gpr\" }");
     assert_eq!(rejected_at(&src, "spotlang::model::unknown"), "\"gpr\"");
     let out = compile_str(&src, Format::Toml);
     let help = out.diags[0].help.clone().unwrap_or_default();

@@ -85,6 +85,36 @@ fn kill_and_resume(
     (out, journal_of(dir.path()))
 }
 
+/// The journal of `plan` with one worker, checked to be its journal with two workers and
+/// after the kills at `stops` (resumed with two), and to share exactly its first `shared`
+/// records with the journal of `other` (the plan with one setting changed) and differ after.
+fn reproducible_and_apart(
+    plan: &Plan,
+    f: &dyn Objective,
+    other: &Plan,
+    shared: usize,
+    stops: &[usize],
+) -> Vec<Record> {
+    let (a, b, c) = (
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+        tempfile::tempdir().unwrap(),
+    );
+    run(plan, a.path(), f, opts_jobs(1));
+    run(plan, b.path(), f, opts_jobs(2));
+    run(other, c.path(), f, opts_jobs(1));
+    let want = journal_of(a.path());
+    assert_eq!(want.len(), plan.control.fun_evals);
+    assert_eq!(want, journal_of(b.path()));
+    let apart = journal_of(c.path());
+    assert_eq!(want[..shared], apart[..shared]);
+    assert_ne!(want, apart);
+    let (out, resumed) = kill_and_resume(plan, f, stops, 2);
+    assert!(out.replayed > 0);
+    assert_eq!(resumed, want);
+    want
+}
+
 #[test]
 fn budget_is_spent_exactly_and_never_exceeded() {
     for (fun_evals, replicates, batch) in [(17, 3, 1), (20, 4, 2), (13, 5, 1), (9, 2, 3)] {
@@ -718,26 +748,11 @@ fn gp_runs_are_reproducible_and_resume() {
     let mut noisy = noisy_grid(30, 3);
     noisy.control.model.kind = spotlang::plan::ModelKind::Gp;
     for plan in [branin, batched, noisy] {
-        let f = builtin(&plan);
-        let (a, b, c) = (
-            tempfile::tempdir().unwrap(),
-            tempfile::tempdir().unwrap(),
-            tempfile::tempdir().unwrap(),
-        );
-        run(&plan, a.path(), f.as_ref(), opts_jobs(1));
-        run(&plan, b.path(), f.as_ref(), opts_jobs(2));
-        let want = journal_of(a.path());
-        assert_eq!(want.len(), plan.control.fun_evals);
-        assert_eq!(want, journal_of(b.path()));
         let mut kriging = plan.clone();
         kriging.control.model.kind = spotlang::plan::ModelKind::Kriging;
-        run(&kriging, c.path(), f.as_ref(), opts_jobs(1));
         let design = plan.control.design.size * plan.control.design.replicates.max(1);
-        assert_eq!(want[..design], journal_of(c.path())[..design]);
-        assert_ne!(want, journal_of(c.path()));
-        let (out, resumed) = kill_and_resume(&plan, f.as_ref(), &[design + 3, 2], 2);
-        assert!(out.replayed > 0);
-        assert_eq!(resumed, want);
+        let f = builtin(&plan);
+        reproducible_and_apart(&plan, f.as_ref(), &kriging, design, &[design + 3, 2]);
     }
 }
 
@@ -757,28 +772,12 @@ fn warm_fits_are_reproducible_and_resume() {
     let mut noisy = noisy_grid(min + 9, 3);
     noisy.control.model.warm_fit = 0.5;
     for plan in [branin, batched, noisy] {
-        let f = builtin(&plan);
-        let (a, b, c) = (
-            tempfile::tempdir().unwrap(),
-            tempfile::tempdir().unwrap(),
-            tempfile::tempdir().unwrap(),
-        );
-        run(&plan, a.path(), f.as_ref(), opts_jobs(1));
-        run(&plan, b.path(), f.as_ref(), opts_jobs(2));
-        let want = journal_of(a.path());
-        assert_eq!(want.len(), plan.control.fun_evals);
-        assert_eq!(want, journal_of(b.path()));
         let mut full = plan.clone();
         full.control.model.warm_fit = 0.0;
-        run(&full, c.path(), f.as_ref(), opts_jobs(1));
-        let full_journal = journal_of(c.path());
         // Fits on fewer rows than the minimum are full searches: the same proposals (the
         // proposal from `min` rows is the first that may differ).
-        assert_eq!(want[..min], full_journal[..min]);
-        assert_ne!(want, full_journal);
-        let (out, resumed) = kill_and_resume(&plan, f.as_ref(), &[min + 2, 3], 2);
-        assert!(out.replayed > 0);
-        assert_eq!(resumed, want);
+        let f = builtin(&plan);
+        reproducible_and_apart(&plan, f.as_ref(), &full, min, &[min + 2, 3]);
     }
 }
 
@@ -805,21 +804,7 @@ fn compressed_tail_is_reproducible_and_resumes() {
     engine::refresh_budget(&mut plan);
     let mut tail = plan.clone();
     tail.control.model.compress_tail = true;
-    let (a, b, c) = (
-        tempfile::tempdir().unwrap(),
-        tempfile::tempdir().unwrap(),
-        tempfile::tempdir().unwrap(),
-    );
-    run(&plan, a.path(), &BentCigar, opts_jobs(1));
-    run(&tail, b.path(), &BentCigar, opts_jobs(1));
-    run(&tail, c.path(), &BentCigar, opts_jobs(2));
-    let (ja, jb) = (journal_of(a.path()), journal_of(b.path()));
-    assert_eq!(ja[..10], jb[..10]);
-    assert_ne!(ja[10..], jb[10..]);
-    assert_eq!(journal_of(c.path()), jb);
-    let (out, resumed) = kill_and_resume(&tail, &BentCigar, &[14, 5], 2);
-    assert!(out.replayed > 0);
-    assert_eq!(resumed, jb);
+    reproducible_and_apart(&tail, &BentCigar, &plan, 10, &[14, 5]);
 }
 
 /// `model.group_replicates` (Kriging fitted on the distinct configurations) gives one journal
