@@ -69,6 +69,15 @@ fn plan_output() {
             &["specs/branin.toml"]
         )
     );
+    // A noise-free spec that names no profile: the default profile's choices, each listed
+    // among the deviations.
+    insta::assert_snapshot!(
+        "plan_default_profile",
+        transcript(
+            &["plan", "branin-default.toml"],
+            &["tests/fixtures/profiles/branin-default.toml"]
+        )
+    );
     insta::assert_snapshot!(
         "plan_errors",
         transcript(

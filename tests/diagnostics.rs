@@ -230,8 +230,9 @@ fn escape_is_a_checked_fraction() {
 }
 
 /// `model.warm_fit` is a fraction of growth in [0, 100] and `model.compress_tail` a boolean;
-/// the default profile sets 0.2 for Kriging and compresses the tail without noise, `spot`
-/// leaves both off (and out of the plan's JSON), and a spec's own value wins.
+/// the default profile sets 0.2 for Kriging (its model under noise, or when named) and
+/// compresses the tail without noise, `spot` leaves both off (and out of the plan's JSON),
+/// and a spec's own value wins.
 #[test]
 fn warm_fit_is_a_checked_fraction() {
     let plan = |control: &str| {
@@ -239,15 +240,28 @@ fn warm_fit_is_a_checked_fraction() {
         assert!(out.diags.is_empty(), "{:?}", out.diags);
         out.plan.expect("valid spec")
     };
-    assert_eq!(plan("").control.model.warm_fit, 0.2);
+    assert_eq!(plan("model = \"kriging\"").control.model.warm_fit, 0.2);
+    assert_eq!(
+        plan("noise = true\nreplicates = 2").control.model.warm_fit,
+        0.2
+    );
     let spot = plan("profile = \"spot\"");
     assert_eq!(spot.control.model.warm_fit, 0.0);
     assert!(!serde_json::to_string(&spot).unwrap().contains("warm_fit"));
     assert_eq!(
-        plan("model = { warm_fit = 0.5 }").control.model.warm_fit,
+        plan("model = { type = \"kriging\", warm_fit = 0.5 }")
+            .control
+            .model
+            .warm_fit,
         0.5
     );
-    assert_eq!(plan("model = { warm_fit = 0 }").control.model.warm_fit, 0.0);
+    assert_eq!(
+        plan("model = { type = \"kriging\", warm_fit = 0 }")
+            .control
+            .model
+            .warm_fit,
+        0.0
+    );
     assert_eq!(
         plan("profile = \"spot\"\nmodel = { warm_fit = 1 }")
             .control
@@ -255,11 +269,9 @@ fn warm_fit_is_a_checked_fraction() {
             .warm_fit,
         1.0
     );
-    // The GP always starts from its previous fit; the key is Kriging's.
-    assert_eq!(
-        plan("model = { type = \"gp\" }").control.model.warm_fit,
-        0.0
-    );
+    // The GP (the default model without noise) always starts from its previous fit; the
+    // key is Kriging's.
+    assert_eq!(plan("").control.model.warm_fit, 0.0);
     // The upper tail of y is compressed by default without noise only; a spec's value wins.
     assert!(plan("").control.model.compress_tail);
     assert!(
@@ -497,8 +509,9 @@ fn model_type_gp_is_checked() {
         spot.plan.expect("valid").control.model.kind,
         ModelKind::Kriging
     );
-    // Under the default profile the model stays Kriging unless named. Kriging's design is a
-    // fifth of the budget, between 10 and 3·dim + 2; naming `gp` makes it 10 points.
+    // Under the default profile the model is the GP without noise and Kriging under noise,
+    // unless named. The GP's design is 10 points; Kriging's a fifth of the budget, between
+    // 10 and 3·dim + 2.
     let wide = |fun_evals: usize, control: &str| {
         let mut vars = String::new();
         for i in 1..=5 {
@@ -512,12 +525,32 @@ fn model_type_gp_is_checked() {
         assert!(!out.has_errors(), "{:?}", out.diags);
         out.plan.expect("valid").control
     };
-    let k = wide(100, "");
-    assert_eq!((k.model.kind, k.design.size), (ModelKind::Kriging, 17));
-    assert_eq!(wide(70, "").design.size, 14);
-    assert_eq!(wide(40, "").design.size, 10);
-    let g = wide(100, "model = \"gp\"");
+    let g = wide(100, "");
     assert_eq!((g.model.kind, g.design.size), (ModelKind::Gp, 10));
+    let k = wide(100, "model = \"kriging\"");
+    assert_eq!((k.model.kind, k.design.size), (ModelKind::Kriging, 17));
+    assert_eq!(wide(70, "model = \"kriging\"").design.size, 14);
+    assert_eq!(wide(40, "model = \"kriging\"").design.size, 10);
+    let noisy = wide(100, "noise = true\nreplicates = 2");
+    assert_eq!(noisy.model.kind, ModelKind::Kriging);
+    // The GP's end game interpolates (jitter 1e-10) without noise; Kriging's has none, nor
+    // has `spot`'s, and a spec's own value wins.
+    assert_eq!(g.model.exploit_jitter, 1e-10);
+    assert_eq!(k.model.exploit_jitter, 0.0);
+    let spot = wide(100, "profile = \"spot\"\nmodel = \"gp\"");
+    assert_eq!(spot.model.exploit_jitter, 0.0);
+    let own = wide(100, "model = { exploit_jitter = 1e-8 }");
+    assert_eq!(own.model.exploit_jitter, 1e-8);
+    let noisy_gp = wide(100, "noise = true\nreplicates = 2\nmodel = \"gp\"");
+    assert_eq!(noisy_gp.model.exploit_jitter, 0.0);
+    for (value, code) in [
+        ("0.5", "spotlang::value::out_of_range"),
+        ("-1e-10", "spotlang::value::out_of_range"),
+        ("true", "spotlang::value::wrong_type"),
+    ] {
+        let src = sphere_spec(&format!("model = {{ exploit_jitter = {value} }}"));
+        assert_eq!(rejected_at(&src, code), value, "{src}");
+    }
     let src = sphere_spec("model = { type = \"gpr\" }");
     assert_eq!(rejected_at(&src, "spotlang::model::unknown"), "\"gpr\"");
     let out = compile_str(&src, Format::Toml);

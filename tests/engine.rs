@@ -781,6 +781,27 @@ fn warm_fits_are_reproducible_and_resume() {
     }
 }
 
+/// The GP's interpolating end game (`model.exploit_jitter`): the last `exploit_last`
+/// proposals of a GP run (alone and in a batch of 2) come from fits with the smaller jitter,
+/// which changes those and nothing before them, and the run gives one journal for any job
+/// count and across kills inside the end game (its fits leave the GP's warm start alone).
+#[test]
+fn interpolating_end_game_is_reproducible_and_resumes() {
+    use spotlang::plan::ModelKind;
+    let mut branin = small("branin", &[-5.0, 0.0], &[10.0, 15.0], 24);
+    branin.control.model.kind = ModelKind::Gp;
+    branin.control.model.target = spotlang::plan::Target::Ei;
+    branin.control.model.exploit_last = 6;
+    let mut batched = branin.clone();
+    batched.control.batch = 2;
+    for plan in [branin, batched] {
+        let mut end_game = plan.clone();
+        end_game.control.model.exploit_jitter = 1e-10;
+        let first = plan.control.fun_evals - plan.control.model.exploit_last;
+        let f = builtin(&plan);
+        reproducible_and_apart(&end_game, f.as_ref(), &plan, first, &[first + 2, 3]);
+    }
+}
 /// Bent cigar, `x1² + 1e6 · (x2² + x3²)`, whose values span orders of magnitude over a design.
 struct BentCigar;
 impl Objective for BentCigar {

@@ -485,6 +485,19 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
     let exploit_last = key(cx, &s, "exploit_last", def.exploit_last, |cx, k, n| {
         cx.count_or_zero(k, n, dim)
     });
+    let exploit_jitter = key(
+        cx,
+        &s,
+        "exploit_jitter",
+        def.exploit_jitter,
+        |cx, k, n| match cx.number(k, n, dim)? {
+            x if (0.0..=0.01).contains(&x) => Some(x),
+            x => {
+                cx.push(d::out_of_range(k, n.span, x, "[0, 0.01]"));
+                None
+            }
+        },
+    );
     let escape = key(cx, &s, "escape", def.escape, |cx, k, n| {
         match cx.number(k, n, dim)? {
             x if (0.0..1.0).contains(&x) => Some(x),
@@ -540,6 +553,7 @@ fn model(cx: &mut Cx, t: &Table, dim: usize) -> Option<ModelControl> {
         log10_lambda: lambda?,
         budget_per_parameter: budget?,
         exploit_last: exploit_last?,
+        exploit_jitter: exploit_jitter?,
         escape: escape?,
         group_replicates: group_replicates?,
         warm_fit: warm_fit?,

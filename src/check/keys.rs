@@ -43,6 +43,7 @@ pub const MODEL: &[&str] = &[
     "lambda_upper",
     "budget_per_parameter",
     "exploit_last",
+    "exploit_jitter",
     "escape",
     "group_replicates",
     "warm_fit",

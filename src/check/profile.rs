@@ -70,6 +70,11 @@ pub fn default_design_size(
 /// grown by a fifth since the last.
 pub const WARM_FIT: f64 = 0.2;
 
+/// The default profile's `model.exploit_jitter` (the GP without noise): the noise variance, of
+/// standardized y, of the last iterations' fits, small enough that the posterior mean
+/// resolves the best basin's floor, which the GP's usual 1e-6 blurs.
+pub const EXPLOIT_JITTER: f64 = 1e-10;
+
 /// Fills the keys the spec does not set with the profile's values. `spot` changes nothing:
 /// the values read are SPOT's defaults already. `run` is (fun_evals, noise, replicates).
 pub(super) fn apply(
@@ -94,8 +99,17 @@ pub(super) fn apply(
     }
     let k = dim.max(1);
     let mut initial = None;
-    // The model stays SPOT's Kriging unless the spec names `gp`: the GP won on YAHPO but
-    // lost Branin, Hartmann-6 and the mixed space (docs/engine.md).
+    let mut model = model;
+    // Without noise the model is the GP (with an interpolating end game, below): over the
+    // suite's BBOB and YAHPO cases it is ahead of Kriging most where Kriging stalls, in two
+    // dimensions and on lcbench's corners. Under noise it stays Kriging, whose grouped
+    // replicates did better on the noisy cases measured (docs/engine.md).
+    if let Some(m) = model.as_deref_mut()
+        && !noise
+        && !is_set(t, "model", "type")
+    {
+        m.kind = ModelKind::Gp;
+    }
     let kind = model.as_ref().map_or(ModelKind::Kriging, |m| m.kind);
     if let Some(des) = design {
         // Under noise a design point gets the replicates every later configuration gets: one
@@ -145,6 +159,12 @@ pub(super) fn apply(
         }
         if !set("escape") && m.target == Target::Ei {
             m.escape = 1e-3;
+        }
+        // The GP's last steps fit it with a 1e-10 jitter instead of 1e-6: the posterior mean
+        // then interpolates and resolves the best basin's floor, which the larger jitter
+        // blurs (docs/engine.md).
+        if m.kind == ModelKind::Gp && !noise && !set("exploit_jitter") {
+            m.exploit_jitter = EXPLOIT_JITTER;
         }
         if !set("exploit_last") {
             let sequential = initial.map_or(0, |i| fun_evals.saturating_sub(i));

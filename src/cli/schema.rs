@@ -58,6 +58,7 @@ pub fn json_schema() -> Value {
                     "lambda_lower": number(), "lambda_upper": number(),
                     "budget_per_parameter": count(),
                     "exploit_last": count_or_zero(),
+                    "exploit_jitter": { "type": "number", "minimum": 0, "maximum": 0.01 },
                     "escape": fraction,
                     "group_replicates": { "type": "boolean" },
                     "warm_fit": { "type": "number", "minimum": 0, "maximum": 100 },

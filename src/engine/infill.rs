@@ -38,12 +38,16 @@ pub fn random_point<R: Rng + ?Sized>(plan: &Plan, rng: &mut R) -> Vec<f64> {
 /// `y`): exploration late in a run buys information that no later step can use, while a
 /// step to the predicted minimum refines the best region found.
 fn target_for(plan: &Plan, evaluated: usize) -> Target {
-    let left = plan.control.fun_evals.saturating_sub(evaluated);
-    if left <= plan.control.model.exploit_last {
+    if exploiting(plan, evaluated) {
         Target::Y
     } else {
         plan.control.model.target
     }
+}
+
+/// Whether a proposal after `evaluated` evaluations is one of the last `model.exploit_last`.
+fn exploiting(plan: &Plan, evaluated: usize) -> bool {
+    plan.control.fun_evals.saturating_sub(evaluated) <= plan.control.model.exploit_last
 }
 
 /// The minimizer of `target` over the search box: the best of `restarts` (at least one)
@@ -65,6 +69,17 @@ fn search<R: Rng + ?Sized>(
 /// at 0.05 (worst −3.3099) and at 0.01 (worst −3.3200, seeds 11–20: worst −3.3082).
 pub const ESCAPE_CORRELATION: f64 = 0.01;
 
+/// [`ESCAPE_CORRELATION`] for a zone the GP set aside. The GP's length scales, fitted under
+/// their priors to a Matérn kernel, are longer than Kriging's on the same data, so its
+/// Gaussian neighbourhood at 0.01 spans most of the box: on Hartmann-6 no threshold from
+/// 0.01 down to 1e-12 changed a single proposal (the search outside the zone found no
+/// candidate and fell back to the unrestricted one, back in the basin just set aside).
+/// Measured on Hartmann-6 (default profile with the GP, seeds 1–10, runs ending in the
+/// global basin): 6 of 10 at 0.01, 8 of 10 at 0.05 and at 0.5, 10 of 10 at 0.2 (those with
+/// a Kriging end game; with the default's own end game at 0.2: seeds 1–10 10 of 10, 11–20
+/// 9, 21–30 8, where the Kriging default gives 10, 10 and 9).
+pub const ESCAPE_CORRELATION_GP: f64 = 0.2;
+
 /// Basins one proposal may set aside before it falls back to SPOT's search: each costs a
 /// model fit and a search, and several at once mean the data are exhausted anyway.
 const ESCAPES_PER_ITERATION: usize = 4;
@@ -76,6 +91,9 @@ const ESCAPES_PER_ITERATION: usize = 4;
 pub struct Zone {
     center: Vec<f64>,
     weights: Vec<f64>,
+    /// The correlation from which on a point is inside: [`ESCAPE_CORRELATION`], or
+    /// [`ESCAPE_CORRELATION_GP`] for the GP's length scales.
+    threshold: f64,
 }
 
 impl Zone {
@@ -88,6 +106,10 @@ impl Zone {
         Zone {
             center: center.to_vec(),
             weights: model.kernel_weights(),
+            threshold: match model {
+                Surrogate::Kriging(_) => ESCAPE_CORRELATION,
+                Surrogate::Gp(_) => ESCAPE_CORRELATION_GP,
+            },
         }
     }
 
@@ -109,9 +131,9 @@ impl Zone {
         (-s).exp()
     }
 
-    /// Whether `p` lies in the basin: correlation at least [`ESCAPE_CORRELATION`].
+    /// Whether `p` lies in the basin: correlation at least the zone's threshold.
     pub fn contains(&self, types: &[VarType], p: &[f64]) -> bool {
-        self.correlation(types, p) >= ESCAPE_CORRELATION
+        self.correlation(types, p) >= self.threshold
     }
 }
 
@@ -286,6 +308,30 @@ fn search_escaping<R: Rng + ?Sized>(
     search(plan, model, Target::Ei, rng)
 }
 
+/// The model a proposal searches: the plan's, except that the GP's exploitation steps fit it
+/// with the jitter `model.exploit_jitter` when that is set. Such a fit starts from the warm
+/// start and leaves it alone, so a run's other proposals are those it would make without
+/// the end game; where it fails (a Cholesky the smaller jitter cannot condition) the plan's
+/// own fit stands in.
+fn fit_for<R: Rng + ?Sized>(
+    plan: &Plan,
+    exploit: bool,
+    x: &[Vec<f64>],
+    y: &[f64],
+    warm: &mut Option<WarmStart>,
+    rng: &mut R,
+) -> Result<Surrogate, crate::surrogate::FitError> {
+    let m = &plan.control.model;
+    if exploit
+        && m.kind == crate::plan::ModelKind::Gp
+        && m.exploit_jitter > 0.0
+        && let Ok(g) = Surrogate::fit_gp(plan, x, y, warm.as_ref(), m.exploit_jitter)
+    {
+        return Ok(Surrogate::Gp(g));
+    }
+    Surrogate::fit(plan, x, y, warm, rng)
+}
+
 /// The `plan.control.batch` points of one iteration (at least one), repaired, before the
 /// duplicate and replicate handling. Without successful data (every evaluation failed) the
 /// points are uniform random.
@@ -321,8 +367,9 @@ pub fn propose<R: Rng + ?Sized>(
     let per = plan.control.evaluations_per_new_point();
     let mut out = Vec::with_capacity(q);
     for k in 0..q {
-        let p = match Surrogate::fit(plan, &x, &y, warm, rng) {
-            Ok(model) => match target_for(plan, archive.len() + k * per) {
+        let evaluated = archive.len() + k * per;
+        let p = match fit_for(plan, exploiting(plan, evaluated), &x, &y, warm, rng) {
+            Ok(model) => match target_for(plan, evaluated) {
                 Target::Ei if plan.control.model.escape > 0.0 => {
                     let w = warm.clone();
                     search_escaping(
@@ -397,6 +444,7 @@ mod tests {
         let z = Zone {
             center: vec![0.5, 2.0],
             weights: vec![4.0, 0.7],
+            threshold: ESCAPE_CORRELATION,
         };
         let types = [VarType::Numeric, VarType::Factor];
         assert_eq!(z.correlation(&types, &[0.5, 2.0]), 1.0);
@@ -405,6 +453,37 @@ mod tests {
         // Factor codes are compared after rounding, as the model does.
         assert_eq!(z.correlation(&types, &[0.5, 2.4]), 1.0);
         assert!(z.correlation(&types, &[1.5, 2.0]) < z.correlation(&types, &[1.0, 2.0]));
+    }
+
+    /// A zone set aside by the GP counts a point as inside from correlation
+    /// [`ESCAPE_CORRELATION_GP`] on, one set aside by Kriging from [`ESCAPE_CORRELATION`]: a
+    /// point at correlation 0.1 is inside Kriging's zone and outside the GP's.
+    #[test]
+    fn zone_threshold_follows_the_model() {
+        let plan = super::super::box_plan("branin", &[-5.0, 0.0], &[10.0, 15.0], 30);
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        let xs: Vec<Vec<f64>> = (0..12).map(|_| random_point(&plan, &mut rng)).collect();
+        let ys: Vec<f64> = xs
+            .iter()
+            .map(|x| crate::objective::functions::branin(x[0], x[1]))
+            .collect();
+        let mut gp_plan = plan.clone();
+        gp_plan.control.model.kind = crate::plan::ModelKind::Gp;
+        let types = plan.types();
+        for (p, inside) in [(&plan, true), (&gp_plan, false)] {
+            let model = Surrogate::fit(p, &xs, &ys, &mut None, &mut rng).unwrap();
+            let zone = Zone::around(&model, &xs[0]);
+            // Along x1 from the centre, at the distance where the correlation is 0.1.
+            let d = (0.1f64.ln() / -zone.weights[0]).sqrt();
+            let at = [xs[0][0] + d, xs[0][1]];
+            assert!((zone.correlation(&types, &at) - 0.1).abs() < 1e-9);
+            assert_eq!(
+                zone.contains(&types, &at),
+                inside,
+                "{:?}",
+                p.control.model.kind
+            );
+        }
     }
 
     /// From the same tuner state, the polished proposal's criterion is never worse than the

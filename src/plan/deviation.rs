@@ -236,7 +236,11 @@ fn refinements(plan: &Plan, out: &mut Vec<String>) {
                 o.fun_evals
             ));
         }
-        if !c.noise && m.use_lambda && m.log10_lambda != (-6.0, 0.0) {
+        if !c.noise
+            && m.use_lambda
+            && m.log10_lambda != (-6.0, 0.0)
+            && m.kind == crate::plan::ModelKind::Kriging
+        {
             out.push(format!(
                 "Nugget: log10 lambda searched in [{}, {}], a tiny nugget that keeps the correlation matrix conditioned without smoothing noise-free data; SPOT searches [-6, 0].",
                 fmt_num(m.log10_lambda.0),
@@ -283,8 +287,16 @@ fn refinements(plan: &Plan, out: &mut Vec<String>) {
         ));
     }
     if m.exploit_last > 0 {
+        let model = if m.exploit_jitter > 0.0 && m.kind == crate::plan::ModelKind::Gp {
+            format!(
+                "the predicted minimum of a GP fitted with noise variance {:e} of y's variance (the other fits: 1e-6), which interpolates the data,",
+                m.exploit_jitter
+            )
+        } else {
+            "the model's predicted minimum".into()
+        };
         out.push(format!(
-            "Exploitation (not in SPOT): the iterations with at most {} evaluations of the budget left propose the model's predicted minimum instead of the infill criterion.",
+            "Exploitation (not in SPOT): the iterations with at most {} evaluations of the budget left propose {model} instead of the infill criterion.",
             m.exploit_last
         ));
     }

@@ -268,6 +268,7 @@ impl Default for ModelControl {
             log10_lambda: (-6.0, 0.0),
             budget_per_parameter: 200,
             exploit_last: 0,
+            exploit_jitter: 0.0,
             escape: 0.0,
             group_replicates: false,
             warm_fit: 0.0,
@@ -340,6 +341,13 @@ pub struct ModelControl {
     /// fingerprint.
     #[serde(default, skip_serializing_if = "is_zero")]
     pub exploit_last: usize,
+    /// GP: the smallest noise variance (of standardized y; without noise the fixed one) of
+    /// the fits of the `exploit_last` iterations, in place of the GP's 1e-6 jitter. The
+    /// default profile's 1e-10 lets the posterior mean interpolate, so the end game settles
+    /// on the best basin's floor, which the 1e-6 jitter blurs (docs/engine.md). 0 (the
+    /// default): those fits are the GP's own; not serialized when 0.
+    #[serde(default, skip_serializing_if = "is_zero_f64")]
+    pub exploit_jitter: f64,
     /// With target `ei`: when the best expected improvement a search finds is below this
     /// fraction of the observed range of y, the best point's basin is set aside and later
     /// searches look outside it (docs/engine.md). 0 (the default, SPOT's behaviour) never

@@ -170,8 +170,13 @@ pub fn controls(p: &Plan) -> String {
         c.model.budget_per_parameter,
         if c.model.exploit_last > 0 {
             format!(
-                ", target y for the last {} evaluations",
-                c.model.exploit_last
+                ", target y for the last {} evaluations{}",
+                c.model.exploit_last,
+                if c.model.exploit_jitter > 0.0 && c.model.kind == crate::plan::ModelKind::Gp {
+                    format!(" (jitter {:e})", c.model.exploit_jitter)
+                } else {
+                    String::new()
+                }
             )
         } else {
             String::new()

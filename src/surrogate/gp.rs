@@ -39,8 +39,12 @@ pub struct GpConfig {
     /// The tuning box, which scales the inputs to [0, 1].
     pub lower: Vec<f64>,
     pub upper: Vec<f64>,
-    /// Fit the noise variance (`control.noise`); otherwise it is fixed at [`MIN_NOISE`].
+    /// Fit the noise variance (`control.noise`); otherwise it is fixed at `jitter`.
     pub noise: bool,
+    /// The smallest noise variance (standardized y), and without `noise` the fixed one:
+    /// [`MIN_NOISE`], except in the fits of an end game that interpolates
+    /// (`model.exploit_jitter`).
+    pub jitter: f64,
 }
 
 /// A fitted GP.
@@ -119,6 +123,7 @@ struct Objective<'a> {
     ss_within: f64,
     extra: f64,
     noise: bool,
+    jitter: f64,
 }
 
 /// Rows grouped by equal x (with noise; without, every row is its own group): the distinct
@@ -160,9 +165,9 @@ fn group(x: &[Vec<f64>], xs: &[f64], ys: &[f64], k: usize, noise: bool) -> Group
 impl Objective<'_> {
     fn noise_var(&self, p: &[f64]) -> f64 {
         if self.noise {
-            MIN_NOISE + p[self.k + 1].exp()
+            self.jitter + p[self.k + 1].exp()
         } else {
-            MIN_NOISE
+            self.jitter
         }
     }
 
@@ -420,6 +425,7 @@ impl Gp {
             ss_within: grouped.ss_within,
             extra: grouped.extra,
             noise: cfg.noise,
+            jitter: cfg.jitter,
         };
         let start = match warm {
             Some(w) if w.len() == k + 2 && w.iter().all(|v| v.is_finite()) => w.to_vec(),
@@ -626,6 +632,7 @@ impl Gp {
             ss_within: g.ss_within,
             extra: g.extra,
             noise: cfg.noise,
+            jitter: cfg.jitter,
         }
         .value_grad(p)
     }
@@ -665,6 +672,7 @@ mod tests {
             lower: vec![-5.0, 0.0],
             upper: vec![10.0, 15.0],
             noise,
+            jitter: MIN_NOISE,
         }
     }
 

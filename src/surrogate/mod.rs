@@ -1010,14 +1010,7 @@ impl Surrogate {
                 Ok(Surrogate::Kriging(m))
             }
             crate::plan::ModelKind::Gp => {
-                let (lower, upper) = plan.bounds();
-                let cfg = gp::GpConfig {
-                    types: plan.types(),
-                    lower,
-                    upper,
-                    noise: plan.control.noise,
-                };
-                let g = gp::Gp::fit(x, y, &cfg, warm.as_ref().map(|w| &w.params[..]))?;
+                let g = Self::fit_gp(plan, x, y, warm.as_ref(), gp::MIN_NOISE)?;
                 *warm = Some(WarmStart {
                     params: g.params().to_vec(),
                     full_search_rows: 0,
@@ -1025,6 +1018,26 @@ impl Surrogate {
                 Ok(Surrogate::Gp(g))
             }
         }
+    }
+
+    /// The plan's GP with noise variance at least `jitter` (fixed at it without noise),
+    /// started from `warm`'s parameters.
+    pub fn fit_gp(
+        plan: &Plan,
+        x: &[Vec<f64>],
+        y: &[f64],
+        warm: Option<&WarmStart>,
+        jitter: f64,
+    ) -> Result<gp::Gp, FitError> {
+        let (lower, upper) = plan.bounds();
+        let cfg = gp::GpConfig {
+            types: plan.types(),
+            lower,
+            upper,
+            noise: plan.control.noise,
+            jitter,
+        };
+        gp::Gp::fit(x, y, &cfg, warm.map(|w| &w.params[..]))
     }
 
     pub fn infill(&self, target: Target, x: &[f64]) -> f64 {
