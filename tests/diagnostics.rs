@@ -449,7 +449,13 @@ fn profile_is_checked_and_only_fills_unset_keys() {
     assert_eq!(def.control.profile, Profile::Default);
     assert_eq!(def.control.model.target, Target::Ei);
     assert_eq!(def.control.optimizer.kind, OptimizerKind::De);
-    assert_eq!(def.control.optimizer.fun_evals, 4000);
+    // The GP's search (no noise): 200 · dim, the second search as many; Kriging's 2000 · dim.
+    assert_eq!(def.control.optimizer.fun_evals, 400);
+    assert_eq!(def.control.optimizer.multistart, 400);
+    assert_eq!(
+        plan("model = \"kriging\"").control.optimizer.fun_evals,
+        4000
+    );
     assert_eq!(def.control.optimizer.polish, 200);
     assert_eq!(def.control.model.escape, 1e-3);
     assert_eq!(def.control.model.exploit_last, 8);

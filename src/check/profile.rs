@@ -70,6 +70,18 @@ pub fn default_design_size(
 /// grown by a fifth since the last.
 pub const WARM_FIT: f64 = 0.2;
 
+/// The default profile's DE budget per dimension for Kriging (`optimizer.fun_evals`; the
+/// second search gets as many): on Hartmann-6 it decided whether the global basin was found
+/// (4 of 10 seeds at 400 · dim, docs/engine.md).
+pub const KRIGING_SEARCH_PER_DIM: usize = 2000;
+
+/// The same for the GP. Over the whole suite (the GP under this profile, same machine and
+/// peers) a tenth of Kriging's budget proposed as well as the full one: at least as good as
+/// Optuna's GP on 72 of 96 BBOB cases (500 · dim: 70, 2000 · dim: 68) and 10 of 12 YAHPO
+/// cases (all three), Hartmann-6 in the global basin on 28 of seeds 1–30 (26, 27), at a
+/// quarter of the tuner's time of 2000 · dim (docs/engine.md).
+pub const GP_SEARCH_PER_DIM: usize = 200;
+
 /// The default profile's `model.exploit_jitter` (the GP without noise): the noise variance, of
 /// standardized y, of the last iterations' fits, small enough that the posterior mean
 /// resolves the best basin's floor, which the GP's usual 1e-6 blurs.
@@ -182,7 +194,10 @@ pub(super) fn apply(
             o.kind = OptimizerKind::De;
         }
         if o.kind == OptimizerKind::De && !set("fun_evals") {
-            o.fun_evals = k.saturating_mul(2000);
+            o.fun_evals = k.saturating_mul(match kind {
+                ModelKind::Gp => GP_SEARCH_PER_DIM,
+                ModelKind::Kriging => KRIGING_SEARCH_PER_DIM,
+            });
         }
         if !set("population") {
             o.population = k.saturating_mul(10).max(4);
