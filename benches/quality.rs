@@ -23,6 +23,10 @@
 //! distinct points). With the default profile's warm fits and compressed tail (2-core AMD
 //! EPYC, AVX2, a CI build beside it): Branin 0.397890 / 0.397906, Hartmann-6 −3.322326 /
 //! −3.321240 (10 of 10 global; the same figures as the suite's, which runs the same specs).
+//! With the GP as the default's model without noise (its end game at a 1e-10 jitter, a search
+//! of 200 · dim; same EPYC, idle): Branin 0.397888 / 0.397890, Hartmann-6 −3.322264 /
+//! −3.201023 (9 of 10 global; seeds 11–20: −3.322319 / −3.322117, 10 of 10); the Rosenbrock
+//! case has noise and keeps Kriging.
 //!
 //! Each problem runs in two configurations (and `default`, below): `spot`, SPOT's settings (as the baselines ran the
 //! SPOT ports), and `refined`, the same plus the refinements SPOT lacks: a Nelder–Mead polish
