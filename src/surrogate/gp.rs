@@ -500,6 +500,25 @@ impl Gp {
     }
 
     fn predict_into(&self, x: &[f64], kv: &mut [f64]) -> Prediction {
+        let mean = self.kernel_row(x, kv);
+        linalg::forward(&self.chol, self.n, kv);
+        self.prediction(mean, kv)
+    }
+
+    /// [`Gp::predict_into`] for two points with one pass over the Cholesky factor
+    /// ([`linalg::forward2`]); each prediction has the bits the single one would have.
+    fn predict_pair(
+        &self,
+        x: (&[f64], &[f64]),
+        kv: (&mut [f64], &mut [f64]),
+    ) -> (Prediction, Prediction) {
+        let (m1, m2) = (self.kernel_row(x.0, kv.0), self.kernel_row(x.1, kv.1));
+        linalg::forward2(&self.chol, self.n, kv.0, kv.1);
+        (self.prediction(m1, kv.0), self.prediction(m2, kv.1))
+    }
+
+    /// The kernel row k(x, X) into `kv`, and the standardized posterior mean k·α.
+    fn kernel_row(&self, x: &[f64], kv: &mut [f64]) -> f64 {
         let k = self.k;
         let mut xt = vec![0.0; k];
         for (l, t) in xt.iter_mut().enumerate() {
@@ -519,9 +538,12 @@ impl Gp {
             }
             *c = self.scale * matern(r2);
         }
-        let mean = linalg::dot(kv, &self.alpha);
-        linalg::forward(&self.chol, self.n, kv);
-        let var = (self.scale - linalg::dot(kv, kv)).max(0.0);
+        linalg::dot(kv, &self.alpha)
+    }
+
+    /// The prediction from the standardized mean and `L⁻¹ k` (the forward-solved row).
+    fn prediction(&self, mean: f64, z: &[f64]) -> Prediction {
+        let var = (self.scale - linalg::dot(z, z)).max(0.0);
         let sd = self.y_sd * var.sqrt();
         let mean = self.y_mean + self.y_sd * mean;
         Prediction {
@@ -530,17 +552,41 @@ impl Gp {
         }
     }
 
-    /// Predictions for many points (parallel for large batches; the values do not depend
-    /// on it).
+    /// Predictions for many points, two at a time (one pass over the Cholesky factor for
+    /// both), in parallel for large batches; the values do not depend on either.
     pub fn predict_many(&self, xs: &[Vec<f64>]) -> Vec<Prediction> {
         let n = self.n;
+        let pairs =
+            |chunk: &[Vec<f64>], kv: &mut (Vec<f64>, Vec<f64>), out: &mut Vec<Prediction>| {
+                match chunk {
+                    [a, b] => {
+                        let (p, q) = self.predict_pair((a, b), (&mut kv.0, &mut kv.1));
+                        out.push(p);
+                        out.push(q);
+                    }
+                    [a] => out.push(self.predict_into(a, &mut kv.0)),
+                    _ => {}
+                }
+            };
         if xs.len() * n * n < 4_000_000 {
-            let mut kv = vec![0.0; n];
-            return xs.iter().map(|x| self.predict_into(x, &mut kv)).collect();
+            let mut kv = (vec![0.0; n], vec![0.0; n]);
+            let mut out = Vec::with_capacity(xs.len());
+            for chunk in xs.chunks(2) {
+                pairs(chunk, &mut kv, &mut out);
+            }
+            return out;
         }
-        xs.par_iter()
-            .with_min_len(16)
-            .map_init(|| vec![0.0; n], |kv, x| self.predict_into(x, kv))
+        xs.par_chunks(2)
+            .with_min_len(8)
+            .map_init(
+                || (vec![0.0; n], vec![0.0; n]),
+                |kv, chunk| {
+                    let mut out = Vec::with_capacity(2);
+                    pairs(chunk, kv, &mut out);
+                    out
+                },
+            )
+            .flatten_iter()
             .collect()
     }
 
@@ -800,6 +846,25 @@ mod tests {
         let warm = Gp::fit(&x, &y, &cfg(false), Some(gp.params())).unwrap();
         let val = |p: &[f64]| Gp::objective_at(&x, &standardized(&y), &cfg(false), p).0;
         assert!(val(warm.params()) <= val(gp.params()) + 1e-9);
+    }
+
+    /// Batched predictions, two at a time through one forward sweep and in parallel for
+    /// large batches, have the bits of one-at-a-time predictions, for odd and even counts.
+    #[test]
+    fn batched_predictions_are_single_predictions() {
+        let (x, y) = data(30, 11);
+        let gp = Gp::fit(&x, &y, &cfg(false), None).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(4);
+        for count in [1usize, 2, 7, 8, 5001] {
+            let pts: Vec<Vec<f64>> = (0..count)
+                .map(|_| vec![rng.random_range(-5.0..10.0), rng.random_range(0.0..15.0)])
+                .collect();
+            let many = gp.predict_many(&pts);
+            assert_eq!(many.len(), count);
+            for (p, m) in pts.iter().zip(&many) {
+                assert_eq!(gp.predict(p), *m, "count {count}");
+            }
+        }
     }
 
     fn standardized(y: &[f64]) -> Vec<f64> {
