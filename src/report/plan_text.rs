@@ -157,17 +157,32 @@ pub fn controls(p: &Plan) -> String {
         c.design.include_defaults
     );
     let target = c.model.target.name();
+    // The fit's own settings: Kriging's keys, or what the GP does instead (it reads none of
+    // them).
+    let fit = match c.model.kind {
+        crate::plan::ModelKind::Kriging => format!(
+            "use_lambda {}, reinterpolate {}, log10 theta [{}, {}], log10 lambda [{}, {}], {} evaluations per hyperparameter",
+            c.model.use_lambda,
+            c.model.reinterpolate,
+            fmt_num(c.model.log10_theta.0),
+            fmt_num(c.model.log10_theta.1),
+            fmt_num(c.model.log10_lambda.0),
+            fmt_num(c.model.log10_lambda.1),
+            c.model.budget_per_parameter,
+        ),
+        crate::plan::ModelKind::Gp => format!(
+            "Matérn-5/2 ARD, MAP fit, noise {}",
+            if c.noise {
+                "fitted"
+            } else {
+                "fixed at a 1e-6 jitter"
+            }
+        ),
+    };
     let _ = writeln!(
         out,
-        "  model {}: target {target}, use_lambda {}, reinterpolate {}, log10 theta [{}, {}], log10 lambda [{}, {}], {} evaluations per hyperparameter{}",
+        "  model {}: target {target}, {fit}{}",
         c.model.kind.name(),
-        c.model.use_lambda,
-        c.model.reinterpolate,
-        fmt_num(c.model.log10_theta.0),
-        fmt_num(c.model.log10_theta.1),
-        fmt_num(c.model.log10_lambda.0),
-        fmt_num(c.model.log10_lambda.1),
-        c.model.budget_per_parameter,
         if c.model.exploit_last > 0 {
             format!(
                 ", target y for the last {} evaluations{}",
