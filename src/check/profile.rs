@@ -95,7 +95,7 @@ pub(super) fn apply(
     dim: usize,
     (fun_evals, noise, replicates): (usize, bool, usize),
     design: Option<&mut DesignControl>,
-    model: Option<&mut ModelControl>,
+    mut model: Option<&mut ModelControl>,
     mut optimizer: Option<&mut OptimizerControl>,
 ) {
     // The GP always had its second search (its corners come from it); a spec that names
@@ -111,7 +111,6 @@ pub(super) fn apply(
     }
     let k = dim.max(1);
     let mut initial = None;
-    let mut model = model;
     // Without noise the model is the GP (with an interpolating end game, below): over the
     // suite's BBOB and YAHPO cases it is ahead of Kriging most where Kriging stalls, in two
     // dimensions and on lcbench's corners. Under noise it stays Kriging, whose grouped

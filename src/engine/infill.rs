@@ -455,6 +455,16 @@ mod tests {
         assert!(z.correlation(&types, &[1.5, 2.0]) < z.correlation(&types, &[1.0, 2.0]));
     }
 
+    /// Twelve uniform points of `plan`'s box drawn from `rng`, with their Branin values.
+    fn branin_rows<R: Rng>(plan: &Plan, rng: &mut R) -> (Vec<Vec<f64>>, Vec<f64>) {
+        let xs: Vec<Vec<f64>> = (0..12).map(|_| random_point(plan, rng)).collect();
+        let ys = xs
+            .iter()
+            .map(|x| crate::objective::functions::branin(x[0], x[1]))
+            .collect();
+        (xs, ys)
+    }
+
     /// A zone set aside by the GP counts a point as inside from correlation
     /// [`ESCAPE_CORRELATION_GP`] on, one set aside by Kriging from [`ESCAPE_CORRELATION`]: a
     /// point at correlation 0.1 is inside Kriging's zone and outside the GP's.
@@ -462,11 +472,7 @@ mod tests {
     fn zone_threshold_follows_the_model() {
         let plan = super::super::box_plan("branin", &[-5.0, 0.0], &[10.0, 15.0], 30);
         let mut rng = ChaCha8Rng::seed_from_u64(3);
-        let xs: Vec<Vec<f64>> = (0..12).map(|_| random_point(&plan, &mut rng)).collect();
-        let ys: Vec<f64> = xs
-            .iter()
-            .map(|x| crate::objective::functions::branin(x[0], x[1]))
-            .collect();
+        let (xs, ys) = branin_rows(&plan, &mut rng);
         let mut gp_plan = plan.clone();
         gp_plan.control.model.kind = crate::plan::ModelKind::Gp;
         let types = plan.types();
@@ -492,12 +498,7 @@ mod tests {
     fn polish_never_worsens_the_criterion() {
         let mut plan = super::super::box_plan("branin", &[-5.0, 0.0], &[10.0, 15.0], 30);
         plan.control.optimizer.fun_evals = 200;
-        let mut gen_rng = ChaCha8Rng::seed_from_u64(5);
-        let xs: Vec<Vec<f64>> = (0..12).map(|_| random_point(&plan, &mut gen_rng)).collect();
-        let ys: Vec<f64> = xs
-            .iter()
-            .map(|x| crate::objective::functions::branin(x[0], x[1]))
-            .collect();
+        let (xs, ys) = branin_rows(&plan, &mut ChaCha8Rng::seed_from_u64(5));
         let cfg = crate::surrogate::KrigingConfig::from_plan(&plan);
         let model = Surrogate::Kriging(
             crate::surrogate::Kriging::fit(&xs, &ys, &cfg, &mut ChaCha8Rng::seed_from_u64(1))
