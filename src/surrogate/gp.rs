@@ -17,6 +17,7 @@
 
 use super::ei;
 use super::linalg;
+use super::matern::{self, matern, matern_deriv};
 use super::{FitError, Prediction};
 use crate::plan::{Target, VarType};
 use rayon::prelude::*;
@@ -55,8 +56,10 @@ pub struct Gp {
     k: usize,
     lower: Vec<f64>,
     range: Vec<f64>,
-    /// Scaled inputs, row-major n × k.
-    xs: Vec<f64>,
+    /// Scaled inputs by dimension, `cols[l·n + i]` (the layout [`matern::row`] sweeps).
+    cols: Vec<f64>,
+    /// Which dimensions are factors.
+    factor: Vec<bool>,
     y_mean: f64,
     y_sd: f64,
     /// `[ln θ_1 … ln θ_k, ln s, ln(σ² − MIN_NOISE)]` (the last unused without noise).
@@ -75,19 +78,6 @@ pub struct Gp {
     evaluations: usize,
     /// The data's best rows by y (tuning scale), best first, at most [`super::INCUMBENTS`].
     incumbents: Vec<Vec<f64>>,
-}
-
-#[inline]
-fn matern(r2: f64) -> f64 {
-    let r = (5.0 * r2).sqrt();
-    (1.0 + r + 5.0 / 3.0 * r2) * (-r).exp()
-}
-
-/// d m / d(r²).
-#[inline]
-fn matern_deriv(r2: f64) -> f64 {
-    let r = (5.0 * r2).sqrt();
-    -5.0 / 6.0 * (1.0 + r) * (-r).exp()
 }
 
 /// Squared per-dimension distances of the scaled data, `d2[(i·n + j)·k + l]`.
@@ -470,7 +460,13 @@ impl Gp {
             k,
             lower: cfg.lower.clone(),
             range,
-            xs,
+            cols: (0..k)
+                .flat_map(|l| (0..n).map(move |i| (i, l)))
+                .map(|(i, l)| xs[i * k + l])
+                .collect(),
+            factor: (0..k)
+                .map(|l| cfg.types.get(l) == Some(&VarType::Factor))
+                .collect(),
             y_mean,
             y_sd,
             params,
@@ -495,49 +491,39 @@ impl Gp {
 
     /// Prediction at `x` (tuning scale): mean and sd of the latent function (noise excluded).
     pub fn predict(&self, x: &[f64]) -> Prediction {
-        let mut kv = vec![0.0; self.n];
-        self.predict_into(x, &mut kv)
+        self.predict_into(x, &mut Scratch::new(self.n, self.k))
     }
 
-    fn predict_into(&self, x: &[f64], kv: &mut [f64]) -> Prediction {
-        let mean = self.kernel_row(x, kv);
-        linalg::forward(&self.chol, self.n, kv);
-        self.prediction(mean, kv)
+    fn predict_into(&self, x: &[f64], w: &mut Scratch) -> Prediction {
+        let mean = self.kernel_row(x, &mut w.kv, &mut w.xt, &mut w.work);
+        linalg::forward(&self.chol, self.n, &mut w.kv);
+        self.prediction(mean, &w.kv)
     }
 
     /// [`Gp::predict_into`] for two points with one pass over the Cholesky factor
     /// ([`linalg::forward2`]); each prediction has the bits the single one would have.
-    fn predict_pair(
-        &self,
-        x: (&[f64], &[f64]),
-        kv: (&mut [f64], &mut [f64]),
-    ) -> (Prediction, Prediction) {
-        let (m1, m2) = (self.kernel_row(x.0, kv.0), self.kernel_row(x.1, kv.1));
-        linalg::forward2(&self.chol, self.n, kv.0, kv.1);
-        (self.prediction(m1, kv.0), self.prediction(m2, kv.1))
+    fn predict_pair(&self, x: (&[f64], &[f64]), w: &mut Scratch) -> (Prediction, Prediction) {
+        let m1 = self.kernel_row(x.0, &mut w.kv, &mut w.xt, &mut w.work);
+        let m2 = self.kernel_row(x.1, &mut w.kv2, &mut w.xt, &mut w.work);
+        linalg::forward2(&self.chol, self.n, &mut w.kv, &mut w.kv2);
+        (self.prediction(m1, &w.kv), self.prediction(m2, &w.kv2))
     }
 
-    /// The kernel row k(x, X) into `kv`, and the standardized posterior mean k·α.
-    fn kernel_row(&self, x: &[f64], kv: &mut [f64]) -> f64 {
-        let k = self.k;
-        let mut xt = vec![0.0; k];
+    /// The kernel row k(x, X) into `kv`, and the standardized posterior mean k·α; `xt` and
+    /// `work` are scratch.
+    fn kernel_row(&self, x: &[f64], kv: &mut [f64], xt: &mut [f64], work: &mut [f64]) -> f64 {
         for (l, t) in xt.iter_mut().enumerate() {
             let v = x.get(l).copied().unwrap_or(f64::NAN);
             *t = scale1(self.types.get(l), v, self.lower[l], self.range[l]);
         }
-        for (row, c) in self.xs.chunks_exact(k.max(1)).zip(kv.iter_mut()) {
-            let mut r2 = 0.0;
-            for l in 0..k {
-                let d = xt[l] - row[l];
-                r2 += self.theta[l]
-                    * if self.types.get(l) == Some(&VarType::Factor) {
-                        f64::from(d != 0.0)
-                    } else {
-                        d * d
-                    };
-            }
-            *c = self.scale * matern(r2);
-        }
+        let data = matern::RowData {
+            cols: &self.cols,
+            n: self.n,
+            theta: &self.theta,
+            factor: &self.factor,
+            scale: self.scale,
+        };
+        matern::row(&data, xt, kv, work);
         linalg::dot(kv, &self.alpha)
     }
 
@@ -555,34 +541,31 @@ impl Gp {
     /// Predictions for many points, two at a time (one pass over the Cholesky factor for
     /// both), in parallel for large batches; the values do not depend on either.
     pub fn predict_many(&self, xs: &[Vec<f64>]) -> Vec<Prediction> {
-        let n = self.n;
-        let pairs =
-            |chunk: &[Vec<f64>], kv: &mut (Vec<f64>, Vec<f64>), out: &mut Vec<Prediction>| {
-                match chunk {
-                    [a, b] => {
-                        let (p, q) = self.predict_pair((a, b), (&mut kv.0, &mut kv.1));
-                        out.push(p);
-                        out.push(q);
-                    }
-                    [a] => out.push(self.predict_into(a, &mut kv.0)),
-                    _ => {}
-                }
-            };
+        let (n, k) = (self.n, self.k);
+        let pairs = |chunk: &[Vec<f64>], w: &mut Scratch, out: &mut Vec<Prediction>| match chunk {
+            [a, b] => {
+                let (p, q) = self.predict_pair((a, b), w);
+                out.push(p);
+                out.push(q);
+            }
+            [a] => out.push(self.predict_into(a, w)),
+            _ => {}
+        };
         if xs.len() * n * n < 4_000_000 {
-            let mut kv = (vec![0.0; n], vec![0.0; n]);
+            let mut w = Scratch::new(n, k);
             let mut out = Vec::with_capacity(xs.len());
             for chunk in xs.chunks(2) {
-                pairs(chunk, &mut kv, &mut out);
+                pairs(chunk, &mut w, &mut out);
             }
             return out;
         }
         xs.par_chunks(2)
             .with_min_len(8)
             .map_init(
-                || (vec![0.0; n], vec![0.0; n]),
-                |kv, chunk| {
+                || Scratch::new(n, k),
+                |w, chunk| {
                     let mut out = Vec::with_capacity(2);
-                    pairs(chunk, kv, &mut out);
+                    pairs(chunk, w, &mut out);
                     out
                 },
             )
@@ -681,6 +664,26 @@ impl Gp {
             jitter: cfg.jitter,
         }
         .value_grad(p)
+    }
+}
+
+/// A prediction's buffers: two kernel rows (a pair's), the scaled point and the kernel's
+/// scratch, allocated once per batch instead of once per prediction.
+struct Scratch {
+    kv: Vec<f64>,
+    kv2: Vec<f64>,
+    xt: Vec<f64>,
+    work: Vec<f64>,
+}
+
+impl Scratch {
+    fn new(n: usize, k: usize) -> Scratch {
+        Scratch {
+            kv: vec![0.0; n],
+            kv2: vec![0.0; n],
+            xt: vec![0.0; k],
+            work: vec![0.0; n],
+        }
     }
 }
 
@@ -795,22 +798,6 @@ mod tests {
             "{grouped} vs {full}"
         );
         assert!(at(&x, &p1).is_finite());
-    }
-
-    /// The Matérn-5/2 shape: 1 at distance 0, decreasing, and the derivative is the slope.
-    #[test]
-    fn matern_shape() {
-        assert_eq!(matern(0.0), 1.0);
-        let mut last = 1.0;
-        for i in 1..50 {
-            let r2 = i as f64 * 0.1;
-            let v = matern(r2);
-            assert!(v < last && v > 0.0);
-            last = v;
-            let h = 1e-6;
-            let fd = (matern(r2 + h) - matern(r2 - h)) / (2.0 * h);
-            assert!((fd - matern_deriv(r2)).abs() < 1e-7);
-        }
     }
 
     /// A noise-free fit interpolates its data (to the jitter) with sd near 0 there, is larger

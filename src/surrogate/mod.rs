@@ -44,6 +44,7 @@ pub mod ei;
 pub mod gp;
 pub mod likelihood;
 pub mod linalg;
+pub mod matern;
 pub mod warp;
 
 use crate::optim::{self, DeConfig};
