@@ -17,7 +17,7 @@
 
 use super::ei;
 use super::linalg;
-use super::matern::{self, matern, matern_deriv};
+use super::matern;
 use super::{FitError, Prediction};
 use crate::plan::{Target, VarType};
 use rayon::prelude::*;
@@ -161,26 +161,41 @@ impl Objective<'_> {
         }
     }
 
-    /// K (column-major, full) at log-parameters `p`, and the Matérn derivative matrix.
+    /// K at log-parameters `p` and the Matérn derivative matrix, each column-major, lower
+    /// triangle only (the factorization and the gradient read nothing else). The
+    /// exponentials are [`linalg::exp_neg`]'s, as in [`matern::row`], so that a prediction's
+    /// kernel row at a data point is that point's column of K to the bit.
     fn kernel(&self, p: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let (n, k) = (self.n, self.k);
         let theta: Vec<f64> = p[..k].iter().map(|v| v.exp()).collect();
         let s = p[k].exp();
         let nv = self.noise_var(p);
+        // r² of the lower triangle, column by column (j, then i ≥ j).
+        let mut r2 = Vec::with_capacity(n * (n + 1) / 2);
+        for j in 0..n {
+            for i in j..n {
+                let row = &self.d2[(j * n + i) * k..(j * n + i + 1) * k];
+                let mut q = 0.0;
+                for (d, t) in row.iter().zip(&theta) {
+                    q += t * d;
+                }
+                r2.push(q);
+            }
+        }
+        let r: Vec<f64> = r2.iter().map(|q| (5.0 * q).sqrt()).collect();
+        let mut e = r.clone();
+        linalg::exp_neg(&mut e);
         let mut kmat = vec![0.0; n * n];
         let mut dm = vec![0.0; n * n];
-        for i in 0..n {
-            for j in 0..=i {
-                let row = &self.d2[(i * n + j) * k..(i * n + j + 1) * k];
-                let r2: f64 = row.iter().zip(&theta).map(|(d, t)| d * t).sum();
-                let v = s * matern(r2);
-                let dv = s * matern_deriv(r2);
-                kmat[i + j * n] = v;
-                kmat[j + i * n] = v;
-                dm[i + j * n] = dv;
-                dm[j + i * n] = dv;
+        let mut t = 0;
+        for j in 0..n {
+            for i in j..n {
+                let (q, r, e) = (r2[t], r[t], e[t]);
+                kmat[i + j * n] = s * matern::matern_with(q, r, e);
+                dm[i + j * n] = s * matern::matern_deriv_with(r, e);
+                t += 1;
             }
-            kmat[i + i * n] += nv / self.reps[i];
+            kmat[j + j * n] += nv / self.reps[j];
         }
         (kmat, dm)
     }
@@ -202,33 +217,38 @@ impl Objective<'_> {
             + 0.5 * self.ss_within / self.noise_var(p)
             + 0.5 * self.extra * self.noise_var(p).ln()
             + 0.5 * n as f64 * (2.0 * std::f64::consts::PI).ln();
-        // K⁻¹, column by column.
+        // K⁻¹ (lower triangle).
         let mut kinv = vec![0.0; n * n];
-        for j in 0..n {
-            let col = &mut kinv[j * n..(j + 1) * n];
-            col[j] = 1.0;
-            linalg::chol_solve(&l, n, col);
-        }
-        // W = ααᵀ − K⁻¹; ∂NLL/∂φ = −½ Σ_ij W_ij ∂K_ij/∂φ.
+        let mut z = vec![0.0; n * n];
+        linalg::chol_inverse(&l, n, &mut kinv, &mut z);
+        // W = ααᵀ − K⁻¹; ∂NLL/∂φ = −½ Σ_ij W_ij ∂K_ij/∂φ, summed over the lower triangle
+        // (W and ∂K are symmetric: an entry below the diagonal counts twice).
         let theta: Vec<f64> = p[..k].iter().map(|v| v.exp()).collect();
         let s = p[k].exp();
         let nv = self.noise_var(p);
         let mut g = vec![0.0; np];
-        let mut trace_w = 0.0;
-        for i in 0..n {
-            for j in 0..n {
+        let mut gl = vec![0.0; k];
+        let (mut gs, mut trace_w) = (0.0, 0.0);
+        for j in 0..n {
+            for i in j..n {
                 let w = alpha[i] * alpha[j] - kinv[i + j * n];
-                let kij = kmat[i + j * n] - if i == j { nv / self.reps[i] } else { 0.0 };
-                g[k] -= 0.5 * w * kij;
-                let c = 0.5 * w * dm[i + j * n];
-                let row = &self.d2[(i * n + j) * k..(i * n + j + 1) * k];
-                for l in 0..k {
-                    g[l] -= c * theta[l] * row[l];
-                }
-                if i == j {
+                let (half, kij) = if i == j {
                     trace_w += w / self.reps[i];
+                    (0.5, kmat[i + j * n] - nv / self.reps[i])
+                } else {
+                    (1.0, kmat[i + j * n])
+                };
+                gs += half * w * kij;
+                let c = half * w * dm[i + j * n];
+                let row = &self.d2[(j * n + i) * k..(j * n + i + 1) * k];
+                for (a, d) in gl.iter_mut().zip(row) {
+                    *a += c * d;
                 }
             }
+        }
+        g[k] = -gs;
+        for l in 0..k {
+            g[l] = -theta[l] * gl[l];
         }
         // Priors (log densities up to constants), subtracted.
         let mut prior = 0.0;
@@ -682,7 +702,7 @@ impl Scratch {
             kv: vec![0.0; n],
             kv2: vec![0.0; n],
             xt: vec![0.0; k],
-            work: vec![0.0; n],
+            work: vec![0.0; 2 * n],
         }
     }
 }

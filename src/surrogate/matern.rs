@@ -5,26 +5,27 @@
 //! and one triangular solve, and the search makes thousands per proposal). It is computed
 //! dimension by dimension over the data stored column by column, so each pass runs down a
 //! contiguous column and vectorizes, instead of a loop over the few dimensions of one row
-//! with a branch per factor. Every entry still takes the same operations in the same order
-//! as the row-by-row formula (`r² = Σ_l θ_l d_l²` with l ascending, then `m(r²)`, none of
-//! them fused), so the builds of [`crate::simd`] give identical bits and so does the formula
-//! written out one row at a time (tested).
+//! with a branch per factor; the exponentials are vectorized too ([`linalg::exp_neg`]). Every
+//! entry still takes the same operations in the same order as the row-by-row formula
+//! (`r² = Σ_l θ_l d_l²` with l ascending, then `m(r²)`, none of them fused), and the fit's K
+//! takes the same exponentials, so a row at a data point is that point's column of K to the
+//! bit, on every build of [`crate::simd`] (tested against the formula written out one row at
+//! a time).
 
+use super::linalg;
 use crate::simd::Path;
 
 /// `m(r²) = (1 + √5 r + 5/3 r²) e^{−√5 r}`, the Matérn-5/2 correlation at squared scaled
-/// distance r².
-#[inline]
-pub fn matern(r2: f64) -> f64 {
-    let r = (5.0 * r2).sqrt();
-    (1.0 + r + 5.0 / 3.0 * r2) * (-r).exp()
+/// distance r², from r² and its `r = √(5 r²)` and `e^{−r}` (which callers compute in bulk).
+#[inline(always)]
+pub fn matern_with(r2: f64, r: f64, e: f64) -> f64 {
+    (1.0 + r + 5.0 / 3.0 * r2) * e
 }
 
-/// d m / d(r²).
-#[inline]
-pub fn matern_deriv(r2: f64) -> f64 {
-    let r = (5.0 * r2).sqrt();
-    -5.0 / 6.0 * (1.0 + r) * (-r).exp()
+/// d m / d(r²), from `r = √(5 r²)` and `e^{−r}`.
+#[inline(always)]
+pub fn matern_deriv_with(r: f64, e: f64) -> f64 {
+    -5.0 / 6.0 * (1.0 + r) * e
 }
 
 /// The data a kernel row is computed against: `n` scaled rows stored by dimension
@@ -40,7 +41,7 @@ pub struct RowData<'a> {
 }
 
 /// `out[i] = scale · m(r²(xt, row i))` for the scaled point `xt`; `work` is scratch of
-/// length ≥ n.
+/// length ≥ 2n.
 pub fn row(data: &RowData<'_>, xt: &[f64], out: &mut [f64], work: &mut [f64]) {
     match crate::simd::path() {
         #[cfg(target_arch = "x86_64")]
@@ -66,12 +67,13 @@ fn row_avx2(data: &RowData<'_>, xt: &[f64], out: &mut [f64], work: &mut [f64]) {
 }
 
 /// The row, pass by pass: the weighted squared distances accumulated one dimension at a
-/// time, `r = √(5 r²)`, the exponentials (libm's, one at a time: they keep the bits of
-/// [`matern`]), and the product.
+/// time, `r = √(5 r²)`, the exponentials ([`linalg::exp_neg`], vectorized, as the fit's K
+/// takes them), and the product.
 #[inline(always)]
 fn row_kernel(data: &RowData<'_>, xt: &[f64], out: &mut [f64], work: &mut [f64]) {
     let n = data.n;
-    let (r2, r) = (&mut out[..n], &mut work[..n]);
+    let r2 = &mut out[..n];
+    let (r, e) = work[..2 * n].split_at_mut(n);
     r2.fill(0.0);
     for (l, (&t, &x)) in data.theta.iter().zip(xt).enumerate() {
         let col = &data.cols[l * n..(l + 1) * n];
@@ -89,9 +91,11 @@ fn row_kernel(data: &RowData<'_>, xt: &[f64], out: &mut [f64], work: &mut [f64])
     for (ri, &q) in r.iter_mut().zip(r2.iter()) {
         *ri = (5.0 * q).sqrt();
     }
+    e.copy_from_slice(r);
+    linalg::exp_neg(e);
     let s = data.scale;
-    for (q, &ri) in r2.iter_mut().zip(r.iter()) {
-        *q = s * ((1.0 + ri + 5.0 / 3.0 * *q) * (-ri).exp());
+    for ((q, &ri), &ei) in r2.iter_mut().zip(r.iter()).zip(e.iter()) {
+        *q = s * matern_with(*q, ri, ei);
     }
 }
 
@@ -152,7 +156,7 @@ mod tests {
             };
             let want = row_by_rows(&d, &xt);
             let mut got = vec![0.0; n];
-            let mut work = vec![0.0; n];
+            let mut work = vec![0.0; 2 * n];
             row_kernel(&d, &xt, &mut got, &mut work);
             assert_eq!(got, want, "portable n={n} k={k}");
             #[cfg(target_arch = "x86_64")]
@@ -173,6 +177,22 @@ mod tests {
         }
     }
 
+    /// m and dm/dr² at one r², through the same exponential as the rows.
+    fn matern(r2: f64) -> f64 {
+        let r = (5.0 * r2).sqrt();
+        let mut e = [r];
+        linalg::exp_neg(&mut e);
+        matern_with(r2, r, e[0])
+    }
+
+    fn matern_deriv(r2: f64) -> f64 {
+        let r = (5.0 * r2).sqrt();
+        let mut e = [r];
+        linalg::exp_neg(&mut e);
+        matern_deriv_with(r, e[0])
+    }
+
+    /// The Matérn-5/2 shape: 1 at distance 0, decreasing, and the derivative is the slope.
     #[test]
     fn matern_shape() {
         assert_eq!(matern(0.0), 1.0);

@@ -559,11 +559,11 @@ unsafe fn ptile<const NV: usize, const FULL: bool>(
 }
 #[target_feature(enable = "avx2,fma")]
 pub fn forward(l: &[f64], n: usize, b: &mut [f64]) {
-    forward_blocked::<1>(l, n, [b]);
+    forward_blocked::<1>(l, n, 0, [b]);
 }
 #[target_feature(enable = "avx2,fma")]
 pub fn forward2(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
-    forward_blocked::<2>(l, n, [b1, b2]);
+    forward_blocked::<2>(l, n, 0, [b1, b2]);
 }
 /// The portable forward sweeps compiled for AVX2 + FMA: the bits [`forward`] and [`forward2`]
 /// must match (tested).
@@ -583,14 +583,16 @@ pub fn forward2_reference(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
 /// four updates in column order with its running value in a register (loaded and stored once
 /// per block, not once per column), four rows a vector. Per entry the same fused
 /// multiply-adds in the same order as the kernel compiled for FMA (tested bit for bit).
+/// The sweep starts at column `start`: entries above it are taken as zero and left alone
+/// (as the full sweep would leave zeros; [`chol_inverse`] solves for the columns of L⁻¹).
 #[allow(clippy::needless_range_loop)] // as in `super::tile`
 #[target_feature(enable = "avx2,fma")]
-fn forward_blocked<const R: usize>(l: &[f64], n: usize, mut b: [&mut [f64]; R]) {
+fn forward_blocked<const R: usize>(l: &[f64], n: usize, start: usize, mut b: [&mut [f64]; R]) {
     assert!(
         l.len() >= n * n && b.iter().all(|v| v.len() >= n),
         "buffers too small"
     );
-    let mut j = 0;
+    let mut j = start;
     while j + 4 <= n {
         let mut z = [[0.0f64; 4]; R];
         for t in 0..4 {
@@ -652,6 +654,32 @@ fn forward_blocked<const R: usize>(l: &[f64], n: usize, mut b: [&mut [f64]; R]) 
             }
         }
     }
+}
+/// [`super::chol_inverse`]: the columns of Z = L⁻¹ four at a time by the blocked forward
+/// sweep from the first one's diagonal (the later ones' leading zeros stay zero through it),
+/// then ZᵀZ as the portable kernel forms it.
+#[target_feature(enable = "avx2,fma")]
+pub fn chol_inverse(l: &[f64], n: usize, out: &mut [f64], work: &mut [f64]) {
+    assert!(work.len() >= n * n, "buffers too small");
+    let z = &mut work[..n * n];
+    z.fill(0.0);
+    for j in 0..n {
+        z[j + j * n] = 1.0;
+    }
+    let mut j = 0;
+    for block in z.chunks_mut(4 * n.max(1)) {
+        if let Ok([a, b, c, d]) =
+            <[&mut [f64]; 4]>::try_from(block.chunks_mut(n).collect::<Vec<_>>())
+        {
+            forward_blocked::<4>(l, n, j, [a, b, c, d]);
+        } else {
+            for (t, col) in block.chunks_mut(n).enumerate() {
+                forward_blocked::<1>(l, n, j + t, [col]);
+            }
+        }
+        j += 4;
+    }
+    super::inverse_from_factor_inverse::<true>(n, out, &work[..n * n]);
 }
 #[target_feature(enable = "avx2,fma")]
 pub fn exp_neg(v: &mut [f64]) {

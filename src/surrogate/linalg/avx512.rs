@@ -432,6 +432,10 @@ pub fn forward2_512(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
     forward2(l, n, b1, b2);
 }
 #[target_feature(enable = "avx512f,avx2,fma")]
+pub fn chol_inverse512(l: &[f64], n: usize, out: &mut [f64], work: &mut [f64]) {
+    super::chol_inverse_kernel::<true>(l, n, out, work);
+}
+#[target_feature(enable = "avx512f,avx2,fma")]
 pub fn exp_neg512(v: &mut [f64]) {
     exp_neg_slice(v);
 }

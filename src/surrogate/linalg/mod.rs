@@ -186,6 +186,20 @@ pub fn chol_solve(l: &[f64], n: usize, b: &mut [f64]) {
     backward(l, n, b);
 }
 
+/// `(L Lᵀ)⁻¹` into `out` (n × n, column-major; the lower triangle only, the strict upper one
+/// left as it was): `Z = L⁻¹` column by column, each a forward sweep that starts at its own
+/// column (the entries above are zero), then `out_ij = Σ_{m ≥ i} Z_mi Z_mj` for i ≥ j, a
+/// contiguous dot product of two columns of Z. About n³/3 multiply-adds where n solves
+/// against L (forward and backward) take n³: the GP's MAP gradient needs the whole inverse at
+/// every evaluation. `work` holds Z (n × n).
+pub fn chol_inverse(l: &[f64], n: usize, out: &mut [f64], work: &mut [f64]) {
+    dispatch!(
+        avx2::chol_inverse(l, n, out, work),
+        avx512::chol_inverse512(l, n, out, work),
+        chol_inverse_kernel::<false>(l, n, out, work)
+    );
+}
+
 /// `2 Σ ln L_ii`: the log-determinant of `L Lᵀ`.
 pub fn chol_ln_det(l: &[f64], n: usize) -> f64 {
     2.0 * (0..n).map(|i| l[i * n + i].abs().ln()).sum::<f64>()

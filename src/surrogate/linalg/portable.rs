@@ -333,6 +333,92 @@ pub(super) fn forward_kernel<const FMA: bool>(l: &[f64], n: usize, b: &mut [f64]
     }
 }
 
+/// [`super::chol_inverse`]: Z = L⁻¹ by forward sweeps from each column's diagonal (by the
+/// diagonal's reciprocal, so no division waits in the sweep), then the lower triangle of ZᵀZ
+/// ([`inverse_from_factor_inverse`]).
+#[inline(always)]
+pub(super) fn chol_inverse_kernel<const FMA: bool>(
+    l: &[f64],
+    n: usize,
+    out: &mut [f64],
+    z: &mut [f64],
+) {
+    assert!(
+        l.len() >= n * n && out.len() >= n * n && z.len() >= n * n,
+        "buffers too small"
+    );
+    let inv: Vec<f64> = (0..n).map(|c| 1.0 / l[c + c * n]).collect();
+    for j in 0..n {
+        let zc = &mut z[j * n..j * n + n];
+        zc.fill(0.0);
+        zc[j] = 1.0;
+        for c in j..n {
+            let col = &l[c * n..c * n + n];
+            let v = zc[c] * inv[c];
+            zc[c] = v;
+            for (bi, li) in zc[c + 1..n].iter_mut().zip(&col[c + 1..n]) {
+                *bi = madd::<FMA>(-li, v, *bi);
+            }
+        }
+    }
+    inverse_from_factor_inverse::<FMA>(n, out, z);
+}
+
+/// The lower triangle of `ZᵀZ` for lower-triangular Z (n × n, column-major): for each
+/// column i, its part from the diagonal down against the same rows of the columns j ≤ i,
+/// four columns at a time so that they share the loads of column i.
+#[inline(always)]
+pub(super) fn inverse_from_factor_inverse<const FMA: bool>(n: usize, out: &mut [f64], z: &[f64]) {
+    let z = &z[..n * n];
+    for i in 0..n {
+        let v = &z[i * n + i..i * n + n];
+        let mut j = 0;
+        while j + 4 <= i + 1 {
+            let cols: [&[f64]; 4] = std::array::from_fn(|r| &z[(j + r) * n + i..(j + r) * n + n]);
+            let d = dots4::<FMA>(v, cols);
+            for (r, d) in d.into_iter().enumerate() {
+                out[i + (j + r) * n] = d;
+            }
+            j += 4;
+        }
+        for j in j..=i {
+            out[i + j * n] = dot_kernel::<FMA>(v, &z[j * n + i..j * n + n]);
+        }
+    }
+}
+
+/// The dot products of `v` with four vectors of its length, eight partial sums each, `v`
+/// loaded once for all four.
+#[allow(clippy::needless_range_loop)] // lanes and columns index as in `dot_kernel`
+#[inline(always)]
+fn dots4<const FMA: bool>(v: &[f64], c: [&[f64]; 4]) -> [f64; 4] {
+    let len = v.len();
+    let full = len / 8 * 8;
+    let mut acc = [[0.0f64; 8]; 4];
+    let mut m = 0;
+    while m < full {
+        let vc = &v[m..m + 8];
+        for (a, col) in acc.iter_mut().zip(&c) {
+            let cc = &col[m..m + 8];
+            for t in 0..8 {
+                a[t] = madd::<FMA>(vc[t], cc[t], a[t]);
+            }
+        }
+        m += 8;
+    }
+    // A loop, not `array::from_fn`: a closure would not inherit the caller's target features,
+    // and its fused multiply-adds would become library calls.
+    let mut out = [0.0; 4];
+    for r in 0..4 {
+        let mut tail = 0.0;
+        for (x, y) in v[full..].iter().zip(&c[r][full..len]) {
+            tail = madd::<FMA>(*x, *y, tail);
+        }
+        out[r] = reduce8(&acc[r], tail);
+    }
+    out
+}
+
 /// Two forward solves in one sweep over L, each column loaded once for both right-hand sides.
 #[inline(always)]
 pub(super) fn forward2_kernel<const FMA: bool>(

@@ -344,3 +344,37 @@ fn row_dots_are_linalg_dots() {
         }
     }
 }
+
+/// `chol_inverse` is the inverse: A · A⁻¹ = I to rounding, on the path this machine takes
+/// and on the portable one, for sizes around the kernels' chunks of eight; the strict upper
+/// triangle is left alone.
+#[test]
+fn chol_inverse_inverts() {
+    for n in [1usize, 2, 7, 8, 9, 33, 120] {
+        let a = spd(n);
+        let mut l = a.clone();
+        assert!(cholesky(&mut l, n));
+        for portable in [false, true] {
+            let mut inv = vec![f64::NAN; n * n];
+            let mut work = vec![0.0; n * n];
+            if portable {
+                chol_inverse_kernel::<false>(&l, n, &mut inv, &mut work);
+            } else {
+                chol_inverse(&l, n, &mut inv, &mut work);
+            }
+            for j in 0..n {
+                for i in 0..j {
+                    assert!(inv[i + j * n].is_nan(), "upper ({i}, {j}) written");
+                }
+            }
+            let sym = |i: usize, j: usize| inv[i.max(j) + i.min(j) * n];
+            for i in 0..n {
+                for j in 0..n {
+                    let v: f64 = (0..n).map(|m| a[i.max(m) + i.min(m) * n] * sym(m, j)).sum();
+                    let want = f64::from(i == j);
+                    assert!((v - want).abs() < 1e-9, "n = {n}, ({i}, {j}): {v}");
+                }
+            }
+        }
+    }
+}
