@@ -40,7 +40,12 @@ def main(argv):
         return y, info
 
     serve(objective)
-    return 0
+    # Exit without the interpreter's teardown: its CPU time (about 0.25 s with onnxruntime
+    # loaded, on a 2-core EPYC) comes after the last reply, where no `worker_cpu_s` can
+    # report it, so the suite would count it as spotlang's.
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os._exit(0)
 
 
 if __name__ == "__main__":
