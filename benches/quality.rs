@@ -26,7 +26,10 @@
 //! With the GP as the default's model without noise (its end game at a 1e-10 jitter, a search
 //! of 200 · dim; same EPYC, idle): Branin 0.397888 / 0.397890, Hartmann-6 −3.322264 /
 //! −3.201023 (9 of 10 global; seeds 11–20: −3.322319 / −3.322117, 10 of 10); the Rosenbrock
-//! case has noise and keeps Kriging.
+//! case has noise and keeps Kriging. With the GP's vectorized exponentials and K⁻¹ from L⁻¹
+//! (fits a rounding apart; same EPYC, idle): Branin 0.397888 / 0.397890, Hartmann-6 seeds
+//! 1–10 −3.322235 / −3.137670, 11–20 −3.322161 / −3.136023, 21–30 −3.322279 / −3.137674
+//! (26 of 30 global).
 //!
 //! Each problem runs in two configurations (and `default`, below): `spot`, SPOT's settings (as the baselines ran the
 //! SPOT ports), and `refined`, the same plus the refinements SPOT lacks: a Nelder–Mead polish
