@@ -1,5 +1,6 @@
 //! The one SIMD dispatch of the numerical kernels (the DDPG agent's f32 matrix products and
-//! activations, the Kriging likelihood's f64 Cholesky, solves and exponentials).
+//! activations, the Kriging likelihood's f64 Cholesky, solves and exponentials, the GP's
+//! kernel rows and inverse).
 //!
 //! Each kernel exists in up to three builds: AVX-512, AVX2 + FMA, and the baseline target. The
 //! build is chosen once per process, by CPU feature detection, or by the [`KERNEL_ENV`]
