@@ -164,7 +164,8 @@ impl Objective<'_> {
     /// K at log-parameters `p` and the Matérn derivative matrix, each column-major, lower
     /// triangle only (the factorization and the gradient read nothing else). The
     /// exponentials are [`linalg::exp_neg`]'s, as in [`matern::row`], so that a prediction's
-    /// kernel row at a data point is that point's column of K to the bit.
+    /// kernel row at a data point is that point's column of K (less the noise on the
+    /// diagonal) to the bit.
     fn kernel(&self, p: &[f64]) -> (Vec<f64>, Vec<f64>) {
         let (n, k) = (self.n, self.k);
         let theta: Vec<f64> = p[..k].iter().map(|v| v.exp()).collect();
@@ -656,6 +657,16 @@ impl Gp {
     /// The negative log posterior (up to a constant) and its gradient at log-parameters `p`
     /// for data `x`, `y` (for tests).
     pub fn objective_at(x: &[Vec<f64>], y: &[f64], cfg: &GpConfig, p: &[f64]) -> (f64, Vec<f64>) {
+        Self::with_objective(x, y, cfg, |o| o.value_grad(p))
+    }
+
+    /// The MAP objective a fit to `x`, `y` minimizes, handed to `f`.
+    fn with_objective<T>(
+        x: &[Vec<f64>],
+        y: &[f64],
+        cfg: &GpConfig,
+        f: impl FnOnce(&Objective<'_>) -> T,
+    ) -> T {
         let n = x.len();
         let k = cfg.lower.len();
         let mut xs = Vec::with_capacity(n * k);
@@ -672,7 +683,7 @@ impl Gp {
         }
         let g = group(x, &xs, y, k, cfg.noise);
         let d2 = distances(&g.xs, g.y.len(), k, &cfg.types);
-        Objective {
+        f(&Objective {
             n: g.y.len(),
             k,
             d2: &d2,
@@ -682,8 +693,7 @@ impl Gp {
             extra: g.extra,
             noise: cfg.noise,
             jitter: cfg.jitter,
-        }
-        .value_grad(p)
+        })
     }
 }
 
@@ -870,6 +880,30 @@ mod tests {
             assert_eq!(many.len(), count);
             for (p, m) in pts.iter().zip(&many) {
                 assert_eq!(gp.predict(p), *m, "count {count}");
+            }
+        }
+    }
+
+    /// A prediction's kernel row at a data point is that point's column of the fit's K, less
+    /// the noise on the diagonal, to the bit: the row and K take the same distances, the same
+    /// exponentials and the same arithmetic.
+    #[test]
+    fn kernel_row_at_a_data_point_is_its_column_of_k() {
+        let (x, y) = data(25, 5);
+        let c = cfg(false);
+        let gp = Gp::fit(&x, &y, &c, None).unwrap();
+        let n = x.len();
+        let kmat = Gp::with_objective(&x, &y, &c, |o| o.kernel(&gp.params).0);
+        let mut w = Scratch::new(n, 2);
+        for (j, p) in x.iter().enumerate() {
+            gp.kernel_row(p, &mut w.kv, &mut w.xt, &mut w.work);
+            for i in 0..n {
+                let want = if i == j {
+                    gp.scale
+                } else {
+                    kmat[i.max(j) + i.min(j) * n]
+                };
+                assert_eq!(w.kv[i].to_bits(), want.to_bits(), "row {j}, entry {i}");
             }
         }
     }

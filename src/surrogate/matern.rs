@@ -1,16 +1,16 @@
 //! The GP's Matérn-5/2 kernel: the scalar function and its derivative (the MAP fit), and the
 //! kernel row `k(x, X)` of a prediction against every data row.
 //!
-//! The row is where a GP's surrogate search spends most of its time (a prediction is one row
-//! and one triangular solve, and the search makes thousands per proposal). It is computed
+//! The row is half of a prediction (the other half is a triangular solve), and a GP's
+//! surrogate search makes thousands of predictions per proposal. It is computed
 //! dimension by dimension over the data stored column by column, so each pass runs down a
 //! contiguous column and vectorizes, instead of a loop over the few dimensions of one row
 //! with a branch per factor; the exponentials are vectorized too ([`linalg::exp_neg`]). Every
 //! entry still takes the same operations in the same order as the row-by-row formula
 //! (`r² = Σ_l θ_l d_l²` with l ascending, then `m(r²)`, none of them fused), and the fit's K
-//! takes the same exponentials, so a row at a data point is that point's column of K to the
-//! bit, on every build of [`crate::simd`] (tested against the formula written out one row at
-//! a time).
+//! takes the same exponentials, so a row at a data point is that point's column of K (less
+//! the diagonal's noise) to the bit, on every build of [`crate::simd`] (tested: each build
+//! against the formula written out one row at a time, and rows against the fit's K).
 
 use super::linalg;
 use crate::simd::Path;
