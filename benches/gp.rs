@@ -18,7 +18,7 @@ use rand::{RngExt, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use spotlang::plan::VarType;
 use spotlang::surrogate::gp::{Gp, GpConfig, MIN_NOISE};
-use spotlang::surrogate::linalg;
+use spotlang::surrogate::{linalg, matern};
 use std::hint::black_box;
 
 mod machine;
@@ -92,7 +92,7 @@ fn main() {
                 for i in j..n {
                     let r2: f64 = (0..k).map(|l| (x[i][l] - x[j][l]).powi(2)).sum::<f64>() * 4.0;
                     let r = (5.0 * r2).sqrt();
-                    let v = (1.0 + r + 5.0 / 3.0 * r2) * (-r).exp();
+                    let v = matern::matern_with(r2, r, (-r).exp());
                     kmat[i + j * n] = v;
                     kmat[j + i * n] = v;
                 }

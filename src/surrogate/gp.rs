@@ -516,18 +516,20 @@ impl Gp {
     }
 
     fn predict_into(&self, x: &[f64], w: &mut Scratch) -> Prediction {
-        let mean = self.kernel_row(x, &mut w.kv, &mut w.xt, &mut w.work);
-        linalg::forward(&self.chol, self.n, &mut w.kv);
-        self.prediction(mean, &w.kv)
+        let (kv, _, work, xt) = w.parts();
+        let mean = self.kernel_row(x, kv, xt, work);
+        linalg::forward(&self.chol, self.n, kv);
+        self.prediction(mean, kv)
     }
 
     /// [`Gp::predict_into`] for two points with one pass over the Cholesky factor
     /// ([`linalg::forward2`]); each prediction has the bits the single one would have.
     fn predict_pair(&self, x: (&[f64], &[f64]), w: &mut Scratch) -> (Prediction, Prediction) {
-        let m1 = self.kernel_row(x.0, &mut w.kv, &mut w.xt, &mut w.work);
-        let m2 = self.kernel_row(x.1, &mut w.kv2, &mut w.xt, &mut w.work);
-        linalg::forward2(&self.chol, self.n, &mut w.kv, &mut w.kv2);
-        (self.prediction(m1, &w.kv), self.prediction(m2, &w.kv2))
+        let (kv, kv2, work, xt) = w.parts();
+        let m1 = self.kernel_row(x.0, kv, xt, work);
+        let m2 = self.kernel_row(x.1, kv2, xt, work);
+        linalg::forward2(&self.chol, self.n, kv, kv2);
+        (self.prediction(m1, kv), self.prediction(m2, kv2))
     }
 
     /// The kernel row k(x, X) into `kv`, and the standardized posterior mean k·α; `xt` and
@@ -697,23 +699,27 @@ impl Gp {
     }
 }
 
-/// A prediction's buffers: two kernel rows (a pair's), the scaled point and the kernel's
-/// scratch, allocated once per batch instead of once per prediction.
+/// A prediction's buffers in one allocation, made once per batch of predictions: two kernel
+/// rows (a pair's), the kernel's scratch (2n) and the scaled point (k).
 struct Scratch {
-    kv: Vec<f64>,
-    kv2: Vec<f64>,
-    xt: Vec<f64>,
-    work: Vec<f64>,
+    buf: Vec<f64>,
+    n: usize,
 }
 
 impl Scratch {
     fn new(n: usize, k: usize) -> Scratch {
         Scratch {
-            kv: vec![0.0; n],
-            kv2: vec![0.0; n],
-            xt: vec![0.0; k],
-            work: vec![0.0; 2 * n],
+            buf: vec![0.0; 4 * n + k],
+            n,
         }
+    }
+
+    /// The two rows, the kernel's scratch and the scaled point.
+    fn parts(&mut self) -> (&mut [f64], &mut [f64], &mut [f64], &mut [f64]) {
+        let (kv, rest) = self.buf.split_at_mut(self.n);
+        let (kv2, rest) = rest.split_at_mut(self.n);
+        let (work, xt) = rest.split_at_mut(2 * self.n);
+        (kv, kv2, work, xt)
     }
 }
 
@@ -896,14 +902,15 @@ mod tests {
         let kmat = Gp::with_objective(&x, &y, &c, |o| o.kernel(&gp.params).0);
         let mut w = Scratch::new(n, 2);
         for (j, p) in x.iter().enumerate() {
-            gp.kernel_row(p, &mut w.kv, &mut w.xt, &mut w.work);
+            let (kv, _, work, xt) = w.parts();
+            gp.kernel_row(p, kv, xt, work);
             for i in 0..n {
                 let want = if i == j {
                     gp.scale
                 } else {
                     kmat[i.max(j) + i.min(j) * n]
                 };
-                assert_eq!(w.kv[i].to_bits(), want.to_bits(), "row {j}, entry {i}");
+                assert_eq!(kv[i].to_bits(), want.to_bits(), "row {j}, entry {i}");
             }
         }
     }
