@@ -7,6 +7,11 @@
 //!   L⁻ᵀL⁻¹) beside the same inverse by n solves against L (a forward and a backward sweep
 //!   per column), the way the fit formed it before;
 //! - a whole MAP fit from the default start, and its likelihood evaluations;
+//! - `L⁻¹ k` per vector, the variance's half of a prediction: as the GP takes it, four
+//!   vectors at a time (`linalg::lower_mul`: a product with Z = L⁻¹, formed once per fit),
+//!   and two at a time, beside the forward solves against L two at a time
+//!   (`linalg::forward2`) that it took before; the ratio is the solves' time over the
+//!   products' four at a time;
 //! - 4,000 predictions (mean and sd), the size of one proposal's surrogate search at
 //!   k = 10 (DE of 200 · k evaluations and the second search as many).
 //!
@@ -61,8 +66,19 @@ fn main() {
     Machine::measure().print();
     println!("GP speed, seconds per call, best of {rounds} rounds, one thread");
     println!(
-        "{:>3} {:>4} {:>13} {:>13} {:>7} {:>10} {:>8} {:>15}",
-        "k", "n", "K⁻¹ inverse", "K⁻¹ n solves", "ratio", "MAP fit", "evals", "4000 predicts"
+        "{:>3} {:>4} {:>13} {:>13} {:>7} {:>10} {:>8} {:>9} {:>9} {:>9} {:>7} {:>15}",
+        "k",
+        "n",
+        "K⁻¹ inverse",
+        "K⁻¹ n solves",
+        "ratio",
+        "MAP fit",
+        "evals",
+        "Z·k ×4",
+        "Z·k ×2",
+        "solve ×2",
+        "ratio",
+        "4000 predicts"
     );
     let mut rng = ChaCha8Rng::seed_from_u64(1);
     for k in [5usize, 10] {
@@ -117,6 +133,41 @@ fn main() {
                 }
                 black_box(&out);
             });
+            let stride = n.div_ceil(linalg::LOWER_MUL_ROWS) * linalg::LOWER_MUL_ROWS;
+            let mut z = vec![0.0; n * n];
+            linalg::factor_inverse(&l, n, &mut z);
+            let mut zp = vec![0.0; stride * n];
+            for (dst, src) in zp.chunks_mut(stride).zip(z.chunks(n)) {
+                dst[..n].copy_from_slice(src);
+            }
+            let k1: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() + 1.0).collect();
+            let k2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos() - 0.5).collect();
+            let (mut v1, mut v2) = (vec![0.0; n], vec![0.0; n]);
+            let zk = time(rounds, || {
+                linalg::lower_mul(&zp, stride, n, [&k1, &k2], [&mut v1, &mut v2]);
+                black_box((&v1, &v2));
+            });
+            let (k3, k4): (Vec<f64>, Vec<f64>) = (
+                k1.iter().map(|v| v * 0.5).collect(),
+                k2.iter().map(|v| v + 0.25).collect(),
+            );
+            let (mut v3, mut v4) = (vec![0.0; n], vec![0.0; n]);
+            let zk4 = time(rounds, || {
+                linalg::lower_mul(
+                    &zp,
+                    stride,
+                    n,
+                    [&k1, &k2, &k3, &k4],
+                    [&mut v1, &mut v2, &mut v3, &mut v4],
+                );
+                black_box((&v1, &v2, &v3, &v4));
+            });
+            let fw = time(rounds, || {
+                v1.copy_from_slice(&k1);
+                v2.copy_from_slice(&k2);
+                linalg::forward2(&l, n, &mut v1, &mut v2);
+                black_box((&v1, &v2));
+            });
             let mut evals = 0;
             let fit = time(rounds, || {
                 if let Ok(g) = Gp::fit(&x, &y, &cfg, None) {
@@ -128,11 +179,15 @@ fn main() {
                 black_box(gp.predict_many(&probes));
             });
             println!(
-                "{k:>3} {n:>4} {:>11.1}µs {:>11.1}µs {:>7.2} {:>9.4}s {evals:>8} {:>14.4}s",
+                "{k:>3} {n:>4} {:>11.1}µs {:>11.1}µs {:>7.2} {:>9.4}s {evals:>8} {:>7.3}µs {:>7.3}µs {:>7.3}µs {:>7.2} {:>14.4}s",
                 inv * 1e6,
                 solves * 1e6,
                 solves / inv,
                 fit,
+                zk4 / 4.0 * 1e6,
+                zk / 2.0 * 1e6,
+                fw / 2.0 * 1e6,
+                fw / 2.0 / (zk4 / 4.0),
                 pred
             );
         }

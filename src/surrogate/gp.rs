@@ -67,8 +67,11 @@ pub struct Gp {
     theta: Vec<f64>,
     scale: f64,
     noise_var: f64,
-    /// Cholesky factor of K (column-major lower, [`linalg`]'s storage).
-    chol: Vec<f64>,
+    /// Z = L⁻¹ for the Cholesky factor L of K, column-major lower with zeros above the
+    /// diagonal and columns padded to `stride` rows ([`linalg::lower_mul`]'s layout): a
+    /// prediction's variance needs `|L⁻¹ k|²`, and a product with Z is faster than the solve.
+    zinv: Vec<f64>,
+    stride: usize,
     /// K⁻¹ y (standardized y).
     alpha: Vec<f64>,
     /// EI's reference on the raw scale: the best observed y (noise-free) or the best
@@ -475,6 +478,13 @@ impl Gp {
         };
         let mut alpha = ys.clone();
         linalg::chol_solve(&chol, n, &mut alpha);
+        let stride = n.div_ceil(linalg::LOWER_MUL_ROWS) * linalg::LOWER_MUL_ROWS;
+        let mut z = vec![0.0; n * n];
+        linalg::factor_inverse(&chol, n, &mut z);
+        let mut zinv = vec![0.0; stride * n];
+        for (dst, src) in zinv.chunks_mut(stride).zip(z.chunks(n)) {
+            dst[..n].copy_from_slice(src);
+        }
         let mut gp = Gp {
             types: cfg.types.clone(),
             n,
@@ -494,15 +504,16 @@ impl Gp {
             theta,
             scale,
             noise_var,
-            chol,
+            zinv,
+            stride,
             alpha,
             best: f64::INFINITY,
             evaluations,
             incumbents: super::incumbents(x, y),
         };
         gp.best = if cfg.noise {
-            x.iter()
-                .map(|p| gp.predict(p).mean)
+            gp.infill_many(Target::Y, x)
+                .into_iter()
                 .fold(f64::INFINITY, f64::min)
         } else {
             y.iter().copied().fold(f64::INFINITY, f64::min)
@@ -516,20 +527,28 @@ impl Gp {
     }
 
     fn predict_into(&self, x: &[f64], w: &mut Scratch) -> Prediction {
-        let (kv, _, work, xt) = w.parts();
-        let mean = self.kernel_row(x, kv, xt, work);
-        linalg::forward(&self.chol, self.n, kv);
-        self.prediction(mean, kv)
+        let n = self.n;
+        let (rows, work, xt) = w.parts();
+        let mean = self.kernel_row(x, &mut rows[..n], xt, work);
+        linalg::lower_mul(&self.zinv, self.stride, n, [&rows[..n]], [&mut work[..n]]);
+        self.prediction(mean, &work[..n])
     }
 
-    /// [`Gp::predict_into`] for two points with one pass over the Cholesky factor
-    /// ([`linalg::forward2`]); each prediction has the bits the single one would have.
-    fn predict_pair(&self, x: (&[f64], &[f64]), w: &mut Scratch) -> (Prediction, Prediction) {
-        let (kv, kv2, work, xt) = w.parts();
-        let m1 = self.kernel_row(x.0, kv, xt, work);
-        let m2 = self.kernel_row(x.1, kv2, xt, work);
-        linalg::forward2(&self.chol, self.n, kv, kv2);
-        (self.prediction(m1, kv), self.prediction(m2, kv2))
+    /// [`Gp::predict_into`] for `R` ≤ 4 points with one pass over Z ([`linalg::lower_mul`]);
+    /// each prediction has the bits the single one would have.
+    fn predict_block<const R: usize>(&self, x: [&[f64]; R], w: &mut Scratch) -> [Prediction; R] {
+        let n = self.n;
+        let (rows, work, xt) = w.parts();
+        let mut means = [0.0; R];
+        for (r, p) in x.iter().enumerate() {
+            means[r] = self.kernel_row(p, &mut rows[r * n..(r + 1) * n], xt, work);
+        }
+        let mut k = rows.chunks(n);
+        let mut v = work.chunks_mut(n);
+        let k: [&[f64]; R] = std::array::from_fn(|_| k.next().unwrap_or_default());
+        let v: [&mut [f64]; R] = std::array::from_fn(|_| v.next().unwrap_or_default());
+        linalg::lower_mul(&self.zinv, self.stride, n, k, v);
+        std::array::from_fn(|r| self.prediction(means[r], &work[r * n..(r + 1) * n]))
     }
 
     /// The kernel row k(x, X) into `kv`, and the standardized posterior mean k·α; `xt` and
@@ -550,45 +569,42 @@ impl Gp {
         linalg::dot(kv, &self.alpha)
     }
 
-    /// The prediction from the standardized mean and `L⁻¹ k` (the forward-solved row).
+    /// The prediction from the standardized mean and `L⁻¹ k`.
     fn prediction(&self, mean: f64, z: &[f64]) -> Prediction {
         let var = (self.scale - linalg::dot(z, z)).max(0.0);
         let sd = self.y_sd * var.sqrt();
-        let mean = self.y_mean + self.y_sd * mean;
         Prediction {
-            mean: if mean.is_finite() { mean } else { f64::NAN },
+            mean: self.raw_mean(mean),
             sd: if sd.is_finite() { sd } else { 0.0 },
         }
     }
 
-    /// Predictions for many points, two at a time (one pass over the Cholesky factor for
-    /// both), in parallel for large batches; the values do not depend on either.
+    /// Predictions for many points, four at a time (one pass over Z for all four), in
+    /// parallel for large batches; the values do not depend on either.
     pub fn predict_many(&self, xs: &[Vec<f64>]) -> Vec<Prediction> {
         let (n, k) = (self.n, self.k);
-        let pairs = |chunk: &[Vec<f64>], w: &mut Scratch, out: &mut Vec<Prediction>| match chunk {
-            [a, b] => {
-                let (p, q) = self.predict_pair((a, b), w);
-                out.push(p);
-                out.push(q);
-            }
+        let blocks = |chunk: &[Vec<f64>], w: &mut Scratch, out: &mut Vec<Prediction>| match chunk {
+            [a, b, c, d] => out.extend(self.predict_block([a, b, c, d], w)),
+            [a, b, c] => out.extend(self.predict_block([a, b, c], w)),
+            [a, b] => out.extend(self.predict_block([a, b], w)),
             [a] => out.push(self.predict_into(a, w)),
             _ => {}
         };
         if xs.len() * n * n < 4_000_000 {
             let mut w = Scratch::new(n, k);
             let mut out = Vec::with_capacity(xs.len());
-            for chunk in xs.chunks(2) {
-                pairs(chunk, &mut w, &mut out);
+            for chunk in xs.chunks(4) {
+                blocks(chunk, &mut w, &mut out);
             }
             return out;
         }
-        xs.par_chunks(2)
-            .with_min_len(8)
+        xs.par_chunks(4)
+            .with_min_len(4)
             .map_init(
                 || Scratch::new(n, k),
                 |w, chunk| {
-                    let mut out = Vec::with_capacity(2);
-                    pairs(chunk, w, &mut out);
+                    let mut out = Vec::with_capacity(4);
+                    blocks(chunk, w, &mut out);
                     out
                 },
             )
@@ -599,14 +615,34 @@ impl Gp {
     /// The value the infill search minimizes, as [`super::Kriging::infill`]: the mean, minus
     /// the sd, or −log10(EI) against [`Gp::best`] (log space in the tail).
     pub fn infill(&self, target: Target, x: &[f64]) -> f64 {
-        self.infill_value(target, self.predict(x))
+        self.infill_many(target, std::slice::from_ref(&x.to_vec()))[0]
     }
 
+    /// [`Gp::infill`] for many points. The mean alone needs no product with Z: for target
+    /// `y` (the end game's) only the kernel rows are computed, and the values are those
+    /// the full predictions would give.
     pub fn infill_many(&self, target: Target, xs: &[Vec<f64>]) -> Vec<f64> {
+        if target == Target::Y {
+            let mut w = Scratch::new(self.n, self.k);
+            return xs.iter().map(|x| self.mean_into(x, &mut w)).collect();
+        }
         self.predict_many(xs)
             .into_iter()
             .map(|p| self.infill_value(target, p))
             .collect()
+    }
+
+    /// The posterior mean at `x`, with the bits of [`Gp::predict`]'s.
+    fn mean_into(&self, x: &[f64], w: &mut Scratch) -> f64 {
+        let (rows, work, xt) = w.parts();
+        let m = self.kernel_row(x, &mut rows[..self.n], xt, work);
+        self.raw_mean(m)
+    }
+
+    /// The standardized mean k·α on y's scale (NaN where not finite).
+    fn raw_mean(&self, m: f64) -> f64 {
+        let mean = self.y_mean + self.y_sd * m;
+        if mean.is_finite() { mean } else { f64::NAN }
     }
 
     fn infill_value(&self, target: Target, p: Prediction) -> f64 {
@@ -699,8 +735,9 @@ impl Gp {
     }
 }
 
-/// A prediction's buffers in one allocation, made once per batch of predictions: two kernel
-/// rows (a pair's), the kernel's scratch (2n) and the scaled point (k).
+/// A prediction's buffers in one allocation, made once per batch of predictions: four kernel
+/// rows, room for four rows' products with Z (the kernel's scratch, 2n, before them) and the
+/// scaled point (k).
 struct Scratch {
     buf: Vec<f64>,
     n: usize,
@@ -709,17 +746,17 @@ struct Scratch {
 impl Scratch {
     fn new(n: usize, k: usize) -> Scratch {
         Scratch {
-            buf: vec![0.0; 4 * n + k],
+            buf: vec![0.0; 8 * n + k],
             n,
         }
     }
 
-    /// The two rows, the kernel's scratch and the scaled point.
-    fn parts(&mut self) -> (&mut [f64], &mut [f64], &mut [f64], &mut [f64]) {
-        let (kv, rest) = self.buf.split_at_mut(self.n);
-        let (kv2, rest) = rest.split_at_mut(self.n);
-        let (work, xt) = rest.split_at_mut(2 * self.n);
-        (kv, kv2, work, xt)
+    /// Four kernel rows; four rows' room for the kernel's scratch, then for the products with
+    /// Z; the scaled point.
+    fn parts(&mut self) -> (&mut [f64], &mut [f64], &mut [f64]) {
+        let (rows, rest) = self.buf.split_at_mut(4 * self.n);
+        let (work, xt) = rest.split_at_mut(4 * self.n);
+        (rows, work, xt)
     }
 }
 
@@ -871,7 +908,7 @@ mod tests {
         assert!(val(warm.params()) <= val(gp.params()) + 1e-9);
     }
 
-    /// Batched predictions, two at a time through one forward sweep and in parallel for
+    /// Batched predictions, two at a time through one pass over Z and in parallel for
     /// large batches, have the bits of one-at-a-time predictions, for odd and even counts.
     #[test]
     fn batched_predictions_are_single_predictions() {
@@ -886,6 +923,11 @@ mod tests {
             assert_eq!(many.len(), count);
             for (p, m) in pts.iter().zip(&many) {
                 assert_eq!(gp.predict(p), *m, "count {count}");
+            }
+            // Target y's shortcut (the mean without the variance) gives the mean's bits.
+            let means = gp.infill_many(Target::Y, &pts);
+            for (m, v) in many.iter().zip(&means) {
+                assert_eq!(m.mean.to_bits(), v.to_bits(), "count {count}");
             }
         }
     }
@@ -902,7 +944,8 @@ mod tests {
         let kmat = Gp::with_objective(&x, &y, &c, |o| o.kernel(&gp.params).0);
         let mut w = Scratch::new(n, 2);
         for (j, p) in x.iter().enumerate() {
-            let (kv, _, work, xt) = w.parts();
+            let (rows, work, xt) = w.parts();
+            let kv = &mut rows[..n];
             gp.kernel_row(p, kv, xt, work);
             for i in 0..n {
                 let want = if i == j {

@@ -655,11 +655,17 @@ fn forward_blocked<const R: usize>(l: &[f64], n: usize, start: usize, mut b: [&m
         }
     }
 }
-/// [`super::chol_inverse`]: the columns of Z = L⁻¹ four at a time by the blocked forward
-/// sweep from the first one's diagonal (the later ones' leading zeros stay zero through it),
-/// then ZᵀZ as the portable kernel forms it.
+/// [`super::chol_inverse`]: Z = L⁻¹ ([`factor_inverse`]), then ZᵀZ as the portable kernel
+/// forms it.
 #[target_feature(enable = "avx2,fma")]
 pub fn chol_inverse(l: &[f64], n: usize, out: &mut [f64], work: &mut [f64]) {
+    factor_inverse(l, n, work);
+    super::inverse_from_factor_inverse::<true>(n, out, &work[..n * n]);
+}
+/// [`super::factor_inverse`]: the columns of Z = L⁻¹ four at a time by the blocked forward
+/// sweep from the first one's diagonal (the later ones' leading zeros stay zero through it).
+#[target_feature(enable = "avx2,fma")]
+pub fn factor_inverse(l: &[f64], n: usize, work: &mut [f64]) {
     assert!(work.len() >= n * n, "buffers too small");
     let z = &mut work[..n * n];
     z.fill(0.0);
@@ -679,7 +685,73 @@ pub fn chol_inverse(l: &[f64], n: usize, out: &mut [f64], work: &mut [f64]) {
         }
         j += 4;
     }
-    super::inverse_from_factor_inverse::<true>(n, out, &work[..n * n]);
+}
+#[target_feature(enable = "avx2,fma")]
+pub fn lower_mul<const R: usize>(
+    z: &[f64],
+    stride: usize,
+    n: usize,
+    k: [&[f64]; R],
+    out: [&mut [f64]; R],
+) {
+    match R {
+        1 => lower_mul_blocked::<R, 8>(z, stride, n, k, out),
+        2 => lower_mul_blocked::<R, 4>(z, stride, n, k, out),
+        3 | 4 => lower_mul_blocked::<R, 2>(z, stride, n, k, out),
+        _ => lower_mul_blocked::<R, 1>(z, stride, n, k, out),
+    }
+}
+/// [`super::lower_mul_kernel`] for `R` vectors and `4·V` rows per block, with the block's
+/// `R · V` running sums in registers (`R · V` = 8: enough independent chains for two FMA
+/// units); the same fused multiply-adds in the same order per entry (tested bit for bit).
+#[allow(clippy::needless_range_loop)] // as in `super::tile`
+#[target_feature(enable = "avx2,fma")]
+pub(super) fn lower_mul_blocked<const R: usize, const V: usize>(
+    z: &[f64],
+    stride: usize,
+    n: usize,
+    k: [&[f64]; R],
+    out: [&mut [f64]; R],
+) {
+    let t = 4 * V;
+    assert!(
+        stride >= n
+            && stride.is_multiple_of(t)
+            && z.len() >= stride * n
+            && k.iter().all(|v| v.len() >= n)
+            && out.iter().all(|v| v.len() >= n),
+        "buffers too small"
+    );
+    let mut i0 = 0;
+    while i0 < n {
+        let mut acc = [[_mm256_setzero_pd(); V]; R];
+        for j in 0..(i0 + t).min(n) {
+            // SAFETY: rows i0..i0 + t ≤ stride of column j < n, inside the asserted
+            // stride × n buffer.
+            let p = unsafe { z.as_ptr().add(j * stride + i0) };
+            let mut col = [_mm256_setzero_pd(); V];
+            for v in 0..V {
+                // SAFETY: as above.
+                col[v] = unsafe { _mm256_loadu_pd(p.add(4 * v)) };
+            }
+            for r in 0..R {
+                let kj = _mm256_set1_pd(k[r][j]);
+                for v in 0..V {
+                    acc[r][v] = _mm256_fmadd_pd(col[v], kj, acc[r][v]);
+                }
+            }
+        }
+        let m = t.min(n - i0);
+        for r in 0..R {
+            let mut buf = [0.0f64; 32];
+            for v in 0..V {
+                // SAFETY: 4·V ≤ 32 entries of `buf`.
+                unsafe { _mm256_storeu_pd(buf.as_mut_ptr().add(4 * v), acc[r][v]) };
+            }
+            out[r][i0..i0 + m].copy_from_slice(&buf[..m]);
+        }
+        i0 += t;
+    }
 }
 #[target_feature(enable = "avx2,fma")]
 pub fn exp_neg(v: &mut [f64]) {

@@ -436,6 +436,10 @@ pub fn chol_inverse512(l: &[f64], n: usize, out: &mut [f64], work: &mut [f64]) {
     super::chol_inverse_kernel::<true>(l, n, out, work);
 }
 #[target_feature(enable = "avx512f,avx2,fma")]
+pub fn factor_inverse512(l: &[f64], n: usize, z: &mut [f64]) {
+    super::factor_inverse_kernel::<true>(l, n, z);
+}
+#[target_feature(enable = "avx512f,avx2,fma")]
 pub fn exp_neg512(v: &mut [f64]) {
     exp_neg_slice(v);
 }

@@ -200,6 +200,53 @@ pub fn chol_inverse(l: &[f64], n: usize, out: &mut [f64], work: &mut [f64]) {
     );
 }
 
+/// `Z = L⁻¹` into `z` (n × n, column-major lower, zeros above the diagonal): the first half
+/// of [`chol_inverse`], for a GP that predicts by products with Z ([`lower_mul`]).
+pub fn factor_inverse(l: &[f64], n: usize, z: &mut [f64]) {
+    dispatch!(
+        avx2::factor_inverse(l, n, z),
+        avx512::factor_inverse512(l, n, z),
+        factor_inverse_kernel::<false>(l, n, z)
+    );
+}
+
+/// The rows a block of [`lower_mul`] computes for one vector (for `R` vectors, `32 / R`):
+/// 32 running sums, eight AVX2 registers, enough independent chains to keep both FMA units
+/// busy. A padded Z's stride must be a multiple of it.
+pub const LOWER_MUL_ROWS: usize = 32;
+
+/// `out[r] = Z k[r]` for `R` vectors (1, 2, 4 or 8) in one pass over a lower-triangular Z (the
+/// first n entries of each `out[r]`): `Z_ij` at `z[i + j·stride]`, zeros above the diagonal,
+/// `stride` ≥ n a multiple of [`LOWER_MUL_ROWS`] (the padding rows never reach `out`).
+///
+/// Entry i is `Σ_{j ≤ i} Z_ij k_j` accumulated in order of j, fused where the build has FMA,
+/// so a vector's product has the same bits whatever `R` it came with. It replaces a forward
+/// solve `L v = k` when Z = L⁻¹ is at hand: the same n²/2 multiply-adds, without the solve's
+/// chain of divisions and of updates from one column to the next, each block of rows
+/// independent, and Z, which streams from the second-level cache at the sizes the GP meets,
+/// loaded once for all `R` vectors. At n = 120 a vector took 0.45 µs four at a time, 0.64 µs
+/// two at a time, and 0.85 µs by a forward solve two at a time (`cargo bench --bench gp`,
+/// AVX2).
+pub fn lower_mul<const R: usize>(
+    z: &[f64],
+    stride: usize,
+    n: usize,
+    k: [&[f64]; R],
+    out: [&mut [f64]; R],
+) {
+    dispatch!(
+        avx2::lower_mul(z, stride, n, k, out),
+        // The AVX2 kernel: its sums are bound by the FMA units and the cache already.
+        avx2::lower_mul(z, stride, n, k, out),
+        match R {
+            1 => lower_mul_kernel::<false, R, LOWER_MUL_ROWS>(z, stride, n, k, out),
+            2 => lower_mul_kernel::<false, R, { LOWER_MUL_ROWS / 2 }>(z, stride, n, k, out),
+            3 | 4 => lower_mul_kernel::<false, R, { LOWER_MUL_ROWS / 4 }>(z, stride, n, k, out),
+            _ => lower_mul_kernel::<false, R, { LOWER_MUL_ROWS / 8 }>(z, stride, n, k, out),
+        }
+    );
+}
+
 /// `2 Σ ln L_ii`: the log-determinant of `L Lᵀ`.
 pub fn chol_ln_det(l: &[f64], n: usize) -> f64 {
     2.0 * (0..n).map(|i| l[i * n + i].abs().ln()).sum::<f64>()

@@ -333,9 +333,8 @@ pub(super) fn forward_kernel<const FMA: bool>(l: &[f64], n: usize, b: &mut [f64]
     }
 }
 
-/// [`super::chol_inverse`]: Z = L⁻¹ by forward sweeps from each column's diagonal (by the
-/// diagonal's reciprocal, so no division waits in the sweep), then the lower triangle of ZᵀZ
-/// ([`inverse_from_factor_inverse`]).
+/// [`super::chol_inverse`]: Z = L⁻¹ ([`factor_inverse_kernel`]), then the lower triangle of
+/// ZᵀZ ([`inverse_from_factor_inverse`]).
 #[inline(always)]
 pub(super) fn chol_inverse_kernel<const FMA: bool>(
     l: &[f64],
@@ -343,10 +342,16 @@ pub(super) fn chol_inverse_kernel<const FMA: bool>(
     out: &mut [f64],
     z: &mut [f64],
 ) {
-    assert!(
-        l.len() >= n * n && out.len() >= n * n && z.len() >= n * n,
-        "buffers too small"
-    );
+    assert!(out.len() >= n * n, "buffers too small");
+    factor_inverse_kernel::<FMA>(l, n, z);
+    inverse_from_factor_inverse::<FMA>(n, out, z);
+}
+
+/// [`super::factor_inverse`]: Z = L⁻¹ by forward sweeps from each column's diagonal, by the
+/// diagonal's reciprocal, so no division waits in the sweep.
+#[inline(always)]
+pub(super) fn factor_inverse_kernel<const FMA: bool>(l: &[f64], n: usize, z: &mut [f64]) {
+    assert!(l.len() >= n * n && z.len() >= n * n, "buffers too small");
     let inv: Vec<f64> = (0..n).map(|c| 1.0 / l[c + c * n]).collect();
     for j in 0..n {
         let zc = &mut z[j * n..j * n + n];
@@ -361,7 +366,49 @@ pub(super) fn chol_inverse_kernel<const FMA: bool>(
             }
         }
     }
-    inverse_from_factor_inverse::<FMA>(n, out, z);
+}
+
+/// [`super::lower_mul`] for `R` vectors, `T` rows of the product at a time: each block's
+/// `R · T` running sums stay in registers while the columns of Z stream past, one load of
+/// each column's `T` entries for all `R` vectors. Entry i of a product is the chain
+/// `madd(Z_ij, k_j, ·)` over j = 0, 1, … in order, starting from 0, whatever `R` and `T`
+/// are: the columns past i add `0 · k_j`, which leaves a finite sum as it was.
+#[inline(always)]
+#[allow(clippy::needless_range_loop)] // lanes index as in `dot_kernel`
+pub(super) fn lower_mul_kernel<const FMA: bool, const R: usize, const T: usize>(
+    z: &[f64],
+    stride: usize,
+    n: usize,
+    k: [&[f64]; R],
+    out: [&mut [f64]; R],
+) {
+    assert!(
+        stride >= n
+            && stride.is_multiple_of(T)
+            && z.len() >= stride * n
+            && k.iter().all(|v| v.len() >= n)
+            && out.iter().all(|v| v.len() >= n),
+        "buffers too small"
+    );
+    let mut i0 = 0;
+    while i0 < n {
+        let mut acc = [[0.0f64; T]; R];
+        for j in 0..(i0 + T).min(n) {
+            let at = j * stride + i0;
+            let col: &[f64; T] = z[at..at + T].try_into().expect("T entries");
+            for r in 0..R {
+                let kj = k[r][j];
+                for t in 0..T {
+                    acc[r][t] = madd::<FMA>(col[t], kj, acc[r][t]);
+                }
+            }
+        }
+        let m = T.min(n - i0);
+        for r in 0..R {
+            out[r][i0..i0 + m].copy_from_slice(&acc[r][..m]);
+        }
+        i0 += T;
+    }
 }
 
 /// The lower triangle of `ZᵀZ` for lower-triangular Z (n × n, column-major): for each

@@ -378,3 +378,102 @@ fn chol_inverse_inverts() {
         }
     }
 }
+
+/// `factor_inverse` is L⁻¹: L·Z = I to rounding, with exact zeros above the diagonal, on this
+/// machine's path and on the portable one.
+#[test]
+fn factor_inverse_inverts_the_factor() {
+    for n in [1usize, 2, 5, 8, 33, 120] {
+        let mut l = spd(n);
+        assert!(cholesky(&mut l, n));
+        for portable in [false, true] {
+            let mut z = vec![f64::NAN; n * n];
+            if portable {
+                factor_inverse_kernel::<false>(&l, n, &mut z);
+            } else {
+                factor_inverse(&l, n, &mut z);
+            }
+            for j in 0..n {
+                for i in 0..n {
+                    if i < j {
+                        assert_eq!(z[i + j * n], 0.0, "n = {n}, above ({i}, {j})");
+                        continue;
+                    }
+                    let v: f64 = (j..=i).map(|m| l[i + m * n] * z[m + j * n]).sum();
+                    let want = f64::from(i == j);
+                    assert!((v - want).abs() < 1e-9, "n = {n}, ({i}, {j}): {v}");
+                }
+            }
+        }
+    }
+}
+
+/// `lower_mul` has, for every vector of a block of 1, 2, 3, 4 or 8, the bits of the product
+/// written out entry by entry (the chain of multiply-adds over j in order, fused as the
+/// build fuses), for sizes around its blocks of rows; and the product with Z = L⁻¹ is the
+/// forward solve against L to rounding.
+#[test]
+fn lower_mul_is_the_product_entry_by_entry() {
+    use rand::{RngExt, SeedableRng};
+    let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(9);
+    let fma = fast_kernels();
+    for n in [1usize, 3, 4, 5, 15, 16, 17, 31, 32, 33, 64, 100, 129] {
+        let mut l = spd(n);
+        assert!(cholesky(&mut l, n));
+        let mut z = vec![0.0; n * n];
+        factor_inverse(&l, n, &mut z);
+        let stride = n.div_ceil(LOWER_MUL_ROWS) * LOWER_MUL_ROWS;
+        let mut zp = vec![f64::NAN; stride * n];
+        for (dst, src) in zp.chunks_mut(stride).zip(z.chunks(n)) {
+            dst[..n].copy_from_slice(src);
+            // The padding rows hold zeros in a GP's layout; NaN here shows they never reach
+            // the output.
+        }
+        let ks: Vec<Vec<f64>> = (0..8)
+            .map(|_| (0..n).map(|_| rng.random::<f64>() - 0.3).collect())
+            .collect();
+        let want: Vec<Vec<f64>> = ks
+            .iter()
+            .map(|k| {
+                (0..n)
+                    .map(|i| {
+                        (0..=i).fold(0.0, |acc, j| {
+                            let (a, b) = (z[i + j * n], k[j]);
+                            if fma { a.mul_add(b, acc) } else { a * b + acc }
+                        })
+                    })
+                    .collect()
+            })
+            .collect();
+        let check = |got: &[Vec<f64>], what: &str| {
+            for (r, (g, w)) in got.iter().zip(&want).enumerate() {
+                for i in 0..n {
+                    assert_eq!(g[i], w[i], "{what}, n = {n}, vector {r}, entry {i}");
+                }
+            }
+        };
+        let mut out = vec![vec![f64::NAN; n]; 8];
+        macro_rules! block {
+            ($r:literal) => {{
+                let k: [&[f64]; $r] = std::array::from_fn(|r| &ks[r][..]);
+                let mut it = out.iter_mut();
+                let o: [&mut [f64]; $r] =
+                    std::array::from_fn(|_| it.next().map(|v| &mut v[..]).unwrap_or_default());
+                lower_mul(&zp, stride, n, k, o);
+                check(&out[..$r], concat!("block of ", $r));
+            }};
+        }
+        block!(1);
+        block!(2);
+        block!(3);
+        block!(4);
+        block!(8);
+        for (k, w) in ks.iter().zip(&want) {
+            let mut v = k.clone();
+            forward(&l, n, &mut v);
+            for i in 0..n {
+                assert!((v[i] - w[i]).abs() <= 1e-9 * (1.0 + v[i].abs()), "n = {n}");
+            }
+        }
+    }
+}
