@@ -14,6 +14,9 @@
 //! - Fitted by L-BFGS on the log-parameters with the analytic gradient
 //!   `∂ log p / ∂φ = ½ tr((ααᵀ − K⁻¹) ∂K/∂φ)`, started from the previous fit's parameters
 //!   (a warm start; all ones for the first fit). Deterministic: no random numbers.
+//! - Predictions: the mean `k·α`, the variance `s − ‖Zk‖²` with `Z = L⁻¹` kept from the fit,
+//!   so a prediction is products ([`linalg::lower_mul`], up to four points sharing each load
+//!   of Z) rather than a forward sweep, whose entries wait on one another.
 
 use super::ei;
 use super::linalg;
