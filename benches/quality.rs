@@ -29,7 +29,9 @@
 //! case has noise and keeps Kriging. With the GP's vectorized exponentials and K⁻¹ from L⁻¹
 //! (fits a rounding apart; same EPYC, idle): Branin 0.397888 / 0.397890, Hartmann-6 seeds
 //! 1–10 −3.322235 / −3.137670, 11–20 −3.322161 / −3.136023, 21–30 −3.322279 / −3.137674
-//! (26 of 30 global).
+//! (26 of 30 global). With the variance by products with Z = L⁻¹ (a rounding apart again;
+//! same EPYC class, AVX2): Branin 0.397887 / 0.397890, Hartmann-6 seeds 1–10 −3.322300 /
+//! −3.321538, 11–20 −3.322137 / −3.190897, 21–30 −3.322317 / −3.076900 (27 of 30 global).
 //!
 //! Each problem runs in two configurations (and `default`, below): `spot`, SPOT's settings (as the baselines ran the
 //! SPOT ports), and `refined`, the same plus the refinements SPOT lacks: a Nelder–Mead polish

@@ -79,7 +79,9 @@ pub const KRIGING_SEARCH_PER_DIM: usize = 2000;
 /// peers) a tenth of Kriging's budget proposed as well as the full one: at least as good as
 /// Optuna's GP on 72 of 96 BBOB cases (500 · dim: 70, 2000 · dim: 68) and 10 of 12 YAHPO
 /// cases (all three), Hartmann-6 in the global basin on 28 of seeds 1–30 (26, 27), at a
-/// quarter of the tuner's time of 2000 · dim (docs/engine.md).
+/// quarter of the tuner's time of 2000 · dim (docs/engine.md). Half of it (100 · dim), tried
+/// later beside a build at 200 · dim that gave 70, gave 64 BBOB cases for a tenth less tuner
+/// time.
 pub const GP_SEARCH_PER_DIM: usize = 200;
 
 /// The default profile's `model.exploit_jitter` (the GP without noise): the noise variance, of
