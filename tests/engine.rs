@@ -892,3 +892,89 @@ fn a_configuration_the_budget_cut_short_is_not_the_result() {
         (best.x, best.n, best.mean)
     );
 }
+
+/// Without noise, the default profile's end game (`model.exploit_last`) does not spend an
+/// evaluation on a configuration already evaluated: here the predicted minimum is a corner,
+/// and a rounding transform maps a whole interval of `x1` onto its value 1, so the mean's
+/// minimizer is soon a known configuration; those steps go to EI instead.
+#[test]
+fn the_end_game_evaluates_no_configuration_twice() {
+    let spec = r#"
+[experiment]
+name = "corner"
+objective = "sphere"
+
+[tunevars.x1]
+type = "numeric"
+lower = 0
+upper = 3
+transform = "round(2^x)"
+
+[tunevars.x2]
+type = "numeric"
+lower = 0.5
+upper = 3
+
+[control]
+fun_evals = 30
+seed_spot = 3
+"#;
+    let dir = tempfile::tempdir().unwrap();
+    std::fs::write(dir.path().join("spec.toml"), spec).unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_spotlang"))
+        .args(["run", "spec.toml", "--out", "run", "--quiet"])
+        .current_dir(dir.path())
+        .output()
+        .expect("spotlang runs");
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let plan = spotlang::frontend::compile_str(spec, spotlang::syntax::Format::Toml)
+        .plan
+        .expect("spec compiles");
+    assert!(plan.control.model.exploit_last > 0 && !plan.control.noise);
+    let journal = journal_of(&dir.path().join("run"));
+    assert_eq!(journal.len(), 30);
+    let start = 30 - plan.control.model.exploit_last;
+    for (i, r) in journal.iter().enumerate().skip(start) {
+        for e in &journal[..i] {
+            assert!(
+                !plan.same_configuration(&e.x, &r.x),
+                "evaluation {i} repeats evaluation {}: {:?}",
+                e.eval,
+                r.params
+            );
+        }
+    }
+    // The corner is found: x1 = 1 (x in [0, log2 1.5)), x2 = 0.5.
+    let best = journal
+        .iter()
+        .filter_map(|r| r.y)
+        .fold(f64::INFINITY, f64::min);
+    assert!(best < 1.25 + 1e-3, "best {best}");
+}
+
+/// One configuration is what the objective receives: a rounding transform's interval, an
+/// integer's rounding and the last bits of a real are one; a real moved by a millionth of
+/// its range is another.
+#[test]
+fn same_configuration_is_what_the_objective_receives() {
+    use spotlang::transform::Transform;
+    let mut plan = small("sphere", &[0.0, 4.0, -2.0], &[3.0, 9.0, 2.0], 20);
+    plan.dimensions[1].transform = Transform::Pow2Round;
+    plan.dimensions[2].var_type = VarType::Integer;
+    let same = |a: &[f64], b: &[f64]| plan.same_configuration(a, b);
+    let a = [1.0, 4.0, 1.0];
+    assert!(same(&a, &a));
+    assert!(same(&a, &[1.0, 4.007, 1.0]), "round(2^x): 16 both");
+    assert!(!same(&a, &[1.0, 4.1, 1.0]), "round(2^4.1) = 17");
+    assert!(same(&a, &[1.0, 4.0, 1.3]), "integer: 1 both");
+    assert!(same(&a, &[1.0 + 4.0 * f64::EPSILON, 4.0, 1.0]));
+    assert!(!same(&a, &[1.0 + 3e-6, 4.0, 1.0]));
+    assert!(
+        !same(&a, &[1.0, 4.0]),
+        "a point of the wrong length is no configuration"
+    );
+}

@@ -369,22 +369,47 @@ pub fn propose<R: Rng + ?Sized>(
     for k in 0..q {
         let evaluated = archive.len() + k * per;
         let p = match fit_for(plan, exploiting(plan, evaluated), &x, &y, warm, rng) {
-            Ok(model) => match target_for(plan, evaluated) {
-                Target::Ei if plan.control.model.escape > 0.0 => {
-                    let w = warm.clone();
-                    search_escaping(
-                        plan,
-                        &model,
-                        &x,
-                        &y,
-                        archive.len(),
-                        escapes,
-                        w.as_ref(),
-                        rng,
-                    )
+            Ok(model) => {
+                let mut by = |t: Target, rng: &mut R| match t {
+                    Target::Ei if plan.control.model.escape > 0.0 => {
+                        let w = warm.clone();
+                        search_escaping(
+                            plan,
+                            &model,
+                            &x,
+                            &y,
+                            archive.len(),
+                            escapes,
+                            w.as_ref(),
+                            rng,
+                        )
+                    }
+                    t => search(plan, &model, t, rng),
+                };
+                let target = target_for(plan, evaluated);
+                let p = by(target, rng);
+                // The end game's predicted minimum may be a configuration already evaluated
+                // (an incumbent in a corner, or a point a rounding transform maps onto one).
+                // Without noise its value is known: the step goes to the plan's own target,
+                // and if that too is a known configuration, to a new random one (the
+                // duplicate rule compares points bit for bit, which a rounding defeats).
+                let known = |p: &[f64]| x.iter().any(|e| plan.same_configuration(e, p));
+                if target == Target::Y
+                    && plan.control.model.target != Target::Y
+                    && !plan.control.noise
+                    && known(&p)
+                {
+                    let mut q = by(plan.control.model.target, rng);
+                    let mut tries = 0;
+                    while known(&q) && tries < REPLACEMENT_TRIES {
+                        q = random_point(plan, rng);
+                        tries += 1;
+                    }
+                    q
+                } else {
+                    p
                 }
-                t => search(plan, &model, t, rng),
-            },
+            }
             Err(_) => random_point(plan, rng),
         };
         if k + 1 < q {

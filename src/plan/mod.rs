@@ -381,6 +381,11 @@ pub struct ModelControl {
 /// (docs/engine.md).
 pub const WARM_FIT_MIN_ROWS: usize = 50;
 
+/// [`Plan::same_configuration`]'s tolerance for real values, a fraction of the dimension's
+/// range: far below the steps the searches mean to take, far above the rounding of a clamp
+/// or a transform's round trip.
+pub const SAME_CONFIGURATION_TOLERANCE: f64 = 1e-9;
+
 /// The surrogate fitted to the evaluations (`control.model.type`).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, Deserialize)]
 #[serde(rename_all = "snake_case")]
@@ -650,6 +655,26 @@ impl Plan {
             out.insert(r.name.clone(), value);
         }
         Ok(out)
+    }
+
+    /// Whether two tuning-scale points give the objective the same configuration: every tuned
+    /// variable decodes to the same value, real values counting as the same within 1e-9 of
+    /// their dimension's range in the tuning scale. Points that differ only where a transform
+    /// rounds (`round(2^x)` at 4.0 and 4.007) or in their last bits are one configuration;
+    /// a noise-free objective gives both the same value.
+    pub fn same_configuration(&self, a: &[f64], b: &[f64]) -> bool {
+        a.len() == self.dim()
+            && b.len() == self.dim()
+            && self
+                .dimensions
+                .iter()
+                .zip(a.iter().zip(b))
+                .all(|(d, (&p, &q))| match (d.decode(p), d.decode(q)) {
+                    (Value::Num(_), Value::Num(_)) => {
+                        (p - q).abs() <= SAME_CONFIGURATION_TOLERANCE * (d.upper - d.lower)
+                    }
+                    (u, v) => u == v,
+                })
     }
 
     /// Rounds the integer and factor coordinates of a tuning-scale point in place, as SPOT's
