@@ -921,11 +921,8 @@ seed_spot = 3
 "#;
     let dir = tempfile::tempdir().unwrap();
     std::fs::write(dir.path().join("spec.toml"), spec).unwrap();
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_spotlang"))
-        .args(["run", "spec.toml", "--out", "run", "--quiet"])
-        .current_dir(dir.path())
-        .output()
-        .expect("spotlang runs");
+    let out =
+        crate::support::spotlang_in(dir.path(), &["run", "spec.toml", "--out", "run", "--quiet"]);
     assert!(
         out.status.success(),
         "{}",

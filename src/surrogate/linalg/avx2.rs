@@ -714,14 +714,7 @@ pub(super) fn lower_mul_blocked<const R: usize, const V: usize>(
     out: [&mut [f64]; R],
 ) {
     let t = 4 * V;
-    assert!(
-        stride >= n
-            && stride.is_multiple_of(t)
-            && z.len() >= stride * n
-            && k.iter().all(|v| v.len() >= n)
-            && out.iter().all(|v| v.len() >= n),
-        "buffers too small"
-    );
+    super::portable::check_lower_mul(z, stride, n, t, &k, &out);
     let mut i0 = 0;
     while i0 < n {
         let mut acc = [[_mm256_setzero_pd(); V]; R];

@@ -368,6 +368,26 @@ pub(super) fn factor_inverse_kernel<const FMA: bool>(l: &[f64], n: usize, z: &mu
     }
 }
 
+/// The layout [`lower_mul_kernel`] and the AVX2 kernel rely on: Z holds `n` columns of
+/// `stride` rows, `stride` a multiple of the row block `t`, and every vector at least `n` long.
+pub(super) fn check_lower_mul<const R: usize>(
+    z: &[f64],
+    stride: usize,
+    n: usize,
+    t: usize,
+    k: &[&[f64]; R],
+    out: &[&mut [f64]; R],
+) {
+    assert!(
+        stride >= n
+            && stride.is_multiple_of(t)
+            && z.len() >= stride * n
+            && k.iter().all(|v| v.len() >= n)
+            && out.iter().all(|v| v.len() >= n),
+        "buffers too small"
+    );
+}
+
 /// [`super::lower_mul`] for `R` vectors, `T` rows of the product at a time: each block's
 /// `R · T` running sums stay in registers while the columns of Z stream past, one load of
 /// each column's `T` entries for all `R` vectors. Entry i of a product is the chain
@@ -382,14 +402,7 @@ pub(super) fn lower_mul_kernel<const FMA: bool, const R: usize, const T: usize>(
     k: [&[f64]; R],
     out: [&mut [f64]; R],
 ) {
-    assert!(
-        stride >= n
-            && stride.is_multiple_of(T)
-            && z.len() >= stride * n
-            && k.iter().all(|v| v.len() >= n)
-            && out.iter().all(|v| v.len() >= n),
-        "buffers too small"
-    );
+    check_lower_mul(z, stride, n, T, &k, &out);
     let mut i0 = 0;
     while i0 < n {
         let mut acc = [[0.0f64; T]; R];
