@@ -951,6 +951,11 @@ seed_spot = 3
         .filter_map(|r| r.y)
         .fold(f64::INFINITY, f64::min);
     assert!(best < 1.25 + 1e-3, "best {best}");
+    // The replacements draw from the tuner's stream, so a killed run (here twice inside the
+    // end game) resumes to the same journal, as do two workers.
+    let f = builtin(&plan);
+    let (_, resumed) = kill_and_resume(&plan, f.as_ref(), &[start + 1, start + 4], 2);
+    assert_eq!(resumed, journal);
 }
 
 /// One configuration is what the objective receives: a rounding transform's interval, an
