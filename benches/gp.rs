@@ -133,13 +133,7 @@ fn main() {
                 }
                 black_box(&out);
             });
-            let stride = n.div_ceil(linalg::LOWER_MUL_ROWS) * linalg::LOWER_MUL_ROWS;
-            let mut z = vec![0.0; n * n];
-            linalg::factor_inverse(&l, n, &mut z);
-            let mut zp = vec![0.0; stride * n];
-            for (dst, src) in zp.chunks_mut(stride).zip(z.chunks(n)) {
-                dst[..n].copy_from_slice(src);
-            }
+            let (zp, stride) = linalg::padded_factor_inverse(&l, n);
             let k1: Vec<f64> = (0..n).map(|i| (i as f64 * 0.37).sin() + 1.0).collect();
             let k2: Vec<f64> = (0..n).map(|i| (i as f64 * 0.11).cos() - 0.5).collect();
             let (mut v1, mut v2) = (vec![0.0; n], vec![0.0; n]);

@@ -481,13 +481,7 @@ impl Gp {
         };
         let mut alpha = ys.clone();
         linalg::chol_solve(&chol, n, &mut alpha);
-        let stride = n.div_ceil(linalg::LOWER_MUL_ROWS) * linalg::LOWER_MUL_ROWS;
-        let mut z = vec![0.0; n * n];
-        linalg::factor_inverse(&chol, n, &mut z);
-        let mut zinv = vec![0.0; stride * n];
-        for (dst, src) in zinv.chunks_mut(stride).zip(z.chunks(n)) {
-            dst[..n].copy_from_slice(src);
-        }
+        let (zinv, stride) = linalg::padded_factor_inverse(&chol, n);
         let mut gp = Gp {
             types: cfg.types.clone(),
             n,

@@ -210,6 +210,19 @@ pub fn factor_inverse(l: &[f64], n: usize, z: &mut [f64]) {
     );
 }
 
+/// `Z = L⁻¹` in [`lower_mul`]'s layout: each column padded with zeros to `stride` rows, the
+/// smallest multiple of [`LOWER_MUL_ROWS`] ≥ n. Returns Z and the stride.
+pub fn padded_factor_inverse(l: &[f64], n: usize) -> (Vec<f64>, usize) {
+    let stride = n.div_ceil(LOWER_MUL_ROWS) * LOWER_MUL_ROWS;
+    let mut z = vec![0.0; n * n];
+    factor_inverse(l, n, &mut z);
+    let mut padded = vec![0.0; stride * n];
+    for (dst, src) in padded.chunks_mut(stride).zip(z.chunks(n)) {
+        dst[..n].copy_from_slice(src);
+    }
+    (padded, stride)
+}
+
 /// The rows a block of [`lower_mul`] computes for one vector (for `R` vectors, `32 / R`):
 /// 32 running sums, eight AVX2 registers, enough independent chains to keep both FMA units
 /// busy. A padded Z's stride must be a multiple of it.

@@ -429,6 +429,17 @@ fn lower_mul_is_the_product_entry_by_entry() {
             // The padding rows hold zeros in a GP's layout; NaN here shows they never reach
             // the output.
         }
+        // The GP's layout: the same Z, zeros in the padding.
+        let (padded, st) = padded_factor_inverse(&l, n);
+        assert_eq!(st, stride);
+        for j in 0..n {
+            assert_eq!(padded[j * stride..j * stride + n], z[j * n..j * n + n]);
+            assert!(
+                padded[j * stride + n..(j + 1) * stride]
+                    .iter()
+                    .all(|v| *v == 0.0)
+            );
+        }
         let ks: Vec<Vec<f64>> = (0..8)
             .map(|_| (0..n).map(|_| rng.random::<f64>() - 0.3).collect())
             .collect();
