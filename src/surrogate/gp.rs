@@ -524,15 +524,12 @@ impl Gp {
     }
 
     fn predict_into(&self, x: &[f64], w: &mut Scratch) -> Prediction {
-        let n = self.n;
-        let (rows, work, xt) = w.parts();
-        let mean = self.kernel_row(x, &mut rows[..n], xt, work);
-        linalg::lower_mul(&self.zinv, self.stride, n, [&rows[..n]], [&mut work[..n]]);
-        self.prediction(mean, &work[..n])
+        let [p] = self.predict_block([x], w);
+        p
     }
 
-    /// [`Gp::predict_into`] for `R` ≤ 4 points with one pass over Z ([`linalg::lower_mul`]);
-    /// each prediction has the bits the single one would have.
+    /// Predictions at `R` ≤ 4 points with one pass over Z ([`linalg::lower_mul`]); each has
+    /// the bits it would have alone (the product's entries do not depend on `R`).
     fn predict_block<const R: usize>(&self, x: [&[f64]; R], w: &mut Scratch) -> [Prediction; R] {
         let n = self.n;
         let (rows, work, xt) = w.parts();
@@ -584,7 +581,7 @@ impl Gp {
             [a, b, c, d] => out.extend(self.predict_block([a, b, c, d], w)),
             [a, b, c] => out.extend(self.predict_block([a, b, c], w)),
             [a, b] => out.extend(self.predict_block([a, b], w)),
-            [a] => out.push(self.predict_into(a, w)),
+            [a] => out.extend(self.predict_block([a], w)),
             _ => {}
         };
         if xs.len() * n * n < 4_000_000 {
@@ -732,9 +729,9 @@ impl Gp {
     }
 }
 
-/// A prediction's buffers in one allocation, made once per batch of predictions: four kernel
-/// rows, room for four rows' products with Z (the kernel's scratch, 2n, before them) and the
-/// scaled point (k).
+/// A prediction's buffers in one allocation, made once per batch of predictions: a kernel row
+/// per point predicted at once, room for the kernel's scratch (2n) and then the products with
+/// Z (n per point), and the scaled point (k).
 struct Scratch {
     buf: Vec<f64>,
     n: usize,
@@ -744,7 +741,8 @@ struct Scratch {
 impl Scratch {
     /// Room for `points` (1 to 4) predictions at once. Sized to them, not to four: the local
     /// searches predict one point at a time, and on a 10-D Rosenbrock run `memset` fell from
-    /// 2.7 % to 2.0 % of the samples (`perf`; the journal the same).
+    /// 2.7 % to 2.0 % of the samples (`perf` of both builds, AMD EPYC on its AVX2 path; the
+    /// journal the same).
     fn new(n: usize, k: usize, points: usize) -> Scratch {
         let points = points.clamp(1, 4);
         Scratch {
@@ -911,7 +909,7 @@ mod tests {
         assert!(val(warm.params()) <= val(gp.params()) + 1e-9);
     }
 
-    /// Batched predictions, two at a time through one pass over Z and in parallel for
+    /// Batched predictions, up to four at a time through one pass over Z and in parallel for
     /// large batches, have the bits of one-at-a-time predictions, for odd and even counts.
     #[test]
     fn batched_predictions_are_single_predictions() {

@@ -228,9 +228,10 @@ pub fn padded_factor_inverse(l: &[f64], n: usize) -> (Vec<f64>, usize) {
 /// busy. A padded Z's stride must be a multiple of it.
 pub const LOWER_MUL_ROWS: usize = 32;
 
-/// `out[r] = Z k[r]` for `R` vectors (1, 2, 4 or 8) in one pass over a lower-triangular Z (the
-/// first n entries of each `out[r]`): `Z_ij` at `z[i + j·stride]`, zeros above the diagonal,
-/// `stride` ≥ n a multiple of [`LOWER_MUL_ROWS`] (the padding rows never reach `out`).
+/// `out[r] = Z k[r]` for `R` vectors (any count; the blocks are sized for 1, 2, 3–4 and
+/// more) in one pass over a lower-triangular Z (the first n entries of each `out[r]`):
+/// `Z_ij` at `z[i + j·stride]`, zeros above the diagonal, `stride` ≥ n a multiple of
+/// [`LOWER_MUL_ROWS`] (the padding rows never reach `out`).
 ///
 /// Entry i is `Σ_{j ≤ i} Z_ij k_j` accumulated in order of j, fused where the build has FMA,
 /// so a vector's product has the same bits whatever `R` it came with. It replaces a forward
@@ -238,8 +239,8 @@ pub const LOWER_MUL_ROWS: usize = 32;
 /// chain of divisions and of updates from one column to the next, each block of rows
 /// independent, and Z, which streams from the second-level cache at the sizes the GP meets,
 /// loaded once for all `R` vectors. At n = 120 a vector took 0.45 µs four at a time, 0.64 µs
-/// two at a time, and 0.85 µs by a forward solve two at a time (`cargo bench --bench gp`,
-/// AVX2).
+/// two at a time, and 0.85 µs by a forward solve two at a time, all in one run (`cargo bench
+/// --bench gp`, AMD EPYC, AVX2 path).
 pub fn lower_mul<const R: usize>(
     z: &[f64],
     stride: usize,
