@@ -399,13 +399,8 @@ pub fn propose<R: Rng + ?Sized>(
                     && !plan.control.noise
                     && known(&p)
                 {
-                    let mut q = by(plan.control.model.target, rng);
-                    let mut tries = 0;
-                    while known(&q) && tries < REPLACEMENT_TRIES {
-                        q = random_point(plan, rng);
-                        tries += 1;
-                    }
-                    q
+                    let q = by(plan.control.model.target, rng);
+                    redraw_while(plan, q, rng, known)
                 } else {
                     p
                 }
@@ -431,17 +426,29 @@ pub fn replace_duplicates<R: Rng + ?Sized>(
     rng: &mut R,
 ) -> Vec<Vec<f64>> {
     let mut out: Vec<Vec<f64>> = Vec::with_capacity(points.len());
-    let seen = |p: &[f64], out: &[Vec<f64>]| archive.contains(p) || out.iter().any(|o| same(o, p));
     for p in points {
-        let mut p = p;
-        let mut tries = 0;
-        while seen(&p, &out) && tries < REPLACEMENT_TRIES {
-            p = random_point(plan, rng);
-            tries += 1;
-        }
+        let p = redraw_while(plan, p, rng, |p| {
+            archive.contains(p) || out.iter().any(|o| same(o, p))
+        });
         out.push(p);
     }
     out
+}
+
+/// `p`, or while `seen` holds for it, a uniform random point in its place, redrawn at most
+/// [`REPLACEMENT_TRIES`] times (the last draw is kept).
+fn redraw_while<R: Rng + ?Sized>(
+    plan: &Plan,
+    mut p: Vec<f64>,
+    rng: &mut R,
+    seen: impl Fn(&[f64]) -> bool,
+) -> Vec<f64> {
+    let mut tries = 0;
+    while seen(&p) && tries < REPLACEMENT_TRIES {
+        p = random_point(plan, rng);
+        tries += 1;
+    }
+    p
 }
 
 #[cfg(test)]
