@@ -81,7 +81,7 @@ pub const KRIGING_SEARCH_PER_DIM: usize = 2000;
 /// cases (all three), Hartmann-6 in the global basin on 28 of seeds 1–30 (26, 27), at a
 /// quarter of the tuner's time of 2000 · dim (docs/engine.md). Half of it (100 · dim), tried
 /// later beside a build at 200 · dim that gave 70, gave 64 BBOB cases for a tenth less tuner
-/// time.
+/// time (both suite runs in one session, AMD EPYC on its AVX2 path).
 pub const GP_SEARCH_PER_DIM: usize = 200;
 
 /// The default profile's `model.exploit_jitter` (the GP without noise): the noise variance, of
