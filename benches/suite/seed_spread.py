@@ -4,8 +4,12 @@ The suite runs each BBOB case at instances 1-3 with the tuner's seed equal to th
 three draws, whose median decides "at least as good as random". This script draws more: for
 each instance 1-3 and tuner seeds 1..K (the instance fixed), it runs spotlang (the suite's own
 spec, under the default profile unless `--profile` names another) and Optuna's RandomSampler (the suite's `random` peer) with
-the case's budget, and prints both medians over the 3·K runs, their quartiles, and the
-probability that a random-search run ends below a spotlang run.
+the case's budget, and prints both medians over the 3·K runs, their quartiles, the
+probability that a random-search run ends below a spotlang run, and the two-sided p-value of
+the Mann-Whitney U test of "neither tends to end below the other" (normal approximation with
+the tie correction, as scipy.stats.mannwhitneyu's asymptotic method without continuity
+correction): a small p says the two tools' runs differ, a large one that the draws cannot tell
+them apart.
 
     python3 benches/suite/seed_spread.py --cases bbob-f22-d02-b040,bbob-f12-d05-b070 -k 10
 
@@ -14,6 +18,7 @@ Needs what the suite needs (optuna, coco-experiment); spotlang runs two at a tim
 
 import argparse
 import concurrent.futures as cf
+import math
 import os
 import shutil
 import statistics
@@ -25,6 +30,30 @@ REPO = os.path.dirname(os.path.dirname(HERE))
 sys.path.insert(0, HERE)
 import problems  # noqa: E402
 import run as suite  # noqa: E402
+
+
+def mann_whitney_p(a, b):
+    """Two-sided p-value of the Mann-Whitney U test of samples `a` and `b` (normal
+    approximation, tie-corrected variance, no continuity correction)."""
+    pooled = sorted((v, k) for k, s in enumerate((a, b)) for v in s)
+    n1, n2 = len(a), len(b)
+    n = n1 + n2
+    ranks, ties, i = [0.0] * n, 0.0, 0
+    while i < n:
+        j = i
+        while j + 1 < n and pooled[j + 1][0] == pooled[i][0]:
+            j += 1
+        for t in range(i, j + 1):
+            ranks[t] = (i + j) / 2 + 1
+        ties += (j - i + 1) ** 3 - (j - i + 1)
+        i = j + 1
+    r1 = sum(r for r, (_, k) in zip(ranks, pooled) if k == 0)
+    u = r1 - n1 * (n1 + 1) / 2
+    var = n1 * n2 / 12 * ((n + 1) - ties / (n * (n - 1)))
+    if var <= 0:
+        return 1.0
+    z = (u - n1 * n2 / 2) / math.sqrt(var)
+    return math.erfc(abs(z) / math.sqrt(2))
 
 
 def spotlang_score(args, work, case, inst, seed):
@@ -57,7 +86,8 @@ def main():
             print(f"{name}: {len(draws)} runs each; spotlang ({args.profile}{'; ' + '; '.join(args.control) if args.control else ''}) median {statistics.median(sp):.4g} "
                   f"(quartiles {q(sp)[0]:.3g} to {q(sp)[2]:.3g}), random median "
                   f"{statistics.median(rd):.4g} (quartiles {q(rd)[0]:.3g} to {q(rd)[2]:.3g}); "
-                  f"P(a random run ends below a spotlang run) = {below:.2f}", flush=True)
+                  f"P(a random run ends below a spotlang run) = {below:.2f}; "
+                  f"Mann-Whitney p = {mann_whitney_p(sp, rd):.2g}", flush=True)
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
