@@ -230,8 +230,9 @@ fn escape_is_a_checked_fraction() {
 }
 
 /// `model.warm_fit` is a fraction of growth in [0, 100] and `model.compress_tail` a boolean;
-/// the default profile sets 0.2 for Kriging (its model under noise, or when named) and
-/// compresses the tail without noise, `spot` leaves both off (and out of the plan's JSON),
+/// the default profile sets 0.2 for Kriging when named without noise and 0.5 under noise (its
+/// model there, with a likelihood search of 100 evaluations per hyperparameter instead of
+/// SPOT's 200) and compresses the tail without noise, `spot` leaves both off (and out of the plan's JSON),
 /// and a spec's own value wins.
 #[test]
 fn warm_fit_is_a_checked_fraction() {
@@ -241,9 +242,23 @@ fn warm_fit_is_a_checked_fraction() {
         out.plan.expect("valid spec")
     };
     assert_eq!(plan("model = \"kriging\"").control.model.warm_fit, 0.2);
+    let noisy = plan("noise = true\nreplicates = 2");
+    assert_eq!(noisy.control.model.warm_fit, 0.5);
+    assert_eq!(noisy.control.model.budget_per_parameter, 100);
+    assert!(
+        noisy
+            .deviations
+            .iter()
+            .any(|d| d.starts_with("Likelihood search: 100 evaluations"))
+    );
     assert_eq!(
-        plan("noise = true\nreplicates = 2").control.model.warm_fit,
-        0.2
+        plan(
+            "noise = true\nreplicates = 2\nmodel = { warm_fit = 0.2, budget_per_parameter = 200 }"
+        )
+        .control
+        .model
+        .budget_per_parameter,
+        200
     );
     let spot = plan("profile = \"spot\"");
     assert_eq!(spot.control.model.warm_fit, 0.0);
@@ -449,14 +464,19 @@ fn profile_is_checked_and_only_fills_unset_keys() {
     assert_eq!(def.control.profile, Profile::Default);
     assert_eq!(def.control.model.target, Target::Ei);
     assert_eq!(def.control.optimizer.kind, OptimizerKind::De);
-    // The GP's search (no noise): 200 · dim, the second search as many; Kriging's 2000 · dim.
+    // The GP's search (no noise): 200 · dim, the second search 100 · dim, the polish 50 · dim;
+    // Kriging's 2000 · dim (as many for the second search, polish 100 · dim), under noise
+    // 200 · dim.
     assert_eq!(def.control.optimizer.fun_evals, 400);
-    assert_eq!(def.control.optimizer.multistart, 400);
-    assert_eq!(
-        plan("model = \"kriging\"").control.optimizer.fun_evals,
-        4000
-    );
-    assert_eq!(def.control.optimizer.polish, 200);
+    assert_eq!(def.control.optimizer.multistart, 200);
+    assert_eq!(def.control.optimizer.polish, 100);
+    let kriging = plan("model = \"kriging\"");
+    assert_eq!(kriging.control.optimizer.fun_evals, 4000);
+    assert_eq!(kriging.control.optimizer.multistart, 4000);
+    assert_eq!(kriging.control.optimizer.polish, 200);
+    let noisy = plan("noise = true\nreplicates = 2");
+    assert_eq!(noisy.control.optimizer.fun_evals, 400);
+    assert_eq!(noisy.control.optimizer.multistart, 400);
     assert_eq!(def.control.model.escape, 1e-3);
     assert_eq!(def.control.model.exploit_last, 8);
     assert_eq!(def.control.model.log10_lambda, (-10.0, -6.0));

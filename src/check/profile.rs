@@ -70,10 +70,24 @@ pub fn default_design_size(
 /// grown by a fifth since the last.
 pub const WARM_FIT: f64 = 0.2;
 
-/// The default profile's DE budget per dimension for Kriging (`optimizer.fun_evals`; the
-/// second search gets as many): on Hartmann-6 it decided whether the global basin was found
-/// (4 of 10 seeds at 400 · dim, docs/engine.md).
+/// The default profile's DE budget per dimension for Kriging without noise
+/// (`optimizer.fun_evals`; the second search gets as many): on Hartmann-6 it decided whether
+/// the global basin was found (4 of 10 seeds at 400 · dim, docs/engine.md). The default
+/// models noise-free data with the GP, so this is the budget of a spec that names Kriging.
 pub const KRIGING_SEARCH_PER_DIM: usize = 2000;
+
+/// Kriging under noise, the default's model there: the GP's search budget per dimension
+/// (below) instead of [`KRIGING_SEARCH_PER_DIM`], a likelihood search of
+/// [`NOISY_LIKELIHOOD_BUDGET`] evaluations per hyperparameter (SPOT: 200) and a full one only
+/// when the rows have grown by half ([`NOISY_WARM_FIT`]). On the suite's noisy 6-D Rosenbrock
+/// (10 seeds, AMD EPYC on its AVX2 path, one session) the 2000 · dim search with SPOT's
+/// budget and warm fits at a fifth gave a median of 20.15 at 20.4 ms of tuner CPU a proposal;
+/// these three 16.7 at 5.4 ms (Optuna's GP: 26.3 at 88 ms), docs/engine.md.
+pub const NOISY_KRIGING_SEARCH_PER_DIM: usize = 200;
+/// See [`NOISY_KRIGING_SEARCH_PER_DIM`].
+pub const NOISY_LIKELIHOOD_BUDGET: usize = 100;
+/// See [`NOISY_KRIGING_SEARCH_PER_DIM`].
+pub const NOISY_WARM_FIT: f64 = 0.5;
 
 /// The same for the GP. Over the whole suite (the GP under this profile, same machine and
 /// peers) a tenth of Kriging's budget proposed as well as the full one: at least as good as
@@ -81,8 +95,19 @@ pub const KRIGING_SEARCH_PER_DIM: usize = 2000;
 /// cases (all three), Hartmann-6 in the global basin on 28 of seeds 1–30 (26, 27), at a
 /// quarter of the tuner's time of 2000 · dim (docs/engine.md). Half of it (100 · dim), tried
 /// later beside a build at 200 · dim that gave 70, gave 64 BBOB cases for a tenth less tuner
-/// time (both suite runs in one session, AMD EPYC on its AVX2 path).
+/// time (both suite runs in one session, AMD EPYC on its AVX2 path); 150 · dim gave 65.
 pub const GP_SEARCH_PER_DIM: usize = 200;
+
+/// The GP's second search (`optimizer.multistart`) and polish (`optimizer.polish`) budgets
+/// per dimension: half of the DE budget and of Kriging's polish. They cut the tuner's time at
+/// D = 10 by about a quarter (10-D Rosenbrock, 120 evaluations: 0.76 → 0.55 s of user time)
+/// while the suite's win counts stayed where they were (docs/engine.md; the second search at
+/// the full 200 · dim, the polish at 100 · dim before).
+pub const GP_SECOND_SEARCH_PER_DIM: usize = 100;
+/// See [`GP_SECOND_SEARCH_PER_DIM`].
+pub const GP_POLISH_PER_DIM: usize = 50;
+/// Kriging's polish budget per dimension.
+pub const POLISH_PER_DIM: usize = 100;
 
 /// The default profile's `model.exploit_jitter` (the GP without noise): the noise variance, of
 /// standardized y, of the last iterations' fits, small enough that the posterior mean
@@ -163,7 +188,10 @@ pub(super) fn apply(
         // Kriging's likelihood searched locally from the previous fit between full searches:
         // a tenth of the fitting cost (docs/engine.md).
         if !set("warm_fit") && m.kind == ModelKind::Kriging {
-            m.warm_fit = WARM_FIT;
+            m.warm_fit = if noise { NOISY_WARM_FIT } else { WARM_FIT };
+        }
+        if noise && !set("budget_per_parameter") && m.kind == ModelKind::Kriging {
+            m.budget_per_parameter = NOISY_LIKELIHOOD_BUDGET;
         }
         // Without noise, the model sees y with its upper tail compressed: outliers orders of
         // magnitude above the rest no longer send EI to the box's corners (docs/engine.md).
@@ -197,6 +225,7 @@ pub(super) fn apply(
         if o.kind == OptimizerKind::De && !set("fun_evals") {
             o.fun_evals = k.saturating_mul(match kind {
                 ModelKind::Gp => GP_SEARCH_PER_DIM,
+                ModelKind::Kriging if noise => NOISY_KRIGING_SEARCH_PER_DIM,
                 ModelKind::Kriging => KRIGING_SEARCH_PER_DIM,
             });
         }
@@ -204,10 +233,16 @@ pub(super) fn apply(
             o.population = k.saturating_mul(10).max(4);
         }
         if !set("polish") {
-            o.polish = k.saturating_mul(100);
+            o.polish = k.saturating_mul(match kind {
+                ModelKind::Gp => GP_POLISH_PER_DIM,
+                ModelKind::Kriging => POLISH_PER_DIM,
+            });
         }
         if !set("multistart") {
-            o.multistart = o.fun_evals;
+            o.multistart = match kind {
+                ModelKind::Gp => k.saturating_mul(GP_SECOND_SEARCH_PER_DIM),
+                ModelKind::Kriging => o.fun_evals,
+            };
         }
     }
 }

@@ -247,6 +247,12 @@ fn refinements(plan: &Plan, out: &mut Vec<String>) {
                 fmt_num(m.log10_lambda.1)
             ));
         }
+        if m.kind == crate::plan::ModelKind::Kriging && m.budget_per_parameter != 200 {
+            out.push(format!(
+                "Likelihood search: {} evaluations per Kriging hyperparameter in a full search; SPOT's budgetAlgTheta is 200.",
+                m.budget_per_parameter
+            ));
+        }
         if c.noise && !m.reinterpolate {
             out.push("Re-interpolation: off, EI uses the noisy model as fitted; SPOT's default re-interpolates.".into());
         }
