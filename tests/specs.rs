@@ -309,3 +309,31 @@ fn design_replicates_deviation_says_only_what_holds() {
         ["Initial design replicates: 2 per point; SPOT's default is 1."]
     );
 }
+
+/// The committed default-profile run of Chapter 11 (`docs/ch11/default-profile/`) predates
+/// the default's warm fits and its noisy budgets; `docs/ch11/README.md` names the keys that
+/// give its plan with today's binary. This holds them to it: the chapter's default spec plus
+/// those keys compiles to the committed `plan.json`.
+#[test]
+fn the_committed_default_profile_run_is_reproducible_with_the_named_keys() {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let spec = std::fs::read_to_string(specs_dir().join("ch11-ddpg-pendulum-default.toml"))
+        .expect("spec is readable");
+    let keys = "model = { warm_fit = 0, budget_per_parameter = 200 }\n\
+                optimizer = { fun_evals = 12000, multistart = 12000 }\n";
+    let readme = std::fs::read_to_string(root.join("docs/ch11/README.md")).expect("readme");
+    for line in keys.lines() {
+        assert!(readme.contains(line), "docs/ch11/README.md names `{line}`");
+    }
+    let src = spec.replacen("[control]\n", &format!("[control]\n{keys}"), 1);
+    assert_ne!(src, spec, "the spec has a [control] table");
+    let plan = plan_of_text("ch11 default + keys", &src, Format::Toml);
+    let ours: serde_json::Value =
+        serde_json::from_str(&to_json(&plan).expect("plan serializes")).expect("json");
+    let committed: serde_json::Value = serde_json::from_str(
+        &std::fs::read_to_string(root.join("docs/ch11/default-profile/plan.json"))
+            .expect("committed plan"),
+    )
+    .expect("committed plan is JSON");
+    assert_eq!(ours, committed);
+}
