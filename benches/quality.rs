@@ -32,6 +32,9 @@
 //! (26 of 30 global). With the variance by products with Z = L⁻¹ (a rounding apart again;
 //! same EPYC class, AVX2): Branin 0.397887 / 0.397890, Hartmann-6 seeds 1–10 −3.322300 /
 //! −3.321538, 11–20 −3.322137 / −3.190897, 21–30 −3.322317 / −3.076900 (27 of 30 global).
+//! With the GP's second search at 100 · dim and its polish at 50 · dim (same EPYC class, AVX2):
+//! Hartmann-6 seeds 1–30 26 of 30 global (seeds 11, 13, 14, 22 in local basins, −3.0734 to
+//! −3.1377); the noisy Rosenbrock's Kriging searches 200 · dim now (docs/engine.md).
 //!
 //! Each problem runs in two configurations (and `default`, below): `spot`, SPOT's settings (as the baselines ran the
 //! SPOT ports), and `refined`, the same plus the refinements SPOT lacks: a Nelder–Mead polish

@@ -82,7 +82,7 @@ pub const KRIGING_SEARCH_PER_DIM: usize = 2000;
 /// when the rows have grown by half ([`NOISY_WARM_FIT`]). On the suite's noisy 6-D Rosenbrock
 /// (10 seeds, AMD EPYC on its AVX2 path, one session) the 2000 · dim search with SPOT's
 /// budget and warm fits at a fifth gave a median of 20.15 at 20.4 ms of tuner CPU a proposal;
-/// these three 16.7 at 5.4 ms (Optuna's GP: 26.3 at 88 ms), docs/engine.md.
+/// these three 16.7 at 5.3 ms (Optuna's GP: 26.3 at 88 ms), docs/engine.md.
 pub const NOISY_KRIGING_SEARCH_PER_DIM: usize = 200;
 /// See [`NOISY_KRIGING_SEARCH_PER_DIM`].
 pub const NOISY_LIKELIHOOD_BUDGET: usize = 100;
