@@ -90,6 +90,25 @@ pub fn try_lock(file: &fs::File) -> io::Result<bool> {
     }
 }
 
+/// [`try_lock`], waiting up to `patience` for a lock that is released within moments. A
+/// child process started (by any thread of this process) while the file was open holds a
+/// copy of its descriptor, and with it the lock, from `fork` until its `exec` closes the
+/// copy: a writer that closes the file and opens it again meanwhile, as the validation does
+/// after tuning, would otherwise take that child for another spotlang process. Another
+/// process that really holds the lock holds it for longer than `patience`.
+pub fn try_lock_patiently(file: &fs::File, patience: std::time::Duration) -> io::Result<bool> {
+    let start = std::time::Instant::now();
+    loop {
+        if try_lock(file)? {
+            return Ok(true);
+        }
+        if start.elapsed() >= patience {
+            return Ok(false);
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+}
+
 /// Elsewhere there is no lock: one writer per folder is then the user's care.
 #[cfg(not(unix))]
 pub fn try_lock(_file: &fs::File) -> io::Result<bool> {

@@ -115,6 +115,9 @@ pub fn read(path: &Path) -> io::Result<Vec<Record>> {
     Ok(out)
 }
 
+/// How long [`Writer::open`] waits for a journal's lock before it reports another writer.
+pub const LOCK_PATIENCE: std::time::Duration = std::time::Duration::from_millis(500);
+
 /// An open journal, appending; it holds the journal's lock until dropped.
 #[derive(Debug)]
 pub struct Writer {
@@ -129,9 +132,11 @@ impl Writer {
     /// this process or another, is refused with [`io::ErrorKind::WouldBlock`]. A torn last
     /// line, left by a kill in the middle of a write, is cut off first so the next record
     /// starts on a fresh line; a complete last record without its newline gets the newline.
+    /// A lock released within [`LOCK_PATIENCE`] is waited for (a child process between its
+    /// `fork` and `exec` holds it for a moment: [`crate::fsio::try_lock_patiently`]).
     pub fn open(path: &Path) -> io::Result<Writer> {
         let mut file = crate::fsio::open_append(path)?;
-        if !crate::fsio::try_lock(&file)? {
+        if !crate::fsio::try_lock_patiently(&file, LOCK_PATIENCE)? {
             return Err(io::Error::new(
                 io::ErrorKind::WouldBlock,
                 "another spotlang process is writing this journal",
@@ -275,5 +280,23 @@ mod tests {
         assert_eq!(second.kind(), io::ErrorKind::WouldBlock);
         drop(w);
         assert!(Writer::open(&path).is_ok());
+    }
+
+    /// A lock released within moments (here by another open file of the journal, as a
+    /// child process between fork and exec would hold it) is waited for, not reported as
+    /// another writer.
+    #[test]
+    fn a_lock_released_within_moments_is_waited_for() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("journal.jsonl");
+        let holder = crate::fsio::open_append(&path).unwrap();
+        assert!(crate::fsio::try_lock(&holder).unwrap());
+        let release = std::thread::spawn(move || {
+            std::thread::sleep(std::time::Duration::from_millis(100));
+            drop(holder);
+        });
+        let w = Writer::open(&path);
+        release.join().unwrap();
+        assert!(w.is_ok(), "{w:?}");
     }
 }
