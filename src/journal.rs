@@ -115,9 +115,6 @@ pub fn read(path: &Path) -> io::Result<Vec<Record>> {
     Ok(out)
 }
 
-/// How long [`Writer::open`] waits for a journal's lock before it reports another writer.
-pub const LOCK_PATIENCE: std::time::Duration = std::time::Duration::from_millis(500);
-
 /// An open journal, appending; it holds the journal's lock until dropped.
 #[derive(Debug)]
 pub struct Writer {
@@ -132,11 +129,11 @@ impl Writer {
     /// this process or another, is refused with [`io::ErrorKind::WouldBlock`]. A torn last
     /// line, left by a kill in the middle of a write, is cut off first so the next record
     /// starts on a fresh line; a complete last record without its newline gets the newline.
-    /// A lock released within [`LOCK_PATIENCE`] is waited for (a child process between its
-    /// `fork` and `exec` holds it for a moment: [`crate::fsio::try_lock_patiently`]).
+    /// A lock released within `fsio::LOCK_PATIENCE` is waited for (a child process
+    /// between its `fork` and `exec` holds it for a moment: `fsio::try_lock_patiently`).
     pub fn open(path: &Path) -> io::Result<Writer> {
         let mut file = crate::fsio::open_append(path)?;
-        if !crate::fsio::try_lock_patiently(&file, LOCK_PATIENCE)? {
+        if !crate::fsio::try_lock_patiently(&file, crate::fsio::LOCK_PATIENCE)? {
             return Err(io::Error::new(
                 io::ErrorKind::WouldBlock,
                 "another spotlang process is writing this journal",

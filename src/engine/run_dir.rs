@@ -353,8 +353,9 @@ pub struct Lock {
 }
 
 /// Claims `dir` for this process: refuses a folder spotlang may not write ([`claimable`]),
-/// creates it if needed, and takes the exclusive lock on its `.lock` file, or says which
-/// process holds it.
+/// creates it if needed, and takes the exclusive lock on its `.lock` file (waiting for one
+/// released within moments, `fsio::try_lock_patiently`), or says which process
+/// holds it.
 pub fn lock(dir: &Path) -> Result<Lock, RunDirError> {
     use std::io::{Read, Seek, Write};
     claimable(dir)?;
@@ -364,7 +365,8 @@ pub fn lock(dir: &Path) -> Result<Lock, RunDirError> {
     o.read(true).write(true).create(true).truncate(false);
     no_follow(&mut o);
     let mut file = o.open(&path).map_err(io_err(&path))?;
-    if !try_lock(&file).map_err(io_err(&path))? {
+    let locked = crate::fsio::try_lock_patiently(&file, crate::fsio::LOCK_PATIENCE);
+    if !locked.map_err(io_err(&path))? {
         let mut pid = String::new();
         let _ = file.read_to_string(&mut pid);
         let pid = pid.trim();
