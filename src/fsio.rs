@@ -94,20 +94,20 @@ pub fn try_lock(file: &fs::File) -> io::Result<bool> {
 /// another process ([`try_lock_patiently`]).
 pub const LOCK_PATIENCE: std::time::Duration = std::time::Duration::from_millis(500);
 
-/// [`try_lock`], waiting up to `patience` for a lock that is released within moments. A
-/// child process started (by any thread of this process) while the file was open holds a
+/// [`try_lock`], waiting up to [`LOCK_PATIENCE`] for a lock that is released within moments.
+/// A child process started (by any thread of this process) while the file was open holds a
 /// copy of its descriptor, and with it the lock, from `fork` until its `exec` closes the
 /// copy: a writer that closes the file and opens it again meanwhile, as the validation does
-/// after tuning and an in-process resume does with the run folder's lock, would otherwise take
-/// that child for another spotlang process. Another
-/// process that really holds the lock holds it for longer than `patience`.
-pub fn try_lock_patiently(file: &fs::File, patience: std::time::Duration) -> io::Result<bool> {
+/// after tuning and an in-process resume does with the run folder's lock, would otherwise
+/// take that child for another spotlang process. Another process that really holds the lock
+/// holds it for longer than that.
+pub fn try_lock_patiently(file: &fs::File) -> io::Result<bool> {
     let start = std::time::Instant::now();
     loop {
         if try_lock(file)? {
             return Ok(true);
         }
-        if start.elapsed() >= patience {
+        if start.elapsed() >= LOCK_PATIENCE {
             return Ok(false);
         }
         std::thread::sleep(std::time::Duration::from_millis(5));

@@ -133,7 +133,7 @@ impl Writer {
     /// between its `fork` and `exec` holds it for a moment: `fsio::try_lock_patiently`).
     pub fn open(path: &Path) -> io::Result<Writer> {
         let mut file = crate::fsio::open_append(path)?;
-        if !crate::fsio::try_lock_patiently(&file, crate::fsio::LOCK_PATIENCE)? {
+        if !crate::fsio::try_lock_patiently(&file)? {
             return Err(io::Error::new(
                 io::ErrorKind::WouldBlock,
                 "another spotlang process is writing this journal",

@@ -232,8 +232,8 @@ fn escape_is_a_checked_fraction() {
 /// `model.warm_fit` is a fraction of growth in [0, 100] and `model.compress_tail` a boolean;
 /// the default profile sets 0.2 for Kriging when named without noise and 0.5 under noise (its
 /// model there, with a likelihood search of 100 evaluations per hyperparameter instead of
-/// SPOT's 200) and compresses the tail without noise, `spot` leaves both off (and out of the plan's JSON),
-/// and a spec's own value wins.
+/// SPOT's 200) and compresses the tail without noise, `spot` leaves both off (and out of the
+/// plan's JSON), and a spec's own value wins.
 #[test]
 fn warm_fit_is_a_checked_fraction() {
     let plan = |control: &str| {

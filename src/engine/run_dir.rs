@@ -18,7 +18,7 @@
 //! "resuming" what the first is still doing.
 
 use crate::fsio::no_follow;
-pub use crate::fsio::{ensure_dir, open_append, try_lock, write_file};
+pub use crate::fsio::{ensure_dir, open_append, write_file};
 use crate::plan::Plan;
 use serde::{Deserialize, Serialize};
 use sha2::{Digest, Sha256};
@@ -354,8 +354,7 @@ pub struct Lock {
 
 /// Claims `dir` for this process: refuses a folder spotlang may not write ([`claimable`]),
 /// creates it if needed, and takes the exclusive lock on its `.lock` file (waiting for one
-/// released within moments, `fsio::try_lock_patiently`), or says which process
-/// holds it.
+/// released within moments, `fsio::try_lock_patiently`), or says which process holds it.
 pub fn lock(dir: &Path) -> Result<Lock, RunDirError> {
     use std::io::{Read, Seek, Write};
     claimable(dir)?;
@@ -365,8 +364,7 @@ pub fn lock(dir: &Path) -> Result<Lock, RunDirError> {
     o.read(true).write(true).create(true).truncate(false);
     no_follow(&mut o);
     let mut file = o.open(&path).map_err(io_err(&path))?;
-    let locked = crate::fsio::try_lock_patiently(&file, crate::fsio::LOCK_PATIENCE);
-    if !locked.map_err(io_err(&path))? {
+    if !crate::fsio::try_lock_patiently(&file).map_err(io_err(&path))? {
         let mut pid = String::new();
         let _ = file.read_to_string(&mut pid);
         let pid = pid.trim();

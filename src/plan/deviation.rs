@@ -247,9 +247,10 @@ fn refinements(plan: &Plan, out: &mut Vec<String>) {
                 fmt_num(m.log10_lambda.1)
             ));
         }
-        if m.kind == crate::plan::ModelKind::Kriging && m.budget_per_parameter != 200 {
+        let spot_budget = crate::plan::ModelControl::default().budget_per_parameter;
+        if m.kind == crate::plan::ModelKind::Kriging && m.budget_per_parameter != spot_budget {
             out.push(format!(
-                "Likelihood search: {} evaluations per Kriging hyperparameter in a full search; SPOT's budgetAlgTheta is 200.",
+                "Likelihood search: {} evaluations per Kriging hyperparameter in a full search; SPOT's budgetAlgTheta is {spot_budget}.",
                 m.budget_per_parameter
             ));
         }
