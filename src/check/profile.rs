@@ -100,7 +100,8 @@ pub const GP_SEARCH_PER_DIM: usize = 200;
 
 /// The GP's second search (`optimizer.multistart`) and polish (`optimizer.polish`) budgets
 /// per dimension: half of the DE budget and of Kriging's polish. They cut the tuner's time at
-/// D = 10 by about a quarter (10-D Rosenbrock, 120 evaluations: 0.76 → 0.55 s of user time)
+/// D = 10 by about a quarter (10-D Rosenbrock, 120 evaluations, AMD EPYC on its AVX2 path,
+/// both budgets alternated in one session: 0.76 → 0.55 s of user time, medians of three)
 /// while the suite's win counts stayed where they were (docs/engine.md; the second search at
 /// the full 200 · dim, the polish at 100 · dim before).
 pub const GP_SECOND_SEARCH_PER_DIM: usize = 100;
