@@ -3,9 +3,11 @@
 //!
 //! For each size it prints seconds per call (wall time, best of the rounds, one thread):
 //! - the inverse of K from its Cholesky factor as the MAP gradient takes it
-//!   (`linalg::chol_inverse`: L⁻¹ by blocked forward sweeps, then the lower triangle of
-//!   L⁻ᵀL⁻¹) beside the same inverse by n solves against L (a forward and a backward sweep
-//!   per column), the way the fit formed it before;
+//!   (`linalg::chol_inverse`: L⁻¹ by blocks of four columns and eight rows, then the lower
+//!   triangle of L⁻ᵀL⁻¹) beside, on an AVX2 + FMA machine, the former AVX2 build of the same
+//!   bits (one forward sweep per four columns, the portable dot products; `-` elsewhere),
+//!   and the same inverse by n solves against L (a forward and a backward sweep per column),
+//!   the way the fit formed it before that;
 //! - a whole MAP fit from the default start, and its likelihood evaluations;
 //! - `L⁻¹ k` per vector, the variance's half of a prediction: as the GP takes it, four
 //!   vectors at a time (`linalg::lower_mul`: a product with Z = L⁻¹, formed once per fit),
@@ -66,10 +68,11 @@ fn main() {
     Machine::measure().print();
     println!("GP speed, seconds per call, best of {rounds} rounds, one thread");
     println!(
-        "{:>3} {:>4} {:>13} {:>13} {:>7} {:>10} {:>8} {:>9} {:>9} {:>9} {:>7} {:>15}",
+        "{:>3} {:>4} {:>13} {:>13} {:>13} {:>7} {:>10} {:>8} {:>9} {:>9} {:>9} {:>7} {:>15}",
         "k",
         "n",
         "K⁻¹ inverse",
+        "K⁻¹ former",
         "K⁻¹ n solves",
         "ratio",
         "MAP fit",
@@ -124,6 +127,14 @@ fn main() {
                 linalg::chol_inverse(&l, n, &mut out, &mut work);
                 black_box(&out);
             });
+            let former = linalg::chol_inverse_former_avx2(&l, n, &mut out, &mut work)
+                .map(|()| {
+                    time(rounds, || {
+                        let _ = linalg::chol_inverse_former_avx2(&l, n, &mut out, &mut work);
+                        black_box(&out);
+                    })
+                })
+                .map_or("-".to_string(), |t| format!("{:.1}µs", t * 1e6));
             let solves = time(rounds, || {
                 for j in 0..n {
                     let col = &mut out[j * n..(j + 1) * n];
@@ -173,7 +184,7 @@ fn main() {
                 black_box(gp.predict_many(&probes));
             });
             println!(
-                "{k:>3} {n:>4} {:>11.1}µs {:>11.1}µs {:>7.2} {:>9.4}s {evals:>8} {:>7.3}µs {:>7.3}µs {:>7.3}µs {:>7.2} {:>14.4}s",
+                "{k:>3} {n:>4} {:>11.1}µs {former:>13} {:>11.1}µs {:>7.2} {:>9.4}s {evals:>8} {:>7.3}µs {:>7.3}µs {:>7.3}µs {:>7.2} {:>14.4}s",
                 inv * 1e6,
                 solves * 1e6,
                 solves / inv,

@@ -24,6 +24,7 @@ use super::matern;
 use super::{FitError, Prediction};
 use crate::plan::{Target, VarType};
 use rayon::prelude::*;
+use std::cell::RefCell;
 
 /// Smallest noise variance (standardized y); the jitter of a noise-free model.
 pub const MIN_NOISE: f64 = 1e-6;
@@ -86,21 +87,27 @@ pub struct Gp {
     incumbents: Vec<Vec<f64>>,
 }
 
-/// Squared per-dimension distances of the scaled data, `d2[(i·n + j)·k + l]`.
+/// Squared per-dimension distances of the scaled data over the lower triangle, pair by pair
+/// in the order the likelihood sweeps K (column j, then rows i ≥ j): pair t's k distances
+/// are `d2[t·k..(t + 1)·k]`, followed by [`linalg::ROW_SUMS_SLACK`] zeros. Half of the full
+/// square, computed once per fit; a factor's distance is 0 for the same level and 1
+/// otherwise.
 fn distances(xs: &[f64], n: usize, k: usize, types: &[VarType]) -> Vec<f64> {
-    let mut d2 = vec![0.0; n * n * k];
-    for i in 0..n {
-        for j in 0..n {
-            for l in 0..k {
-                let d = xs[i * k + l] - xs[j * k + l];
-                d2[(i * n + j) * k + l] = if types.get(l) == Some(&VarType::Factor) {
-                    f64::from(d != 0.0)
-                } else {
-                    d * d
-                };
-            }
+    let factor: Vec<bool> = (0..k)
+        .map(|l| types.get(l) == Some(&VarType::Factor))
+        .collect();
+    let mut d2 = Vec::with_capacity(n * (n + 1) / 2 * k + linalg::ROW_SUMS_SLACK);
+    for j in 0..n {
+        let xj = &xs[j * k..(j + 1) * k];
+        for i in j..n {
+            let xi = &xs[i * k..(i + 1) * k];
+            d2.extend(xi.iter().zip(xj).zip(&factor).map(|((a, b), &f)| {
+                let d = a - b;
+                if f { f64::from(d != 0.0) } else { d * d }
+            }));
         }
     }
+    d2.resize(d2.len() + linalg::ROW_SUMS_SLACK, 0.0);
     d2
 }
 
@@ -120,6 +127,32 @@ struct Objective<'a> {
     extra: f64,
     noise: bool,
     jitter: f64,
+    /// The n² buffers of [`Objective::value_grad`], kept from one likelihood evaluation to
+    /// the next (allocated, and zeroed, once per fit).
+    buffers: RefCell<Buffers>,
+}
+
+/// K, the Matérn derivative matrix, the Cholesky factor, K⁻¹ and the scratch of its
+/// inverse, each n × n column-major. Every evaluation rewrites the lower triangles it
+/// reads; the upper triangles, never written, stay zero.
+struct Buffers {
+    kmat: Vec<f64>,
+    dm: Vec<f64>,
+    l: Vec<f64>,
+    kinv: Vec<f64>,
+    z: Vec<f64>,
+}
+
+impl Buffers {
+    fn new(n: usize) -> RefCell<Buffers> {
+        RefCell::new(Buffers {
+            kmat: vec![0.0; n * n],
+            dm: vec![0.0; n * n],
+            l: vec![0.0; n * n],
+            kinv: vec![0.0; n * n],
+            z: vec![0.0; n * n],
+        })
+    }
 }
 
 /// Rows grouped by equal x (with noise; without, every row is its own group): the distinct
@@ -173,27 +206,25 @@ impl Objective<'_> {
     /// kernel row at a data point is that point's column of K (less the noise on the
     /// diagonal) to the bit.
     fn kernel(&self, p: &[f64]) -> (Vec<f64>, Vec<f64>) {
+        let mut kmat = vec![0.0; self.n * self.n];
+        let mut dm = vec![0.0; self.n * self.n];
+        self.kernel_into(p, &mut kmat, &mut dm);
+        (kmat, dm)
+    }
+
+    /// [`Objective::kernel`] into buffers of n² entries, of which it writes the lower
+    /// triangles only.
+    fn kernel_into(&self, p: &[f64], kmat: &mut [f64], dm: &mut [f64]) {
         let (n, k) = (self.n, self.k);
         let theta: Vec<f64> = p[..k].iter().map(|v| v.exp()).collect();
         let s = p[k].exp();
         let nv = self.noise_var(p);
-        // r² of the lower triangle, column by column (j, then i ≥ j).
-        let mut r2 = Vec::with_capacity(n * (n + 1) / 2);
-        for j in 0..n {
-            for i in j..n {
-                let row = &self.d2[(j * n + i) * k..(j * n + i + 1) * k];
-                let mut q = 0.0;
-                for (d, t) in row.iter().zip(&theta) {
-                    q += t * d;
-                }
-                r2.push(q);
-            }
-        }
+        // r² of the lower triangle, column by column (j, then i ≥ j), as `d2` is stored.
+        let mut r2 = vec![0.0; n * (n + 1) / 2];
+        linalg::weighted_row_sums(self.d2, k, &theta, &mut r2);
         let r: Vec<f64> = r2.iter().map(|q| (5.0 * q).sqrt()).collect();
         let mut e = r.clone();
         linalg::exp_neg(&mut e);
-        let mut kmat = vec![0.0; n * n];
-        let mut dm = vec![0.0; n * n];
         let mut t = 0;
         for j in 0..n {
             for i in j..n {
@@ -204,7 +235,6 @@ impl Objective<'_> {
             }
             kmat[j + j * n] += nv / self.reps[j];
         }
-        (kmat, dm)
     }
 
     /// Negative log posterior (up to a constant) and its gradient; +∞ where K is not
@@ -212,22 +242,28 @@ impl Objective<'_> {
     fn value_grad(&self, p: &[f64]) -> (f64, Vec<f64>) {
         let (n, k) = (self.n, self.k);
         let np = p.len();
-        let (kmat, dm) = self.kernel(p);
-        let mut l = kmat.clone();
-        if !linalg::cholesky(&mut l, n) {
+        let mut buffers = self.buffers.borrow_mut();
+        let Buffers {
+            kmat,
+            dm,
+            l,
+            kinv,
+            z,
+        } = &mut *buffers;
+        self.kernel_into(p, kmat, dm);
+        l.copy_from_slice(kmat);
+        if !linalg::cholesky(l, n) {
             return (f64::INFINITY, vec![0.0; np]);
         }
         let mut alpha = self.y.to_vec();
-        linalg::chol_solve(&l, n, &mut alpha);
+        linalg::chol_solve(l, n, &mut alpha);
         let nll = 0.5 * linalg::dot(self.y, &alpha)
-            + 0.5 * linalg::chol_ln_det(&l, n)
+            + 0.5 * linalg::chol_ln_det(l, n)
             + 0.5 * self.ss_within / self.noise_var(p)
             + 0.5 * self.extra * self.noise_var(p).ln()
             + 0.5 * n as f64 * (2.0 * std::f64::consts::PI).ln();
         // K⁻¹ (lower triangle).
-        let mut kinv = vec![0.0; n * n];
-        let mut z = vec![0.0; n * n];
-        linalg::chol_inverse(&l, n, &mut kinv, &mut z);
+        linalg::chol_inverse(l, n, kinv, z);
         // W = ααᵀ − K⁻¹; ∂NLL/∂φ = −½ Σ_ij W_ij ∂K_ij/∂φ, summed over the lower triangle
         // (W and ∂K are symmetric: an entry below the diagonal counts twice).
         let theta: Vec<f64> = p[..k].iter().map(|v| v.exp()).collect();
@@ -236,6 +272,7 @@ impl Objective<'_> {
         let mut g = vec![0.0; np];
         let mut gl = vec![0.0; k];
         let (mut gs, mut trace_w) = (0.0, 0.0);
+        let mut pairs = self.d2.chunks_exact(k.max(1));
         for j in 0..n {
             for i in j..n {
                 let w = alpha[i] * alpha[j] - kinv[i + j * n];
@@ -247,7 +284,7 @@ impl Objective<'_> {
                 };
                 gs += half * w * kij;
                 let c = half * w * dm[i + j * n];
-                let row = &self.d2[(j * n + i) * k..(j * n + i + 1) * k];
+                let row = pairs.next().unwrap_or_default();
                 for (a, d) in gl.iter_mut().zip(row) {
                     *a += c * d;
                 }
@@ -443,6 +480,7 @@ impl Gp {
             extra: grouped.extra,
             noise: cfg.noise,
             jitter: cfg.jitter,
+            buffers: Buffers::new(n),
         };
         let start = match warm {
             Some(w) if w.len() == k + 2 && w.iter().all(|v| v.is_finite()) => w.to_vec(),
@@ -725,6 +763,7 @@ impl Gp {
             extra: g.extra,
             noise: cfg.noise,
             jitter: cfg.jitter,
+            buffers: Buffers::new(g.y.len()),
         })
     }
 }

@@ -660,12 +660,258 @@ fn forward_blocked<const R: usize>(l: &[f64], n: usize, start: usize, mut b: [&m
 #[target_feature(enable = "avx2,fma")]
 pub fn chol_inverse(l: &[f64], n: usize, out: &mut [f64], work: &mut [f64]) {
     factor_inverse(l, n, work);
-    super::inverse_from_factor_inverse::<true>(n, out, &work[..n * n]);
+    inverse_from_factor_inverse(n, out, &work[..n * n]);
 }
-/// [`super::factor_inverse`]: the columns of Z = L⁻¹ four at a time by the blocked forward
-/// sweep from the first one's diagonal (the later ones' leading zeros stay zero through it).
+
+/// [`super::inverse_from_factor_inverse`] on AVX2: for each column i of the output, four
+/// columns j share the loads of column i of Z as there, and their four reductions and tails
+/// then run in the vector lanes, one column per lane, instead of one after another (the
+/// portable body spent most of its time there: the average dot product is n/3 long). Per
+/// entry the same fused multiply-adds and additions in the same order (tested bit for bit);
+/// a block with fewer than four columns left repeats its last one and stores only its own.
+#[allow(clippy::needless_range_loop)] // lanes and columns index as in the portable body
+#[target_feature(enable = "avx2,fma")]
+pub fn inverse_from_factor_inverse(n: usize, out: &mut [f64], z: &[f64]) {
+    assert!(z.len() >= n * n && out.len() >= n * n, "buffers too small");
+    // The tails (the last len mod 8 ≤ 7 terms of a dot product of length len) run over the
+    // matrix's bottom rows: those rows of Z, row by row, give the four columns' terms of a
+    // tail in one load. Padded by four columns, loaded but never stored.
+    let nb = n.min(7);
+    let base = n - nb;
+    let width = n + 4;
+    let mut bottom = vec![0.0; nb * width];
+    for t in 0..nb {
+        for c in 0..n {
+            bottom[t * width + c] = z[(base + t) + c * n];
+        }
+    }
+    for i in 0..n {
+        let len = n - i;
+        let full = len / 8 * 8;
+        // SAFETY: column i from its diagonal, entries i·n + i .. i·n + n ≤ n².
+        let vp = unsafe { z.as_ptr().add(i * n + i) };
+        let mut j = 0;
+        while j <= i {
+            let count = (i + 1 - j).min(4);
+            let mut cols = [j; 4];
+            let mut cp = [vp; 4];
+            for r in 0..4 {
+                cols[r] = j + r.min(count - 1);
+                // SAFETY: column cols[r] < n from row i: entries up to cols[r]·n + n ≤ n².
+                cp[r] = unsafe { z.as_ptr().add(cols[r] * n + i) };
+            }
+            let mut lo = [_mm256_setzero_pd(); 4];
+            let mut hi = [_mm256_setzero_pd(); 4];
+            let mut m = 0;
+            while m < full {
+                // SAFETY: m + 8 ≤ len, inside each column's n − i entries from row i.
+                unsafe {
+                    let v0 = _mm256_loadu_pd(vp.add(m));
+                    let v1 = _mm256_loadu_pd(vp.add(m + 4));
+                    for r in 0..4 {
+                        lo[r] = _mm256_fmadd_pd(v0, _mm256_loadu_pd(cp[r].add(m)), lo[r]);
+                        hi[r] = _mm256_fmadd_pd(v1, _mm256_loadu_pd(cp[r].add(m + 4)), hi[r]);
+                    }
+                }
+                m += 8;
+            }
+            let mut tail = _mm256_setzero_pd();
+            for m in full..len {
+                // SAFETY: m < len, as above.
+                unsafe {
+                    let x = _mm256_set1_pd(*vp.add(m));
+                    let y =
+                        _mm256_set_pd(*cp[3].add(m), *cp[2].add(m), *cp[1].add(m), *cp[0].add(m));
+                    tail = _mm256_fmadd_pd(x, y, tail);
+                }
+            }
+            // reduce8: ((a0 + a4) + (a1 + a5)) + ((a2 + a6) + (a3 + a7)) + tail, per lane.
+            let mut b = [_mm256_setzero_pd(); 4];
+            for r in 0..4 {
+                b[r] = _mm256_add_pd(lo[r], hi[r]);
+            }
+            let t01 = _mm256_hadd_pd(b[0], b[1]);
+            let t23 = _mm256_hadd_pd(b[2], b[3]);
+            let first = _mm256_permute2f128_pd::<0x20>(t01, t23);
+            let second = _mm256_permute2f128_pd::<0x31>(t01, t23);
+            let sums = _mm256_add_pd(_mm256_add_pd(first, second), tail);
+            let mut lanes = [0.0f64; 4];
+            // SAFETY: four entries of `lanes`.
+            unsafe { _mm256_storeu_pd(lanes.as_mut_ptr(), sums) };
+            for r in 0..count {
+                out[i + cols[r] * n] = lanes[r];
+            }
+            j += 4;
+        }
+    }
+}
+/// [`super::factor_inverse`]: the columns of Z = L⁻¹ four at a time, each block of four from
+/// the first one's diagonal (the later ones' leading zeros stay zero through it), by
+/// [`inverse_columns4`]; the last n mod 4 columns by a forward sweep each.
 #[target_feature(enable = "avx2,fma")]
 pub fn factor_inverse(l: &[f64], n: usize, work: &mut [f64]) {
+    assert!(l.len() >= n * n && work.len() >= n * n, "buffers too small");
+    let z = &mut work[..n * n];
+    z.fill(0.0);
+    for j in 0..n {
+        z[j + j * n] = 1.0;
+    }
+    let mut j = 0;
+    while j + 4 <= n {
+        inverse_columns4(l, n, j, z);
+        j += 4;
+    }
+    for c in j..n {
+        forward_blocked::<1>(l, n, c, [&mut z[c * n..c * n + n]]);
+    }
+}
+
+/// Columns `j..j + 4` of Z = L⁻¹ (holding the identity's columns on entry), swept from row
+/// `j`, with the entries of [`forward_blocked`]: entry (i, c) is the chain of fused
+/// multiply-adds `v ← −l_{i,m} · z_{m,c} + v` over m = j, …, i − 1 in order, then `v / l_ii`.
+/// The order of the work differs: rows go by blocks of eight, top to bottom, and a block
+/// first takes all the finished rows above it (m < the block's first row) with its 4 × 8
+/// sums in registers, two loads of L and four broadcasts per m for eight multiply-adds
+/// (a sweep reloaded and stored every row of the column below at each step of four), then
+/// solves its own 8 × 8 triangle. Tested bit for bit against the sweep.
+#[allow(clippy::needless_range_loop)] // columns and rows index as in `forward_blocked`
+#[target_feature(enable = "avx2,fma")]
+fn inverse_columns4(l: &[f64], n: usize, j: usize, z: &mut [f64]) {
+    assert!(
+        j + 4 <= n && l.len() >= n * n && z.len() >= n * n,
+        "buffers too small"
+    );
+    let zp = z.as_mut_ptr();
+    let lp = l.as_ptr();
+    let mut i0 = j;
+    while i0 + 8 <= n {
+        let mut acc = [[_mm256_setzero_pd(); 2]; 4];
+        // SAFETY: every index below is (row < n) + (column < n) · n < n², inside both
+        // asserted n × n buffers; rows i0..i0 + 8 ≤ n, columns j..j + 4 ≤ n.
+        unsafe {
+            for r in 0..4 {
+                let c = zp.add((j + r) * n + i0);
+                acc[r] = [_mm256_loadu_pd(c), _mm256_loadu_pd(c.add(4))];
+            }
+            for m in j..i0 {
+                let lc = lp.add(m * n + i0);
+                let (l0, l1) = (_mm256_loadu_pd(lc), _mm256_loadu_pd(lc.add(4)));
+                for r in 0..4 {
+                    let y = _mm256_set1_pd(*zp.add((j + r) * n + m));
+                    acc[r][0] = _mm256_fnmadd_pd(l0, y, acc[r][0]);
+                    acc[r][1] = _mm256_fnmadd_pd(l1, y, acc[r][1]);
+                }
+            }
+        }
+        // The block's own triangle with the four columns in the lanes: row t's four values
+        // divided by l_tt at once, then the rows below it updated, in the sweep's order.
+        let mut rows = [_mm256_setzero_pd(); 8];
+        for h in 0..2 {
+            let t = transpose4([acc[0][h], acc[1][h], acc[2][h], acc[3][h]]);
+            rows[4 * h..4 * h + 4].copy_from_slice(&t);
+        }
+        for t in 0..8 {
+            let i = i0 + t;
+            let y = _mm256_div_pd(rows[t], _mm256_set1_pd(l[i + i * n]));
+            rows[t] = y;
+            for s in t + 1..8 {
+                rows[s] = _mm256_fnmadd_pd(_mm256_set1_pd(l[i0 + s + i * n]), y, rows[s]);
+            }
+        }
+        for h in 0..2 {
+            let t = transpose4([
+                rows[4 * h],
+                rows[4 * h + 1],
+                rows[4 * h + 2],
+                rows[4 * h + 3],
+            ]);
+            for r in 0..4 {
+                // SAFETY: rows i0 + 4h .. i0 + 4h + 4 ≤ n of column j + r < n.
+                unsafe { _mm256_storeu_pd(zp.add((j + r) * n + i0 + 4 * h), t[r]) };
+            }
+        }
+        i0 += 8;
+    }
+    for i in i0..n {
+        let d = l[i + i * n];
+        for r in 0..4 {
+            let c = (j + r) * n;
+            let mut v = z[c + i];
+            for m in j..i {
+                v = (-l[i + m * n]).mul_add(z[c + m], v);
+            }
+            z[c + i] = v / d;
+        }
+    }
+}
+
+/// [`super::weighted_row_sums`]: four rows at a time, each 4 × 4 block of them transposed so
+/// that a lane holds one row's running sum (a block may reach into the next row or the
+/// slack; those columns are not added); rows beyond a multiple of four by the portable loop.
+/// The same products and additions in the same order per row.
+#[target_feature(enable = "avx2,fma")]
+pub fn weighted_row_sums(rows: &[f64], width: usize, w: &[f64], out: &mut [f64]) {
+    let k = w.len();
+    assert!(
+        k <= width && rows.len() >= out.len() * width + super::ROW_SUMS_SLACK,
+        "bad shapes"
+    );
+    let groups = out.len() / 4;
+    for g in 0..groups {
+        let base = g * 4 * width;
+        let mut acc = _mm256_setzero_pd();
+        let mut l0 = 0;
+        while l0 < k {
+            // SAFETY: row 4g + 3 < out.len() from column l0 < k ≤ width, four entries: at
+            // most (out.len() − 1) · width + width + 3 < the asserted length.
+            let block = unsafe {
+                let p = rows.as_ptr().add(base + l0);
+                [
+                    _mm256_loadu_pd(p),
+                    _mm256_loadu_pd(p.add(width)),
+                    _mm256_loadu_pd(p.add(2 * width)),
+                    _mm256_loadu_pd(p.add(3 * width)),
+                ]
+            };
+            let cols = transpose4(block);
+            for (c, col) in cols.iter().enumerate().take(k - l0) {
+                acc = _mm256_add_pd(acc, _mm256_mul_pd(_mm256_set1_pd(w[l0 + c]), *col));
+            }
+            l0 += 4;
+        }
+        // SAFETY: entries 4g..4g + 4 ≤ out.len().
+        unsafe { _mm256_storeu_pd(out.as_mut_ptr().add(4 * g), acc) };
+    }
+    super::weighted_row_sums_kernel(
+        &rows[groups * 4 * width..],
+        width,
+        w,
+        &mut out[groups * 4..],
+    );
+}
+
+/// The 4 × 4 transpose of four vectors: lane r of output t is lane t of input r.
+#[inline(always)]
+fn transpose4(a: [__m256d; 4]) -> [__m256d; 4] {
+    // SAFETY: register shuffles only; AVX is enabled in every caller.
+    unsafe {
+        let t0 = _mm256_unpacklo_pd(a[0], a[1]);
+        let t1 = _mm256_unpackhi_pd(a[0], a[1]);
+        let t2 = _mm256_unpacklo_pd(a[2], a[3]);
+        let t3 = _mm256_unpackhi_pd(a[2], a[3]);
+        [
+            _mm256_permute2f128_pd::<0x20>(t0, t2),
+            _mm256_permute2f128_pd::<0x20>(t1, t3),
+            _mm256_permute2f128_pd::<0x31>(t0, t2),
+            _mm256_permute2f128_pd::<0x31>(t1, t3),
+        ]
+    }
+}
+
+/// The former [`factor_inverse`]: each block of four columns by one blocked forward sweep
+/// ([`forward_blocked`]). The reference [`inverse_columns4`] must match bit for bit.
+#[target_feature(enable = "avx2,fma")]
+pub fn factor_inverse_reference(l: &[f64], n: usize, work: &mut [f64]) {
     assert!(work.len() >= n * n, "buffers too small");
     let z = &mut work[..n * n];
     z.fill(0.0);
@@ -685,6 +931,13 @@ pub fn factor_inverse(l: &[f64], n: usize, work: &mut [f64]) {
         }
         j += 4;
     }
+}
+
+/// The former [`inverse_from_factor_inverse`] (the portable body compiled for AVX2 + FMA),
+/// the reference of the bit-for-bit test.
+#[target_feature(enable = "avx2,fma")]
+pub fn inverse_from_factor_inverse_reference(n: usize, out: &mut [f64], z: &[f64]) {
+    super::inverse_from_factor_inverse::<true>(n, out, z);
 }
 #[target_feature(enable = "avx2,fma")]
 pub fn lower_mul<const R: usize>(

@@ -96,6 +96,27 @@ pub fn row_dots(m: &[f64], n: usize, v: &[f64], out: &mut [f64]) {
     );
 }
 
+/// The entries [`weighted_row_sums`] may read beyond its last row (the vector paths load four
+/// columns at a time; what lies beyond a row's `w.len()` is loaded and ignored).
+pub const ROW_SUMS_SLACK: usize = 4;
+
+/// `out[p] = Σ_l w_l · rows[p · width + l]` over l < `w.len()` ≤ `width` in order, for the
+/// rows of `rows`, which holds [`ROW_SUMS_SLACK`] entries beyond the last row: the GP's r²
+/// of every pair of points from their per-dimension squared distances. Each product is
+/// rounded before its addition (no fused multiply-add), so every path gives the bits of the
+/// scalar loop; the vector paths take four rows at once, one per lane.
+pub fn weighted_row_sums(rows: &[f64], width: usize, w: &[f64], out: &mut [f64]) {
+    assert!(
+        w.len() <= width && rows.len() >= out.len() * width + ROW_SUMS_SLACK,
+        "bad shapes"
+    );
+    dispatch!(
+        avx2::weighted_row_sums(rows, width, w, out),
+        avx2::weighted_row_sums(rows, width, w, out),
+        weighted_row_sums_kernel(rows, width, w, out)
+    );
+}
+
 /// Cholesky factorization `A = L Lᵀ` in place (column-major lower triangle read and written;
 /// the strict upper triangle may be overwritten and must not be relied on). Returns false,
 /// leaving the buffer partly overwritten, when a pivot is not positive (the matrix is not
@@ -132,6 +153,30 @@ pub fn cholesky_unpacked_avx2(a: &mut [f64], n: usize) -> Option<bool> {
         return Some(unsafe { avx2::cholesky_unpacked(a, n) });
     }
     let _ = (a, n);
+    None
+}
+
+/// The AVX2 build of [`chol_inverse`] before its blocked columns of L⁻¹ and vectorized
+/// reductions (one forward sweep per four columns, then the portable dot products; the same
+/// bits, slower), for the benchmark's comparison; `None` where the CPU lacks AVX2 or FMA.
+#[doc(hidden)]
+pub fn chol_inverse_former_avx2(
+    l: &[f64],
+    n: usize,
+    out: &mut [f64],
+    work: &mut [f64],
+) -> Option<()> {
+    #[cfg(target_arch = "x86_64")]
+    if Level::Avx2Fma.supported() {
+        assert!(out.len() >= n * n, "buffers too small");
+        // SAFETY: AVX2 and FMA were detected just above.
+        unsafe {
+            avx2::factor_inverse_reference(l, n, work);
+            avx2::inverse_from_factor_inverse_reference(n, out, &work[..n * n]);
+        }
+        return Some(());
+    }
+    let _ = (l, n, out, work);
     None
 }
 

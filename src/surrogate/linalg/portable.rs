@@ -563,3 +563,20 @@ pub(crate) fn exp_neg_kernel<const FMA: bool>(v: &mut [f64]) {
         *e = if nan { f64::NAN } else { y };
     }
 }
+
+/// [`super::weighted_row_sums`]: each row's sum in the order of its entries, every product
+/// rounded before its addition.
+#[inline(always)]
+pub(super) fn weighted_row_sums_kernel(rows: &[f64], width: usize, w: &[f64], out: &mut [f64]) {
+    if width == 0 {
+        out.fill(0.0);
+        return;
+    }
+    for (o, row) in out.iter_mut().zip(rows.chunks_exact(width)) {
+        let mut q = 0.0;
+        for (d, t) in row.iter().zip(w) {
+            q += t * d;
+        }
+        *o = q;
+    }
+}

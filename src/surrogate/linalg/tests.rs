@@ -327,6 +327,75 @@ fn the_avx2_blocked_forward_sweeps_have_the_bits_of_the_fma_kernel() {
     }
 }
 
+/// The AVX2 inverse's blocked columns of L⁻¹ and its vectorized reductions have, entry for
+/// entry, the bits of the sweeps and dot products they replaced, for sizes around their
+/// blocks of four and eight columns and rows.
+#[cfg(target_arch = "x86_64")]
+#[test]
+fn the_avx2_inverse_has_the_bits_of_the_sweeps_and_dot_products() {
+    if !Level::Avx2Fma.supported() {
+        return;
+    }
+    for n in (0usize..=20).chain([31, 32, 33, 63, 120, 150, 251]) {
+        let mut l = kriging_psi(n, 6, 3.0, 1e-6, 5);
+        // SAFETY: AVX2 and FMA were detected (so on every call below).
+        assert!(unsafe { avx2::cholesky(&mut l, n) });
+        let (mut z, mut zr) = (vec![f64::NAN; n * n], vec![f64::NAN; n * n]);
+        // SAFETY: as above.
+        unsafe {
+            avx2::factor_inverse(&l, n, &mut z);
+            avx2::factor_inverse_reference(&l, n, &mut zr);
+        }
+        for (e, (a, b)) in z.iter().zip(&zr).enumerate() {
+            assert_eq!(a.to_bits(), b.to_bits(), "n = {n}, Z entry {e}");
+        }
+        let (mut inv, mut invr) = (vec![f64::NAN; n * n], vec![f64::NAN; n * n]);
+        // SAFETY: as above.
+        unsafe {
+            avx2::inverse_from_factor_inverse(n, &mut inv, &z);
+            avx2::inverse_from_factor_inverse_reference(n, &mut invr, &z);
+        }
+        for (e, (a, b)) in inv.iter().zip(&invr).enumerate() {
+            assert_eq!(a.to_bits(), b.to_bits(), "n = {n}, K⁻¹ entry {e}");
+        }
+        let (mut got, mut want) = (vec![f64::NAN; n * n], vec![f64::NAN; n * n]);
+        let mut work = vec![0.0; n * n];
+        chol_inverse(&l, n, &mut got, &mut work);
+        assert!(chol_inverse_former_avx2(&l, n, &mut want, &mut work).is_some());
+        for (e, (a, b)) in got.iter().zip(&want).enumerate() {
+            assert_eq!(a.to_bits(), b.to_bits(), "n = {n}, chol_inverse entry {e}");
+        }
+    }
+}
+
+/// `weighted_row_sums` has, on this machine's path, the bits of the scalar loop for every
+/// row, for widths and weight counts around its blocks of four columns and row counts around
+/// its groups of four rows.
+#[test]
+fn weighted_row_sums_are_the_scalar_loop() {
+    for width in 0usize..=13 {
+        for k in (0..=width).filter(|k| *k == width || k % 3 == 0) {
+            for rows in 0usize..=9 {
+                let m: Vec<f64> = (0..rows * width + ROW_SUMS_SLACK)
+                    .map(|i| ((i as f64) * 0.731).sin().abs() * 3.0)
+                    .collect();
+                let w: Vec<f64> = (0..k)
+                    .map(|l| 0.1 + (l as f64 * 1.37).cos().abs())
+                    .collect();
+                let mut got = vec![f64::NAN; rows];
+                weighted_row_sums(&m, width, &w, &mut got);
+                for (p, g) in got.iter().enumerate() {
+                    let mut q = 0.0;
+                    for l in 0..k {
+                        q += w[l] * m[p * width + l];
+                    }
+                    assert_eq!(g.to_bits(), q.to_bits(), "width {width}, k {k}, row {p}");
+                }
+            }
+        }
+    }
+}
+
 /// `row_dots` gives every row's `dot`, bit for bit, for sizes around its blocks
 /// of four rows and chunks of eight columns.
 #[test]
