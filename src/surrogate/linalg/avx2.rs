@@ -758,7 +758,7 @@ pub fn factor_inverse(l: &[f64], n: usize, work: &mut [f64]) {
     }
     let mut j = 0;
     while j + 4 <= n {
-        inverse_columns4(l, n, j, z);
+        inverse_columns4::<false>(l, n, j, z, &[]);
         j += 4;
     }
     for c in j..n {
@@ -766,9 +766,49 @@ pub fn factor_inverse(l: &[f64], n: usize, work: &mut [f64]) {
     }
 }
 
+/// [`super::factor_inverse_kernel`] compiled for FMA, by the blocks of [`inverse_columns4`]:
+/// the bits of the portable kernel, which divides by multiplying with the diagonal's
+/// reciprocals (the AVX-512 path's, which has no blocked sweep of its own; AVX2 + FMA is
+/// part of every AVX-512 CPU). Tested bit for bit against the portable kernel.
+#[target_feature(enable = "avx2,fma")]
+pub fn factor_inverse_by_reciprocals(l: &[f64], n: usize, work: &mut [f64]) {
+    assert!(l.len() >= n * n && work.len() >= n * n, "buffers too small");
+    let inv: Vec<f64> = (0..n).map(|c| 1.0 / l[c + c * n]).collect();
+    let z = &mut work[..n * n];
+    z.fill(0.0);
+    for j in 0..n {
+        z[j + j * n] = 1.0;
+    }
+    let mut j = 0;
+    while j + 4 <= n {
+        inverse_columns4::<true>(l, n, j, z, &inv);
+        j += 4;
+    }
+    for c in j..n {
+        let zc = &mut z[c * n..c * n + n];
+        for m in c..n {
+            let v = zc[m] * inv[m];
+            zc[m] = v;
+            for i in m + 1..n {
+                zc[i] = (-l[i + m * n]).mul_add(v, zc[i]);
+            }
+        }
+    }
+}
+
+/// [`super::chol_inverse_kernel`] compiled for FMA ([`factor_inverse_by_reciprocals`], then
+/// [`inverse_from_factor_inverse`]): the AVX-512 path's bits at this module's speed.
+#[target_feature(enable = "avx2,fma")]
+pub fn chol_inverse_by_reciprocals(l: &[f64], n: usize, out: &mut [f64], work: &mut [f64]) {
+    assert!(out.len() >= n * n, "buffers too small");
+    factor_inverse_by_reciprocals(l, n, work);
+    inverse_from_factor_inverse(n, out, &work[..n * n]);
+}
+
 /// Columns `j..j + 4` of Z = L⁻¹ (holding the identity's columns on entry), swept from row
 /// `j`, with the entries of [`forward_blocked`]: entry (i, c) is the chain of fused
-/// multiply-adds `v ← −l_{i,m} · z_{m,c} + v` over m = j, …, i − 1 in order, then `v / l_ii`.
+/// multiply-adds `v ← −l_{i,m} · z_{m,c} + v` over m = j, …, i − 1 in order, then `v / l_ii`
+/// (with `RECIP`, `v · inv[i]`, the portable kernel's).
 /// The order of the work differs: rows go by blocks of eight, top to bottom, and a block
 /// first takes all the finished rows above it (m < the block's first row) with its 4 × 8
 /// sums in registers, two loads of L and four broadcasts per m for eight multiply-adds
@@ -776,11 +816,12 @@ pub fn factor_inverse(l: &[f64], n: usize, work: &mut [f64]) {
 /// solves its own 8 × 8 triangle. Tested bit for bit against the sweep.
 #[allow(clippy::needless_range_loop)] // columns and rows index as in `forward_blocked`
 #[target_feature(enable = "avx2,fma")]
-fn inverse_columns4(l: &[f64], n: usize, j: usize, z: &mut [f64]) {
+fn inverse_columns4<const RECIP: bool>(l: &[f64], n: usize, j: usize, z: &mut [f64], inv: &[f64]) {
     assert!(
         j + 4 <= n && l.len() >= n * n && z.len() >= n * n,
         "buffers too small"
     );
+    assert!(!RECIP || inv.len() >= n, "reciprocals missing");
     let zp = z.as_mut_ptr();
     let lp = l.as_ptr();
     let mut i0 = j;
@@ -812,7 +853,11 @@ fn inverse_columns4(l: &[f64], n: usize, j: usize, z: &mut [f64]) {
         }
         for t in 0..8 {
             let i = i0 + t;
-            let y = _mm256_div_pd(rows[t], _mm256_set1_pd(l[i + i * n]));
+            let y = if RECIP {
+                _mm256_mul_pd(rows[t], _mm256_set1_pd(inv[i]))
+            } else {
+                _mm256_div_pd(rows[t], _mm256_set1_pd(l[i + i * n]))
+            };
             rows[t] = y;
             for s in t + 1..8 {
                 rows[s] = _mm256_fnmadd_pd(_mm256_set1_pd(l[i0 + s + i * n]), y, rows[s]);
@@ -840,7 +885,7 @@ fn inverse_columns4(l: &[f64], n: usize, j: usize, z: &mut [f64]) {
             for m in j..i {
                 v = (-l[i + m * n]).mul_add(z[c + m], v);
             }
-            z[c + i] = v / d;
+            z[c + i] = if RECIP { v * inv[i] } else { v / d };
         }
     }
 }

@@ -433,11 +433,12 @@ pub fn forward2_512(l: &[f64], n: usize, b1: &mut [f64], b2: &mut [f64]) {
 }
 #[target_feature(enable = "avx512f,avx2,fma")]
 pub fn chol_inverse512(l: &[f64], n: usize, out: &mut [f64], work: &mut [f64]) {
-    super::chol_inverse_kernel::<true>(l, n, out, work);
+    // The portable kernel's bits (as before), by the AVX2 blocks.
+    super::avx2::chol_inverse_by_reciprocals(l, n, out, work);
 }
 #[target_feature(enable = "avx512f,avx2,fma")]
 pub fn factor_inverse512(l: &[f64], n: usize, z: &mut [f64]) {
-    super::factor_inverse_kernel::<true>(l, n, z);
+    super::avx2::factor_inverse_by_reciprocals(l, n, z);
 }
 #[target_feature(enable = "avx512f,avx2,fma")]
 pub fn exp_neg512(v: &mut [f64]) {

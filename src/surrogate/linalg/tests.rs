@@ -329,7 +329,8 @@ fn the_avx2_blocked_forward_sweeps_have_the_bits_of_the_fma_kernel() {
 
 /// The AVX2 inverse's blocked columns of L⁻¹ and its vectorized reductions have, entry for
 /// entry, the bits of the sweeps and dot products they replaced, for sizes around their
-/// blocks of four and eight columns and rows.
+/// blocks of four and eight columns and rows; and the same blocks by the diagonal's
+/// reciprocals (the AVX-512 path's) the bits of the portable kernel compiled for FMA.
 #[cfg(target_arch = "x86_64")]
 #[test]
 fn the_avx2_inverse_has_the_bits_of_the_sweeps_and_dot_products() {
@@ -364,6 +365,30 @@ fn the_avx2_inverse_has_the_bits_of_the_sweeps_and_dot_products() {
         assert!(chol_inverse_former_avx2(&l, n, &mut want, &mut work).is_some());
         for (e, (a, b)) in got.iter().zip(&want).enumerate() {
             assert_eq!(a.to_bits(), b.to_bits(), "n = {n}, chol_inverse entry {e}");
+        }
+        // The AVX-512 path's: the blocks by reciprocals have the portable FMA kernel's bits.
+        let (mut zr, mut zk) = (vec![f64::NAN; n * n], vec![f64::NAN; n * n]);
+        // SAFETY: as above.
+        unsafe { avx2::factor_inverse_by_reciprocals(&l, n, &mut zr) };
+        factor_inverse_kernel::<true>(&l, n, &mut zk);
+        for (e, (a, b)) in zr.iter().zip(&zk).enumerate() {
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "n = {n}, Z by reciprocals entry {e}"
+            );
+        }
+        let (mut ir, mut ik) = (vec![f64::NAN; n * n], vec![f64::NAN; n * n]);
+        let mut work2 = vec![0.0; n * n];
+        // SAFETY: as above.
+        unsafe { avx2::chol_inverse_by_reciprocals(&l, n, &mut ir, &mut work) };
+        chol_inverse_kernel::<true>(&l, n, &mut ik, &mut work2);
+        for (e, (a, b)) in ir.iter().zip(&ik).enumerate() {
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "n = {n}, K⁻¹ by reciprocals entry {e}"
+            );
         }
     }
 }
