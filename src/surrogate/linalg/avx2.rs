@@ -673,18 +673,6 @@ pub fn chol_inverse(l: &[f64], n: usize, out: &mut [f64], work: &mut [f64]) {
 #[target_feature(enable = "avx2,fma")]
 pub fn inverse_from_factor_inverse(n: usize, out: &mut [f64], z: &[f64]) {
     assert!(z.len() >= n * n && out.len() >= n * n, "buffers too small");
-    // The tails (the last len mod 8 ≤ 7 terms of a dot product of length len) run over the
-    // matrix's bottom rows: those rows of Z, row by row, give the four columns' terms of a
-    // tail in one load. Padded by four columns, loaded but never stored.
-    let nb = n.min(7);
-    let base = n - nb;
-    let width = n + 4;
-    let mut bottom = vec![0.0; nb * width];
-    for t in 0..nb {
-        for c in 0..n {
-            bottom[t * width + c] = z[(base + t) + c * n];
-        }
-    }
     for i in 0..n {
         let len = n - i;
         let full = len / 8 * 8;
@@ -747,23 +735,11 @@ pub fn inverse_from_factor_inverse(n: usize, out: &mut [f64], z: &[f64]) {
 }
 /// [`super::factor_inverse`]: the columns of Z = L⁻¹ four at a time, each block of four from
 /// the first one's diagonal (the later ones' leading zeros stay zero through it), by
-/// [`inverse_columns4`]; the last n mod 4 columns by a forward sweep each.
+/// [`inverse_columns4`]; the last n mod 4 columns by a sweep each. Divides by the diagonal,
+/// as [`forward_blocked`] does.
 #[target_feature(enable = "avx2,fma")]
 pub fn factor_inverse(l: &[f64], n: usize, work: &mut [f64]) {
-    assert!(l.len() >= n * n && work.len() >= n * n, "buffers too small");
-    let z = &mut work[..n * n];
-    z.fill(0.0);
-    for j in 0..n {
-        z[j + j * n] = 1.0;
-    }
-    let mut j = 0;
-    while j + 4 <= n {
-        inverse_columns4::<false>(l, n, j, z, &[]);
-        j += 4;
-    }
-    for c in j..n {
-        forward_blocked::<1>(l, n, c, [&mut z[c * n..c * n + n]]);
-    }
+    blocked_factor_inverse::<false>(l, n, work);
 }
 
 /// [`super::factor_inverse_kernel`] compiled for FMA, by the blocks of [`inverse_columns4`]:
@@ -772,27 +748,49 @@ pub fn factor_inverse(l: &[f64], n: usize, work: &mut [f64]) {
 /// part of every AVX-512 CPU). Tested bit for bit against the portable kernel.
 #[target_feature(enable = "avx2,fma")]
 pub fn factor_inverse_by_reciprocals(l: &[f64], n: usize, work: &mut [f64]) {
+    blocked_factor_inverse::<true>(l, n, work);
+}
+
+/// Z = L⁻¹ into `work`: the identity, then [`inverse_columns4`] on each block of four
+/// columns, then each of the last n mod 4 columns by a sweep from its own diagonal (the
+/// chain of [`forward_blocked`] per entry). `RECIP`: multiply by the diagonal's reciprocals
+/// instead of dividing by it.
+#[target_feature(enable = "avx2,fma")]
+fn blocked_factor_inverse<const RECIP: bool>(l: &[f64], n: usize, work: &mut [f64]) {
     assert!(l.len() >= n * n && work.len() >= n * n, "buffers too small");
-    let inv: Vec<f64> = (0..n).map(|c| 1.0 / l[c + c * n]).collect();
+    let inv: Vec<f64> = if RECIP {
+        (0..n).map(|c| 1.0 / l[c + c * n]).collect()
+    } else {
+        Vec::new()
+    };
     let z = &mut work[..n * n];
-    z.fill(0.0);
-    for j in 0..n {
-        z[j + j * n] = 1.0;
-    }
+    identity(z, n);
     let mut j = 0;
     while j + 4 <= n {
-        inverse_columns4::<true>(l, n, j, z, &inv);
+        inverse_columns4::<RECIP>(l, n, j, z, &inv);
         j += 4;
     }
     for c in j..n {
         let zc = &mut z[c * n..c * n + n];
         for m in c..n {
-            let v = zc[m] * inv[m];
+            let v = if RECIP {
+                zc[m] * inv[m]
+            } else {
+                zc[m] / l[m + m * n]
+            };
             zc[m] = v;
             for i in m + 1..n {
                 zc[i] = (-l[i + m * n]).mul_add(v, zc[i]);
             }
         }
+    }
+}
+
+/// The n × n identity into `z`.
+fn identity(z: &mut [f64], n: usize) {
+    z.fill(0.0);
+    for j in 0..n {
+        z[j + j * n] = 1.0;
     }
 }
 
@@ -959,10 +957,7 @@ fn transpose4(a: [__m256d; 4]) -> [__m256d; 4] {
 pub fn factor_inverse_reference(l: &[f64], n: usize, work: &mut [f64]) {
     assert!(work.len() >= n * n, "buffers too small");
     let z = &mut work[..n * n];
-    z.fill(0.0);
-    for j in 0..n {
-        z[j + j * n] = 1.0;
-    }
+    identity(z, n);
     let mut j = 0;
     for block in z.chunks_mut(4 * n.max(1)) {
         if let Ok([a, b, c, d]) =
