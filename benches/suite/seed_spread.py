@@ -18,13 +18,12 @@ tool's runs are significantly better (p < 0.05, the side of the better median).
     python3 benches/suite/seed_spread.py --cases 'bbob,yahpo,classic,mixed' -k 10
 
 `--cases` takes the suite's globs over case names or groups. Needs what the suite needs
-(optuna, coco-experiment, yahpo-gym); two runs at a time.
+(optuna, coco-experiment, yahpo-gym); two runs at a time. The results go to stdout, and
+yahpo-gym's request to cite its data, at each load, to stderr.
 """
 
 import argparse
 import concurrent.futures as cf
-import contextlib
-import io
 import math
 import os
 import shutil
@@ -72,10 +71,8 @@ def spotlang_score(args, work, case, inst, seed):
 
 
 def random_score(case, inst, seed):
-    """The score of one random-search run (in a worker process: Optuna holds the GIL). What
-    the run prints (yahpo-gym's request to cite its data, at every load) is dropped."""
-    with contextlib.redirect_stdout(io.StringIO()):
-        return suite.run_peer("random", case, seed, instance=inst)["score"]
+    """The score of one random-search run (in a worker process: Optuna holds the GIL)."""
+    return suite.run_peer("random", case, seed, instance=inst)["score"]
 
 
 def draws_of(case, k):
