@@ -359,12 +359,27 @@ fn the_avx2_inverse_has_the_bits_of_the_sweeps_and_dot_products() {
         for (e, (a, b)) in inv.iter().zip(&invr).enumerate() {
             assert_eq!(a.to_bits(), b.to_bits(), "n = {n}, K⁻¹ entry {e}");
         }
+        // The dispatched inverse has the bits of its path's reference: on the AVX2 path the
+        // former AVX2 build, on the AVX-512 path the portable FMA kernel (it multiplies by
+        // the diagonal's reciprocals where the AVX2 sweep divides), on the portable path
+        // (`SPOTLANG_KERNEL=portable`) the portable kernel itself.
         let (mut got, mut want) = (vec![f64::NAN; n * n], vec![f64::NAN; n * n]);
         let mut work = vec![0.0; n * n];
         chol_inverse(&l, n, &mut got, &mut work);
-        assert!(chol_inverse_former_avx2(&l, n, &mut want, &mut work).is_some());
+        match level() {
+            Level::Avx512 => chol_inverse_kernel::<true>(&l, n, &mut want, &mut work),
+            Level::Avx2Fma => {
+                assert!(chol_inverse_former_avx2(&l, n, &mut want, &mut work).is_some());
+            }
+            Level::Portable => chol_inverse_kernel::<false>(&l, n, &mut want, &mut work),
+        }
         for (e, (a, b)) in got.iter().zip(&want).enumerate() {
-            assert_eq!(a.to_bits(), b.to_bits(), "n = {n}, chol_inverse entry {e}");
+            assert_eq!(
+                a.to_bits(),
+                b.to_bits(),
+                "n = {n}, chol_inverse entry {e} ({} path)",
+                level().name()
+            );
         }
         // The AVX-512 path's: the blocks by reciprocals have the portable FMA kernel's bits.
         let (mut zr, mut zk) = (vec![f64::NAN; n * n], vec![f64::NAN; n * n]);
