@@ -1029,6 +1029,18 @@ pub(super) fn lower_mul_blocked<const R: usize, const V: usize>(
         }
         let m = t.min(n - i0);
         for r in 0..R {
+            if m == t {
+                // A whole block is stored in place. The copy through a buffer below is a
+                // memcpy call (its length is known only at run time) whose loads wait on the
+                // stores just made: 6 % of a 10-D Rosenbrock run's samples against the
+                // products' own 13 % (`perf`, a Zen 5 EPYC on its AVX-512 path).
+                let o = &mut out[r][i0..i0 + t];
+                for v in 0..V {
+                    // SAFETY: 4·v + 4 ≤ 4·V = t = o.len().
+                    unsafe { _mm256_storeu_pd(o.as_mut_ptr().add(4 * v), acc[r][v]) };
+                }
+                continue;
+            }
             let mut buf = [0.0f64; 32];
             for v in 0..V {
                 // SAFETY: 4·V ≤ 32 entries of `buf`.

@@ -418,7 +418,12 @@ pub(super) fn lower_mul_kernel<const FMA: bool, const R: usize, const T: usize>(
         }
         let m = T.min(n - i0);
         for r in 0..R {
-            out[r][i0..i0 + m].copy_from_slice(&acc[r][..m]);
+            if m == T {
+                // A copy of constant length is inlined; one of length `m` is a memcpy call.
+                out[r][i0..i0 + T].copy_from_slice(&acc[r]);
+            } else {
+                out[r][i0..i0 + m].copy_from_slice(&acc[r][..m]);
+            }
         }
         i0 += T;
     }
