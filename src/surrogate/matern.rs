@@ -2,10 +2,10 @@
 //! kernel row `k(x, X)` of a prediction against every data row.
 //!
 //! The row is half of a prediction (the other half is a triangular solve), and a GP's
-//! surrogate search makes thousands of predictions per proposal. It is computed
-//! dimension by dimension over the data stored column by column, so each pass runs down a
-//! contiguous column and vectorizes, instead of a loop over the few dimensions of one row
-//! with a branch per factor; the exponentials are vectorized too ([`linalg::exp_neg`]). Every
+//! surrogate search makes thousands of predictions per proposal. It is computed over the
+//! data stored column by column, eight data rows at a time with their sums in the vector
+//! lanes, instead of a loop over the few dimensions of one row with a branch per factor in
+//! each; the exponentials are vectorized too ([`linalg::exp_neg`]). Every
 //! entry still takes the same operations in the same order as the row-by-row formula
 //! (`r² = Σ_l θ_l d_l²` with l ascending, then `m(r²)`, none of them fused), and the fit's K
 //! takes the same exponentials, so a row at a data point is that point's column of K (less
@@ -66,30 +66,53 @@ fn row_avx2(data: &RowData<'_>, xt: &[f64], out: &mut [f64], work: &mut [f64]) {
     row_kernel(data, xt, out, work);
 }
 
-/// The row, pass by pass: the weighted squared distances accumulated one dimension at a
-/// time, `r = √(5 r²)`, the exponentials ([`linalg::exp_neg`], vectorized, as the fit's K
-/// takes them), and the product.
+/// The row, eight data rows at a time: their weighted squared distances accumulated over
+/// the dimensions in registers (l ascending, as the formula), `r = √(5 r²)`, then the
+/// exponentials ([`linalg::exp_neg`], vectorized, as the fit's K takes them) and the product.
+/// A pass per dimension over the whole row, as this kernel first ran, loads and stores every
+/// partial sum once per dimension; the blocks keep the sums in a register (an eighth of a
+/// 10-D GP run's samples were in this kernel on a Zen 5 EPYC) and give the same bits.
 #[inline(always)]
 fn row_kernel(data: &RowData<'_>, xt: &[f64], out: &mut [f64], work: &mut [f64]) {
+    const B: usize = 8;
     let n = data.n;
     let r2 = &mut out[..n];
     let (r, e) = work[..2 * n].split_at_mut(n);
-    r2.fill(0.0);
-    for (l, (&t, &x)) in data.theta.iter().zip(xt).enumerate() {
-        let col = &data.cols[l * n..(l + 1) * n];
-        if data.factor.get(l).copied().unwrap_or(false) {
-            for (acc, &v) in r2.iter_mut().zip(col) {
-                *acc += t * f64::from(x - v != 0.0);
-            }
-        } else {
-            for (acc, &v) in r2.iter_mut().zip(col) {
-                let d = x - v;
-                *acc += t * (d * d);
+    let is_factor = |l: usize| data.factor.get(l).copied().unwrap_or(false);
+    let full = n - n % B;
+    for i in (0..full).step_by(B) {
+        let mut acc = [0.0f64; B];
+        for (l, (&t, &x)) in data.theta.iter().zip(xt).enumerate() {
+            let col = &data.cols[l * n + i..l * n + i + B];
+            if is_factor(l) {
+                for (a, &v) in acc.iter_mut().zip(col) {
+                    *a += t * f64::from(x - v != 0.0);
+                }
+            } else {
+                for (a, &v) in acc.iter_mut().zip(col) {
+                    let d = x - v;
+                    *a += t * (d * d);
+                }
             }
         }
+        r2[i..i + B].copy_from_slice(&acc);
+        for (ri, &q) in r[i..i + B].iter_mut().zip(&acc) {
+            *ri = (5.0 * q).sqrt();
+        }
     }
-    for (ri, &q) in r.iter_mut().zip(r2.iter()) {
-        *ri = (5.0 * q).sqrt();
+    for i in full..n {
+        let mut acc = 0.0;
+        for (l, (&t, &x)) in data.theta.iter().zip(xt).enumerate() {
+            let v = data.cols[l * n + i];
+            acc += if is_factor(l) {
+                t * f64::from(x - v != 0.0)
+            } else {
+                let d = x - v;
+                t * (d * d)
+            };
+        }
+        r2[i] = acc;
+        r[i] = (5.0 * acc).sqrt();
     }
     e.copy_from_slice(r);
     linalg::exp_neg(e);
