@@ -434,26 +434,71 @@ impl Kriging {
     }
 
     /// Predictions for many points; parallel over points for large batches (the values do
-    /// not depend on it).
+    /// not depend on it). Points go two at a time, so that the variances' forward sweeps
+    /// share each pass over the factor ([`linalg::forward2`], which gives each sweep the bits
+    /// of [`linalg::forward`]): a prediction's value does not depend on its partner.
     pub fn predict_many(&self, xs: &[Vec<f64>]) -> Vec<Prediction> {
         let n = self.n;
+        let pairs = |bufs: &mut [Vec<f64>; 4], pair: &[Vec<f64>]| -> Vec<Prediction> {
+            let [psi1, work1, psi2, work2] = bufs;
+            match pair {
+                [a, b] => self
+                    .predict_pair_into([a, b], [psi1, psi2], [work1, work2])
+                    .to_vec(),
+                _ => pair
+                    .iter()
+                    .map(|x| self.predict_into(x, psi1, work1))
+                    .collect(),
+            }
+        };
+        let fresh = || [vec![0.0; n], vec![0.0; n], vec![0.0; n], vec![0.0; n]];
         if xs.len() * n * n < 4_000_000 {
-            let (mut psi, mut work) = (vec![0.0; n], vec![0.0; n]);
-            return xs
-                .iter()
-                .map(|x| self.predict_into(x, &mut psi, &mut work))
-                .collect();
+            let mut bufs = fresh();
+            return xs.chunks(2).flat_map(|p| pairs(&mut bufs, p)).collect();
         }
-        xs.par_iter()
-            .with_min_len(16)
-            .map_init(
-                || (vec![0.0; n], vec![0.0; n]),
-                |(psi, work), x| self.predict_into(x, psi, work),
-            )
+        xs.par_chunks(2)
+            .with_min_len(8)
+            .map_init(fresh, |bufs, p| pairs(bufs, p))
+            .flatten_iter()
             .collect()
     }
 
-    fn predict_into(&self, x: &[f64], psi: &mut [f64], work: &mut [f64]) -> Prediction {
+    /// [`Kriging::predict_into`] for two points, their variances' sweeps in one pass.
+    fn predict_pair_into(
+        &self,
+        xs: [&[f64]; 2],
+        psi: [&mut Vec<f64>; 2],
+        work: [&mut Vec<f64>; 2],
+    ) -> [Prediction; 2] {
+        let [p1, p2] = psi;
+        let [w1, w2] = work;
+        if self.reinterp.is_some() {
+            return [
+                self.predict_into(xs[0], p1, w1),
+                self.predict_into(xs[1], p2, w2),
+            ];
+        }
+        let n = self.n;
+        let m1 = self.correlations_into(xs[0], p1);
+        let m2 = self.correlations_into(xs[1], p2);
+        w1[..n].copy_from_slice(&p1[..n]);
+        w2[..n].copy_from_slice(&p2[..n]);
+        linalg::forward2(&self.chol, n, &mut w1[..n], &mut w2[..n]);
+        [
+            Self::prediction(
+                m1,
+                self.sigma2 * (1.0 + self.lambda - linalg::dot(&w1[..n], &w1[..n])),
+            ),
+            Self::prediction(
+                m2,
+                self.sigma2 * (1.0 + self.lambda - linalg::dot(&w2[..n], &w2[..n])),
+            ),
+        ]
+    }
+
+    /// ψ, the correlations of `x` with the n data rows, into `psi[..n]`, and the mean
+    /// prediction there.
+    fn correlations_into(&self, x: &[f64], psi: &mut [f64]) -> f64 {
         let (n, k) = (self.n, self.k);
         let mut xt = [0.0f64; 64];
         let mut xt_vec;
@@ -489,7 +534,23 @@ impl Kriging {
             }
         }
         linalg::exp_neg(psi);
-        let mean = self.mu + linalg::dot(psi, &self.alpha);
+        self.mu + linalg::dot(psi, &self.alpha)
+    }
+
+    /// The prediction from its mean and variance (a negative rounding of s² taken by its
+    /// absolute value, a non-finite sd as 0).
+    fn prediction(mean: f64, s2: f64) -> Prediction {
+        let sd = s2.abs().sqrt();
+        Prediction {
+            mean,
+            sd: if sd.is_finite() { sd } else { 0.0 },
+        }
+    }
+
+    fn predict_into(&self, x: &[f64], psi: &mut [f64], work: &mut [f64]) -> Prediction {
+        let n = self.n;
+        let mean = self.correlations_into(x, psi);
+        let psi = &psi[..n];
         let s2 = match &self.reinterp {
             Some(ri) => {
                 // q = Σ_i ψ_i · (row i of Ψ_B⁻¹ · ψ), each row's dot product as `linalg::dot`.
@@ -507,11 +568,7 @@ impl Kriging {
                 self.sigma2 * (1.0 + self.lambda - linalg::dot(work, work))
             }
         };
-        let sd = s2.abs().sqrt();
-        Prediction {
-            mean,
-            sd: if sd.is_finite() { sd } else { 0.0 },
-        }
+        Self::prediction(mean, s2)
     }
 
     /// The value the infill search minimizes: the mean (`y`), minus the standard deviation
@@ -1290,6 +1347,34 @@ mod tests {
                     (pa.sd - pb.sd).abs() <= 1e-6 * pa.sd.max(1e-3),
                     "{pa:?} vs {pb:?}"
                 );
+            }
+        }
+    }
+
+    /// Predictions in a batch, two at a time with one pass over the factor, are the single
+    /// predictions to the bit: an odd batch (the last point alone), a batch large enough to
+    /// run in parallel, and a reinterpolating model (whose variance takes no sweep).
+    #[test]
+    fn batched_predictions_are_the_single_ones() {
+        let (x, y) = replicated(40, 1, 11);
+        for reinterpolate in [false, true] {
+            let mut c = cfg(false);
+            c.reinterpolate = reinterpolate;
+            let m = Kriging::with_hyperparameters(&x, &y, &c, &[-0.7, 0.4], -3.0).expect("fits");
+            for count in [1usize, 7, 2_600] {
+                let probes: Vec<Vec<f64>> = (0..count)
+                    .map(|i| {
+                        let t = i as f64;
+                        vec![-5.0 + (t * 0.37) % 15.0, (t * 0.61) % 15.0]
+                    })
+                    .collect();
+                let many = m.predict_many(&probes);
+                assert_eq!(many.len(), count);
+                for (p, got) in probes.iter().zip(&many) {
+                    let want = m.predict(p);
+                    assert_eq!(got.mean.to_bits(), want.mean.to_bits(), "{p:?}");
+                    assert_eq!(got.sd.to_bits(), want.sd.to_bits(), "{p:?}");
+                }
             }
         }
     }
