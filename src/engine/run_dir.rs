@@ -401,8 +401,9 @@ pub struct State {
     pub evaluations: usize,
     /// Sequential iterations done at the last write.
     pub iterations: usize,
-    /// Wall-clock seconds of the sequential phase, summed over sessions (approximate: an
-    /// iteration cut short by a kill is not counted).
+    /// Wall-clock seconds of the sequential phase, summed over sessions (approximate: the
+    /// state is written at most once a second while tuning runs, so a kill loses up to that
+    /// second and the iteration it cut short).
     pub sequential_seconds: f64,
     /// The basins `model.escape` has set aside so far, for the reader of the run (a resume
     /// rebuilds them by replaying the journal, not from here). Absent when there are none.
