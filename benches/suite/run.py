@@ -498,8 +498,8 @@ def default_binary():
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--spotlang", default=None, help="spotlang binary (default: the repo's target/release/spotlang, else PATH)")
-    ap.add_argument("--profile", action="append", default=[], help="add tool spotlang-P whose specs carry control.profile = P (repeatable)")
-    ap.add_argument("--keyless", default=None, help="add a spotlang tool of this name whose specs name no profile (default spotlang-spot when no --profile is given)")
+    ap.add_argument("--profile", action="append", default=[], help="add tool spotlang-P whose specs carry control.profile = P (repeatable; with neither this nor --keyless: default and spot)")
+    ap.add_argument("--keyless", default=None, help="add a spotlang tool of this name whose specs name no profile (they get the default profile)")
     ap.add_argument("--tools", default=None, help="comma-separated subset of the tools to run and tabulate (spotlang tools by name; peers: " + ",".join(PEERS) + ")")
     ap.add_argument("--cases", default=None, help="comma-separated globs over case names or groups (bbob, yahpo, classic, mixed)")
     ap.add_argument("--full", action="store_true", help="also BBOB D = 10 at 50*D evaluations (hours of Optuna GP)")
@@ -525,10 +525,12 @@ def main():
         os.nice(args.nice)
 
     binary = os.path.abspath(args.spotlang) if args.spotlang else default_binary()
-    spot_tools = {f"spotlang-{p}": p for p in args.profile}
-    keyless = args.keyless or (None if args.profile else "spotlang-spot")
-    if keyless:
-        spot_tools[keyless] = None
+    # With neither --profile nor --keyless: both profiles, as table.txt has them (a spec that
+    # names no profile gets the default one, so it must not be filed as spotlang-spot).
+    profiles = args.profile or ([] if args.keyless else ["default", "spot"])
+    spot_tools = {f"spotlang-{p}": p for p in profiles}
+    if args.keyless:
+        spot_tools[args.keyless] = None
     all_tools = list(spot_tools) + PEERS
     tools = [t.strip() for t in args.tools.split(",")] if args.tools else all_tools
     for t in tools:
