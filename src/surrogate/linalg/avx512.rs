@@ -448,3 +448,72 @@ pub fn exp_neg512(v: &mut [f64]) {
 pub fn backward512(l: &[f64], n: usize, b: &mut [f64]) {
     super::backward_kernel::<true>(l, n, b);
 }
+
+/// [`super::lower_mul`] on eight lanes: blocks of `8·V` rows, each entry the same chain of
+/// fused multiply-adds in order of j as the AVX2 and portable kernels (tested bit for bit),
+/// half the instructions of the AVX2 blocks where the FMA units are 512 bits wide.
+#[target_feature(enable = "avx512f,avx2,fma")]
+pub fn lower_mul512<const R: usize>(
+    z: &[f64],
+    stride: usize,
+    n: usize,
+    k: [&[f64]; R],
+    out: [&mut [f64]; R],
+) {
+    // `R · V` running sums: 8 independent chains where the block stays within the stride's
+    // multiple of 32 rows (4 for one vector).
+    match R {
+        1 | 2 => lower_mul_blocked512::<R, 4>(z, stride, n, k, out),
+        3 | 4 => lower_mul_blocked512::<R, 2>(z, stride, n, k, out),
+        _ => lower_mul_blocked512::<R, 1>(z, stride, n, k, out),
+    }
+}
+
+#[allow(clippy::needless_range_loop)] // as in `super::tile`
+#[target_feature(enable = "avx512f,avx2,fma")]
+fn lower_mul_blocked512<const R: usize, const V: usize>(
+    z: &[f64],
+    stride: usize,
+    n: usize,
+    k: [&[f64]; R],
+    out: [&mut [f64]; R],
+) {
+    let t = 8 * V;
+    super::portable::check_lower_mul(z, stride, n, t, &k, &out);
+    let mut i0 = 0;
+    while i0 < n {
+        let mut acc = [[_mm512_setzero_pd(); V]; R];
+        for j in 0..(i0 + t).min(n) {
+            // SAFETY: rows i0..i0 + t ≤ stride of column j < n, inside the asserted
+            // stride × n buffer.
+            let p = unsafe { z.as_ptr().add(j * stride + i0) };
+            let mut col = [_mm512_setzero_pd(); V];
+            for v in 0..V {
+                // SAFETY: as above.
+                col[v] = unsafe { _mm512_loadu_pd(p.add(8 * v)) };
+            }
+            for r in 0..R {
+                let kj = _mm512_set1_pd(k[r][j]);
+                for v in 0..V {
+                    acc[r][v] = _mm512_fmadd_pd(col[v], kj, acc[r][v]);
+                }
+            }
+        }
+        let m = t.min(n - i0);
+        for r in 0..R {
+            let o = &mut out[r][i0..i0 + m];
+            for v in 0..V {
+                let lo = 8 * v;
+                if lo >= m {
+                    break;
+                }
+                let rows = (m - lo).min(8);
+                // The block's last vector may reach past the product's n rows: masked.
+                let mask: __mmask8 = if rows == 8 { 0xff } else { (1u8 << rows) - 1 };
+                // SAFETY: the mask writes rows lo..lo + rows ≤ m = o.len().
+                unsafe { _mm512_mask_storeu_pd(o.as_mut_ptr().add(lo), mask, acc[r][v]) };
+            }
+        }
+        i0 += t;
+    }
+}

@@ -295,8 +295,7 @@ pub fn lower_mul<const R: usize>(
 ) {
     dispatch!(
         avx2::lower_mul(z, stride, n, k, out),
-        // The AVX2 kernel: its sums are bound by the FMA units and the cache already.
-        avx2::lower_mul(z, stride, n, k, out),
+        avx512::lower_mul512(z, stride, n, k, out),
         match R {
             1 => lower_mul_kernel::<false, R, LOWER_MUL_ROWS>(z, stride, n, k, out),
             2 => lower_mul_kernel::<false, R, { LOWER_MUL_ROWS / 2 }>(z, stride, n, k, out),
