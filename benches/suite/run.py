@@ -309,6 +309,10 @@ def run_spotlang(tool, profile, binary, python, workdir, case, seed, instance=No
     rec = record(tool, case, seed, ys, scores, [tuner_total / n] * n, [objective_s / n] * n, wall)
     rec["evaluations"] = len(journal)
     rec["failed"] = sum(1 for e in journal if e.get("status") != "ok")
+    # The run folder is deleted below: keep what a failed evaluation said (its first three).
+    failures = [f"eval {e.get('eval')}: {e.get('error', '')}"[:500] for e in journal if e.get("status") != "ok"]
+    if failures:
+        rec["failures"] = failures[:3]
     rec["evaluation_s"] = eval_s
     worker_cpu = {}
     for e in ok:
