@@ -293,10 +293,24 @@ def _bbob(function, dim, instance):
 @functools.lru_cache(maxsize=None)
 def _yahpo(scenario, task):
     with _stdout_to_stderr():
+        from pathlib import Path
+
         from yahpo_gym import BenchmarkSet, local_config
 
-        local_config.init_config()
-        local_config.set_data_path(YAHPO_DATA)
+        # yahpo_gym keeps its data path in one settings file (~/.config/yahpo_gym) that
+        # init_config and set_data_path rewrite in place: workers starting at once read each
+        # other's half-written file ("Could not load local_config!", or a None config), and
+        # their first evaluation failed (5 runs in about 940 under --jobs 2). This process
+        # writes a file of its own, removed once read: the library keeps the settings in
+        # memory after that.
+        fd, own = tempfile.mkstemp(prefix="yahpo-gym-config-")
+        os.close(fd)
+        local_config.settings_path = Path(own)
+        try:
+            local_config.init_config()
+            local_config.set_data_path(YAHPO_DATA)
+        finally:
+            os.remove(own)
         bench = BenchmarkSet(scenario, active_session=True, multithread=False)
         bench.set_instance(task)
     return bench
