@@ -485,15 +485,15 @@ impl Kriging {
         w2[..n].copy_from_slice(&p2[..n]);
         linalg::forward2(&self.chol, n, &mut w1[..n], &mut w2[..n]);
         [
-            Self::prediction(
-                m1,
-                self.sigma2 * (1.0 + self.lambda - linalg::dot(&w1[..n], &w1[..n])),
-            ),
-            Self::prediction(
-                m2,
-                self.sigma2 * (1.0 + self.lambda - linalg::dot(&w2[..n], &w2[..n])),
-            ),
+            Self::prediction(m1, self.swept_variance(&w1[..n])),
+            Self::prediction(m2, self.swept_variance(&w2[..n])),
         ]
+    }
+
+    /// s² from `w = L⁻¹ψ`, the forward sweep of the correlations (the model without
+    /// re-interpolation).
+    fn swept_variance(&self, w: &[f64]) -> f64 {
+        self.sigma2 * (1.0 + self.lambda - linalg::dot(w, w))
     }
 
     /// ψ, the correlations of `x` with the n data rows, into `psi[..n]`, and the mean
@@ -565,7 +565,7 @@ impl Kriging {
             None => {
                 work.copy_from_slice(psi);
                 linalg::forward(&self.chol, n, work);
-                self.sigma2 * (1.0 + self.lambda - linalg::dot(work, work))
+                self.swept_variance(work)
             }
         };
         Self::prediction(mean, s2)
